@@ -1,0 +1,32 @@
+# bench/ — built only when EG_BUILD_BENCH
+#
+# Throughput benchmarks (bench/README.md): eg_throughput (our engine) and, only when a
+# VTK with vtkFlyingEdges3D is installed, vtk_throughput (the peer). VTK is bench-only:
+# when it is missing, the VTK side is skipped quietly and nothing else changes.
+option(EG_BENCH_VTK "Build the VTK comparison (bench/vtk_throughput) when VTK is found" ON)
+
+# Command line, input loading, timing and JSON; the synthetic fields. One compiled copy,
+# linked into both binaries, so their synthetic inputs are bit-identical.
+add_library(eg_bench_common STATIC
+  ${CMAKE_CURRENT_SOURCE_DIR}/bench_common.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/synthetic_fields.cpp)
+target_include_directories(eg_bench_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(eg_bench_common PUBLIC edgegroups::edgegroups)
+
+add_executable(eg_throughput ${CMAKE_CURRENT_SOURCE_DIR}/eg_throughput.cpp)
+target_link_libraries(eg_throughput PRIVATE eg_bench_common edgegroups_internal)
+
+if(EG_BENCH_VTK)
+  find_package(VTK 9 QUIET COMPONENTS CommonCore CommonDataModel CommonExecutionModel FiltersCore)
+  if(VTK_FOUND)
+    # One translation unit includes VTK headers; our library is linked only for reading.
+    add_executable(vtk_throughput ${CMAKE_CURRENT_SOURCE_DIR}/vtk_throughput.cpp)
+    target_link_libraries(vtk_throughput PRIVATE eg_bench_common
+      VTK::CommonCore VTK::CommonDataModel VTK::CommonExecutionModel VTK::FiltersCore)
+    vtk_module_autoinit(TARGETS vtk_throughput
+      MODULES VTK::CommonCore VTK::CommonDataModel VTK::CommonExecutionModel VTK::FiltersCore)
+    message(STATUS "bench: VTK ${VTK_VERSION} found; building vtk_throughput")
+  else()
+    message(STATUS "bench: VTK not found; skipping vtk_throughput")
+  endif()
+endif()

@@ -1,0 +1,418 @@
+#include "engine/marching_cubes.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/info.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <type_traits>
+#include <vector>
+
+#include "engine/cube.h"
+#include "engine/cut_policy.h"
+#include "engine/progress.h"
+
+namespace eg {
+namespace {
+
+// Sample states. An edge is active exactly when the xor of its end states is 1.
+enum : std::uint8_t { kAbove = 0, kBelow = 1, kNaN = 2 };
+
+inline bool active(std::uint8_t a, std::uint8_t b) { return (a ^ b) == 1; }
+
+// `value < iso` evaluated in the voxel's own type, so the classify loop vectorizes and
+// the result is exactly that of the comparison in double.
+template <class T>
+struct BelowTest {
+  using Wide = std::conditional_t<std::is_integral_v<T>, std::conditional_t<(sizeof(T) < 4), std::int32_t, std::int64_t>, T>;
+  Wide threshold;
+
+  explicit BelowTest(double iso) {
+    if constexpr (std::is_integral_v<T>) {
+      // v < iso  <=>  v < ceil(iso) for integers; clamp into the type's range.
+      const double lo = double(std::numeric_limits<T>::min()), hi = double(std::numeric_limits<T>::max()) + 1.0;
+      threshold = Wide(std::clamp(std::ceil(iso), lo, hi));
+    } else if constexpr (std::is_same_v<T, float>) {
+      // The smallest float >= iso: for float v, v < iso <=> v < that float.
+      float f = static_cast<float>(iso);
+      if (double(f) < iso) f = std::nextafter(f, std::numeric_limits<float>::infinity());
+      threshold = f;
+    } else {
+      threshold = iso;
+    }
+  }
+  std::uint8_t operator()(T v) const {
+    if constexpr (std::is_integral_v<T>) {
+      return static_cast<std::uint8_t>(Wide(v) < threshold);
+    } else {
+      return static_cast<std::uint8_t>((v < threshold) | ((v != v) << 1));
+    }
+  }
+};
+
+struct RowInfo {
+  std::int32_t lo = 0;  // points [0, lo] of the row share the state of point 0
+  std::int32_t hi = 0;  // points [hi, X-1] share the state of point X-1
+  std::uint32_t nx = 0, ny = 0, nz = 0;  // active edges whose lower end is in this row
+  std::uint32_t triangles = 0;           // triangles of the cell row starting here
+};
+
+template <class T>
+class Kernel {
+ public:
+  Kernel(const VolumeView& v, const MarchingCubesParams& p)
+      : data_(static_cast<const T*>(v.data)),
+        X_(v.dims[0]), Y_(v.dims[1]), Z_(v.dims[2]),
+        spacing_(v.spacing), origin_(v.origin),
+        iso_(p.isovalue), normals_(p.normals),
+        table_(p.table ? *p.table : classic_case_table()),
+        progress_(p.progress, 4.0 * double(v.dims[1] * v.dims[2])) {}
+
+  Mesh run() {
+    const std::int64_t rows = Y_ * Z_;
+    rows_.resize(std::size_t(rows));
+    state_.resize(std::size_t(X_ * rows));
+    for_rows(rows, [&](std::int64_t r) { classify_row(r); });
+    for_rows(rows, [&](std::int64_t r) { count_row(r); });
+    const auto [vertices, triangles] = prefix_sums();
+    Mesh mesh;
+    mesh.positions.resize(3 * vertices);
+    if (normals_) mesh.normals.resize(3 * vertices);
+    mesh.triangles.resize(3 * triangles);
+    for_rows(rows, [&](std::int64_t r) { place_vertices(r, mesh); });
+    for_rows(rows, [&](std::int64_t r) { emit_triangles(r, mesh); });
+    if (has_nan_) drop_unreferenced_vertices(mesh);
+    progress_.finish();
+    return mesh;
+  }
+
+ private:
+  template <class F>
+  void for_rows(std::int64_t rows, const F& body) {
+    // Enough samples per task to amortise scheduling, few enough to balance.
+    const std::int64_t grain = std::max<std::int64_t>(1, 16384 / X_);
+    tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, rows, grain), [&](const tbb::blocked_range<std::int64_t>& range) {
+      if (progress_.cancelled()) return;
+      for (std::int64_t r = range.begin(); r != range.end(); ++r) body(r);
+      progress_.advance(double(range.size()));
+    });
+    progress_.check();
+  }
+
+  const std::uint8_t* state(std::int64_t row) const { return state_.data() + row * X_; }
+  const T* values(std::int64_t row) const { return data_ + row * X_; }
+
+  // Pass 1: states of one row of samples, its trim range and its active x-edges.
+  void classify_row(std::int64_t r) {
+    const BelowTest<T> below(iso_);
+    const T* v = values(r);
+    std::uint8_t* s = state_.data() + r * X_;
+    for (std::int64_t x = 0; x < X_; ++x) s[x] = below(v[x]);
+    if constexpr (!std::is_integral_v<T>) {
+      std::uint8_t any = 0;
+      for (std::int64_t x = 0; x < X_; ++x) any |= s[x];
+      if (any & kNaN) has_nan_.store(true, std::memory_order_relaxed);
+    }
+    RowInfo& info = rows_[std::size_t(r)];
+    std::int64_t lo = 0;
+    while (lo < X_ - 1 && s[lo] == s[lo + 1]) ++lo;
+    if (lo == X_ - 1) {
+      info.lo = std::int32_t(X_ - 1);
+      info.hi = 0;
+      return;
+    }
+    std::int64_t hi = X_ - 1;
+    while (s[hi - 1] == s[hi]) --hi;
+    std::uint32_t n = 0;
+    for (std::int64_t x = lo; x < hi; ++x) n += active(s[x], s[x + 1]);
+    info.lo = std::int32_t(lo);
+    info.hi = std::int32_t(hi);
+    info.nx = n;
+  }
+
+  // Inclusive range of points where the edges between rows a and b can be active.
+  std::pair<std::int64_t, std::int64_t> pair_range(std::int64_t a, std::int64_t b) const {
+    const RowInfo &ra = rows_[std::size_t(a)], &rb = rows_[std::size_t(b)];
+    std::int64_t first = std::min(ra.lo, rb.lo), last = std::max(ra.hi, rb.hi);
+    const std::uint8_t *sa = state(a), *sb = state(b);
+    if (sa[0] != sb[0]) first = 0;
+    if (sa[X_ - 1] != sb[X_ - 1]) last = X_ - 1;
+    return {first, last};
+  }
+
+  std::uint32_t count_pair(std::int64_t a, std::int64_t b) const {
+    const auto [first, last] = pair_range(a, b);
+    const std::uint8_t *sa = state(a), *sb = state(b);
+    std::uint32_t n = 0;
+    for (std::int64_t x = first; x <= last; ++x) n += active(sa[x], sb[x]);
+    return n;
+  }
+
+  // Cells [first, last) of the cell row whose lower corner row is r: outside it all
+  // eight corners of every cell share one state.
+  std::pair<std::int64_t, std::int64_t> cell_range(const std::int64_t (&r)[4]) const {
+    std::int64_t first = X_, last = 0;
+    bool ends_differ_first = false, ends_differ_last = false;
+    const std::uint8_t s0 = state(r[0])[0], s1 = state(r[0])[X_ - 1];
+    for (std::int64_t row : r) {
+      first = std::min<std::int64_t>(first, rows_[std::size_t(row)].lo);
+      last = std::max<std::int64_t>(last, rows_[std::size_t(row)].hi);
+      ends_differ_first |= state(row)[0] != s0;
+      ends_differ_last |= state(row)[X_ - 1] != s1;
+    }
+    if (ends_differ_first) first = 0;
+    if (ends_differ_last) last = X_ - 1;
+    return {first, last};
+  }
+
+  // The four sample rows around a cell row: (y,z), (y+1,z), (y,z+1), (y+1,z+1).
+  void cell_rows(std::int64_t r, std::int64_t (&out)[4]) const {
+    out[0] = r;
+    out[1] = r + 1;
+    out[2] = r + Y_;
+    out[3] = r + Y_ + 1;
+  }
+
+  static int case_index(const std::uint8_t* s0, const std::uint8_t* s1, const std::uint8_t* s2, const std::uint8_t* s3,
+                        std::int64_t x) {
+    // Corner numbering of engine/cube.h: 0 (x,y,z) 1 (x+1,y,z) 2 (x+1,y+1,z) 3 (x,y+1,z), 4-7 at z+1.
+    return s0[x] | (s0[x + 1] << 1) | (s1[x + 1] << 2) | (s1[x] << 3) | (s2[x] << 4) | (s2[x + 1] << 5) |
+           (s3[x + 1] << 6) | (s3[x] << 7);
+  }
+  static bool touches_nan(const std::uint8_t* s0, const std::uint8_t* s1, const std::uint8_t* s2, const std::uint8_t* s3,
+                          std::int64_t x) {
+    return ((s0[x] | s0[x + 1] | s1[x] | s1[x + 1] | s2[x] | s2[x + 1] | s3[x] | s3[x + 1]) & kNaN) != 0;
+  }
+
+  // Pass 2: active y- and z-edges of a sample row and triangles of its cell row.
+  void count_row(std::int64_t r) {
+    const std::int64_t y = r % Y_, z = r / Y_;
+    RowInfo& info = rows_[std::size_t(r)];
+    if (y + 1 < Y_) info.ny = count_pair(r, r + 1);
+    if (z + 1 < Z_) info.nz = count_pair(r, r + Y_);
+    if (y + 1 >= Y_ || z + 1 >= Z_) return;
+    std::int64_t cr[4];
+    cell_rows(r, cr);
+    const auto [first, last] = cell_range(cr);
+    const std::uint8_t *s0 = state(cr[0]), *s1 = state(cr[1]), *s2 = state(cr[2]), *s3 = state(cr[3]);
+    std::uint32_t n = 0;
+    for (std::int64_t x = first; x < last; ++x) {
+      if (touches_nan(s0, s1, s2, s3, x)) continue;  // cells touching a NaN emit nothing
+      n += table_.triangle_count[case_index(s0, s1, s2, s3, x)];
+    }
+    info.triangles = n;
+  }
+
+  // Pass 3: offsets. Serial: one addition per row.
+  std::pair<std::size_t, std::size_t> prefix_sums() {
+    const std::size_t rows = rows_.size();
+    vertex_base_.resize(rows);
+    triangle_base_.resize(rows);
+    std::uint64_t v = 0, t = 0;
+    for (std::size_t r = 0; r < rows; ++r) {
+      vertex_base_[r] = v;
+      triangle_base_[r] = t;
+      v += std::uint64_t(rows_[r].nx) + rows_[r].ny + rows_[r].nz;
+      t += rows_[r].triangles;
+    }
+    if (v > std::numeric_limits<std::uint32_t>::max())
+      throw Error(ErrorCode::Unsupported, "the mesh would have " + std::to_string(v) +
+                                              " vertices, more than 32-bit indices allow; extract a sub-volume");
+    return {std::size_t(v), std::size_t(t)};
+  }
+
+  double value(std::int64_t index) const { return double(data_[index]); }
+
+  // Central differences in world units (one-sided at the volume boundary).
+  void gradient(std::int64_t x, std::int64_t y, std::int64_t z, double g[3]) const {
+    const std::int64_t p[3] = {x, y, z}, n[3] = {X_, Y_, Z_}, stride[3] = {1, X_, X_ * Y_};
+    const std::int64_t i = x + X_ * (y + Y_ * z);
+    for (int a = 0; a < 3; ++a) {
+      const std::int64_t lo = p[a] > 0 ? i - stride[a] : i, hi = p[a] + 1 < n[a] ? i + stride[a] : i;
+      const double h = double((p[a] + 1 < n[a]) + (p[a] > 0)) * spacing_[a];
+      g[a] = h > 0 ? (value(hi) - value(lo)) / h : 0.0;
+    }
+  }
+
+  void write_vertex(Mesh& mesh, std::size_t id, std::int64_t x, std::int64_t y, std::int64_t z, int axis) const {
+    const std::int64_t stride[3] = {1, X_, X_ * Y_};
+    const std::int64_t i0 = x + X_ * (y + Y_ * z), i1 = i0 + stride[axis];
+    const double f0 = value(i0), f1 = value(i1);
+    const double t = linear_cut(f0, f1, iso_);
+    double p[3] = {double(x), double(y), double(z)};
+    p[axis] += t;
+    float* out = mesh.positions.data() + 3 * id;
+    for (int a = 0; a < 3; ++a) out[a] = float(origin_[a] + p[a] * spacing_[a]);
+    if (!normals_) return;
+    double g0[3], g1[3];
+    std::int64_t q[3] = {x, y, z};
+    gradient(q[0], q[1], q[2], g0);
+    q[axis] += 1;
+    gradient(q[0], q[1], q[2], g1);
+    double n[3], len = 0;
+    for (int a = 0; a < 3; ++a) {
+      n[a] = -((1 - t) * g0[a] + t * g1[a]);
+      len += n[a] * n[a];
+    }
+    len = std::sqrt(len);
+    if (!(len > 0)) {  // flat field: point from the above end to the below end
+      for (double& c : n) c = 0;
+      n[axis] = f0 < f1 ? -1.0 : 1.0;
+      len = 1;
+    }
+    float* nout = mesh.normals.data() + 3 * id;
+    for (int a = 0; a < 3; ++a) nout[a] = float(n[a] / len);
+  }
+
+  // Pass 4: one vertex per active edge whose lower end is in row r.
+  void place_vertices(std::int64_t r, Mesh& mesh) const {
+    const std::int64_t y = r % Y_, z = r / Y_;
+    const RowInfo& info = rows_[std::size_t(r)];
+    std::size_t id = vertex_base_[std::size_t(r)];
+    const std::uint8_t* s = state(r);
+    for (std::int64_t x = info.lo; x < info.hi; ++x)
+      if (active(s[x], s[x + 1])) write_vertex(mesh, id++, x, y, z, 0);
+    for (int axis = 1; axis <= 2; ++axis) {
+      const std::int64_t other = axis == 1 ? r + 1 : r + Y_;
+      if ((axis == 1 && y + 1 >= Y_) || (axis == 2 && z + 1 >= Z_)) continue;
+      const auto [first, last] = pair_range(r, other);
+      const std::uint8_t* so = state(other);
+      for (std::int64_t x = first; x <= last; ++x)
+        if (active(s[x], so[x])) write_vertex(mesh, id++, x, y, z, axis);
+    }
+  }
+
+  // Pass 5: triangles of the cell row whose lower sample row is r. Running counters
+  // give the vertex id of every edge of the current cell (Flying Edges' edge uses).
+  void emit_triangles(std::int64_t r, Mesh& mesh) const {
+    const std::int64_t y = r % Y_, z = r / Y_;
+    if (y + 1 >= Y_ || z + 1 >= Z_) return;
+    std::int64_t cr[4];
+    cell_rows(r, cr);
+    const auto [first, last] = cell_range(cr);
+    const std::uint8_t *s0 = state(cr[0]), *s1 = state(cr[1]), *s2 = state(cr[2]), *s3 = state(cr[3]);
+    auto x_base = [&](std::int64_t row) { return std::uint32_t(vertex_base_[std::size_t(row)]); };
+    auto y_base = [&](std::int64_t row) { return std::uint32_t(vertex_base_[std::size_t(row)] + rows_[std::size_t(row)].nx); };
+    auto z_base = [&](std::int64_t row) {
+      return std::uint32_t(vertex_base_[std::size_t(row)] + rows_[std::size_t(row)].nx + rows_[std::size_t(row)].ny);
+    };
+    // x-edges of the four rows (cube edges 0, 2, 4, 6); y-edges at x of rows 0 and 2
+    // (edges 3, 7); z-edges at x of rows 0 and 1 (edges 8, 11).
+    std::uint32_t ex0 = x_base(cr[0]), ex1 = x_base(cr[1]), ex2 = x_base(cr[2]), ex3 = x_base(cr[3]);
+    std::uint32_t ey0 = y_base(cr[0]), ey2 = y_base(cr[2]);
+    std::uint32_t ez0 = z_base(cr[0]), ez1 = z_base(cr[1]);
+    std::uint32_t* out = mesh.triangles.data() + 3 * triangle_base_[std::size_t(r)];
+    for (std::int64_t x = first; x < last; ++x) {
+      // States are 0/1 unless a corner is NaN; only then can the case index be off.
+      const bool nan = touches_nan(s0, s1, s2, s3, x);
+      const int c = nan ? -1 : case_index(s0, s1, s2, s3, x);
+      if (c == 0 || c == 255) continue;  // no active edge: counters stay
+      const std::uint16_t edges = nan ? nan_cell_edges(s0, s1, s2, s3, x) : kActiveEdges[c];
+      if (!nan) {
+        std::uint32_t id[12];
+        id[0] = ex0, id[2] = ex1, id[4] = ex2, id[6] = ex3;
+        id[3] = ey0, id[7] = ey2, id[8] = ez0, id[11] = ez1;
+        id[1] = ey0 + ((edges >> 3) & 1);
+        id[5] = ey2 + ((edges >> 7) & 1);
+        id[9] = ez0 + ((edges >> 8) & 1);
+        id[10] = ez1 + ((edges >> 11) & 1);
+        const std::int8_t* tri = table_.triangles[c].data();
+        for (int k = 0, n = 3 * table_.triangle_count[c]; k < n; ++k) *out++ = id[tri[k]];
+      }
+      ex0 += edges & 1;
+      ex1 += (edges >> 2) & 1;
+      ex2 += (edges >> 4) & 1;
+      ex3 += (edges >> 6) & 1;
+      ey0 += (edges >> 3) & 1;
+      ey2 += (edges >> 7) & 1;
+      ez0 += (edges >> 8) & 1;
+      ez1 += (edges >> 11) & 1;
+    }
+  }
+
+  // An active edge all of whose cells touch a NaN got a vertex that no triangle uses.
+  // Rare (NaN volumes only), so a serial compaction that keeps the order is enough.
+  static void drop_unreferenced_vertices(Mesh& mesh) {
+    const std::size_t n = mesh.vertex_count();
+    std::vector<std::uint32_t> remap(n, 0);
+    for (std::uint32_t v : mesh.triangles) remap[v] = 1;
+    std::uint32_t next = 0;
+    for (std::size_t v = 0; v < n; ++v) {
+      if (!remap[v]) continue;
+      remap[v] = next;
+      for (int a = 0; a < 3; ++a) mesh.positions[3 * next + a] = mesh.positions[3 * v + a];
+      if (!mesh.normals.empty())
+        for (int a = 0; a < 3; ++a) mesh.normals[3 * next + a] = mesh.normals[3 * v + a];
+      ++next;
+    }
+    for (std::uint32_t& v : mesh.triangles) v = remap[v];
+    mesh.positions.resize(3 * std::size_t(next));
+    if (!mesh.normals.empty()) mesh.normals.resize(3 * std::size_t(next));
+  }
+
+  // Active edges of a cell with a NaN corner: an edge with a NaN end is never active.
+  static std::uint16_t nan_cell_edges(const std::uint8_t* s0, const std::uint8_t* s1, const std::uint8_t* s2,
+                                      const std::uint8_t* s3, std::int64_t x) {
+    const std::uint8_t corner[8] = {s0[x], s0[x + 1], s1[x + 1], s1[x], s2[x], s2[x + 1], s3[x + 1], s3[x]};
+    std::uint16_t mask = 0;
+    for (int e = 0; e < 12; ++e)
+      if (active(corner[cube::kEdgeCorners[e][0]], corner[cube::kEdgeCorners[e][1]])) mask |= std::uint16_t(1u << e);
+    return mask;
+  }
+
+  static constexpr std::array<std::uint16_t, 256> make_active_edges() {
+    std::array<std::uint16_t, 256> m{};
+    for (int c = 0; c < 256; ++c) m[c] = cube::active_edges(c);
+    return m;
+  }
+  static constexpr std::array<std::uint16_t, 256> kActiveEdges = make_active_edges();
+
+  const T* data_;
+  const std::int64_t X_, Y_, Z_;
+  const Vec3 spacing_, origin_;
+  const double iso_;
+  const bool normals_;
+  const CaseTable& table_;
+  ProgressReporter progress_;
+  std::atomic<bool> has_nan_{false};
+  Buffer<std::uint8_t> state_;
+  Buffer<RowInfo> rows_;
+  Buffer<std::uint64_t> vertex_base_, triangle_base_;
+};
+
+template <class T>
+Mesh run_kernel(const VolumeView& v, const MarchingCubesParams& p) {
+  return Kernel<T>(v, p).run();
+}
+
+}  // namespace
+
+Mesh marching_cubes(const VolumeView& volume, const MarchingCubesParams& params) {
+  volume.validate();
+  if (!std::isfinite(params.isovalue)) throw Error(ErrorCode::InvalidArgument, "the isovalue must be a finite number");
+  if (volume.dims[0] < 2 || volume.dims[1] < 2 || volume.dims[2] < 2) return Mesh{};  // no cells
+  if (volume.dims[0] > std::numeric_limits<std::int32_t>::max())
+    throw Error(ErrorCode::Unsupported, "volumes wider than 2^31 samples in x are not supported");
+  const int threads = params.threads > 0 ? params.threads : tbb::info::default_concurrency();
+  tbb::task_arena arena(threads);
+  return arena.execute([&] {
+    switch (volume.type) {
+      case VoxelType::UInt8: return run_kernel<std::uint8_t>(volume, params);
+      case VoxelType::Int8: return run_kernel<std::int8_t>(volume, params);
+      case VoxelType::UInt16: return run_kernel<std::uint16_t>(volume, params);
+      case VoxelType::Int16: return run_kernel<std::int16_t>(volume, params);
+      case VoxelType::UInt32: return run_kernel<std::uint32_t>(volume, params);
+      case VoxelType::Int32: return run_kernel<std::int32_t>(volume, params);
+      case VoxelType::Float32: return run_kernel<float>(volume, params);
+      case VoxelType::Float64: return run_kernel<double>(volume, params);
+    }
+    throw Error(ErrorCode::InvalidArgument, "unknown voxel type");
+  });
+}
+
+}  // namespace eg

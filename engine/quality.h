@@ -1,0 +1,29 @@
+// Triangle quality and mesh topology measures (radius ratio, histograms, edge use).
+// The public entry points are eg::radius_ratio and eg::measure_quality (edgegroups.h);
+// these are the internal pieces shared by the analysis code and the tools.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <vector>
+
+#include "edgegroups/edgegroups.h"
+
+namespace eg {
+
+using Point3d = std::array<double, 3>;
+
+// Radius ratio q = (b+c-a)(c+a-b)(a+b-c)/(abc) of the triangle (p, q, r), clamped to
+// [0, 1]; 0 for a triangle with a zero-length side.
+double radius_ratio(const Point3d& p, const Point3d& q, const Point3d& r) noexcept;
+
+// Index of the 20-bin histogram over [0, 1] that holds q (q = 1 goes in the last bin).
+inline int histogram_bin(double q) noexcept {
+  int b = static_cast<int>(q * 20.0);
+  return b < 0 ? 0 : (b > 19 ? 19 : b);
+}
+
+// Radius ratio of every triangle of the mesh, in triangle order (parallel).
+std::vector<double> triangle_qualities(const Mesh& mesh);
+
+}  // namespace eg

@@ -1,0 +1,211 @@
+// edgegroups — isosurface extraction with well-shaped triangles.
+//
+// The one public header of the library. Everything a pipeline needs is here:
+//
+//   eg::VolumeView v{data_ptr, {X, Y, Z}, eg::VoxelType::UInt8, spacing, origin};
+//   eg::Mesh m = eg::extract(v, eg::ExtractOptions{/*isovalue*/ 140.5});
+//   eg::QualityReport r = eg::measure_quality(m);
+//
+// Error mechanism (the whole API): functions throw eg::Error, a std::runtime_error
+// carrying an eg::ErrorCode. Nothing else is thrown on bad input; std::bad_alloc can
+// still escape when memory runs out.
+//
+// Conventions
+// - Volumes are x-fastest: voxel (x, y, z) is data[(z * Y + y) * X + x].
+// - World position of sample (i, j, k) = origin + (i, j, k) * spacing (component-wise).
+// - Case rule (Bourke): a sample is "below" when value < isovalue; a value equal to the
+//   isovalue counts as above. A grid edge is active when exactly one end is below.
+// - Cut points are clamped to t in [2^-10, 1 - 2^-10] along their edge so that no vertex
+//   ever lands on a grid point: samples equal to the isovalue create neither holes nor
+//   coincident vertices.
+// - Cells with a NaN corner produce no triangles; edges with a NaN end get no vertex.
+// - Orientation: every triangle (v0, v1, v2) has its right-hand normal
+//   (v1 - v0) x (v2 - v0) pointing toward decreasing field values, i.e. along -grad f
+//   ("outward" for a bright object in a CT scan). Vertex normals follow the same
+//   convention: n = -grad f / |grad f|.
+// - Welded: exactly one vertex per active grid edge; vertex and triangle order is
+//   deterministic and independent of the thread count.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <new>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace eg {
+
+// ---------------------------------------------------------------------------------------
+// Errors
+// ---------------------------------------------------------------------------------------
+enum class ErrorCode {
+  InvalidArgument,  // bad option or parameter value
+  InvalidInput,     // malformed, truncated or inconsistent input data
+  Unsupported,      // a valid input that uses a feature we do not support
+  IoError,          // a file cannot be opened, read or written
+  Cancelled,        // the caller's progress callback asked to stop
+  Internal,         // a bug: please report
+};
+
+class Error : public std::runtime_error {
+ public:
+  Error(ErrorCode code, const std::string& message) : std::runtime_error(message), code_(code) {}
+  ErrorCode code() const noexcept { return code_; }
+
+ private:
+  ErrorCode code_;
+};
+
+// ---------------------------------------------------------------------------------------
+// Buffers: std::vector whose resize() does not zero-fill, so large outputs are first
+// touched by the threads that write them (page faults are expensive).
+// ---------------------------------------------------------------------------------------
+template <class T>
+struct DefaultInitAllocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = DefaultInitAllocator<U>;
+  };
+  DefaultInitAllocator() = default;
+  template <class U>
+  DefaultInitAllocator(const DefaultInitAllocator<U>&) noexcept {}
+  template <class U>
+  void construct(U* p) noexcept(noexcept(::new(static_cast<void*>(p)) U)) {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+template <class T>
+using Buffer = std::vector<T, DefaultInitAllocator<T>>;
+
+// ---------------------------------------------------------------------------------------
+// Volumes
+// ---------------------------------------------------------------------------------------
+enum class VoxelType { UInt8, Int8, UInt16, Int16, UInt32, Int32, Float32, Float64 };
+
+std::size_t voxel_size(VoxelType type) noexcept;
+const char* voxel_type_name(VoxelType type) noexcept;  // "uint8", "float32", ...
+// Accepts our names and common aliases (uchar, short, float, double, ...).
+std::optional<VoxelType> parse_voxel_type(std::string_view name) noexcept;
+
+using Dims = std::array<std::int64_t, 3>;
+using Vec3 = std::array<double, 3>;
+
+// A non-owning view of a volume in caller memory (x fastest, native byte order).
+struct VolumeView {
+  const void* data = nullptr;
+  Dims dims{0, 0, 0};
+  VoxelType type = VoxelType::Float32;
+  Vec3 spacing{1.0, 1.0, 1.0};
+  Vec3 origin{0.0, 0.0, 0.0};
+
+  std::int64_t voxel_count() const noexcept { return dims[0] * dims[1] * dims[2]; }
+  // Throws Error(InvalidArgument) on null data, non-positive dims, non-finite or
+  // non-positive spacing, or a voxel count that overflows.
+  void validate() const;
+};
+
+// A volume that owns its voxels (what the readers return).
+struct Volume {
+  Buffer<unsigned char> bytes;
+  Dims dims{0, 0, 0};
+  VoxelType type = VoxelType::Float32;
+  Vec3 spacing{1.0, 1.0, 1.0};
+  Vec3 origin{0.0, 0.0, 0.0};
+
+  VolumeView view() const noexcept { return {bytes.data(), dims, type, spacing, origin}; }
+};
+
+// Overrides and hints for reading a volume file. Raw files need dims and type, either
+// here or in an Open SciVis style file name NAME_XxYxZ_TYPE.raw[.gz].
+struct ReadOptions {
+  std::optional<Dims> dims;
+  std::optional<VoxelType> type;
+  std::optional<Vec3> spacing;  // overrides the file's spacing
+  std::optional<Vec3> origin;   // overrides the file's origin
+};
+
+// Reads .raw, .raw.gz, .nrrd, .nhdr, .mhd, .mha. Throws Error (InvalidInput,
+// Unsupported, IoError) naming the problem.
+Volume read_volume(const std::string& path, const ReadOptions& options = {});
+
+// The range of finite values; {NaN, NaN} if there is none.
+std::array<double, 2> value_range(const VolumeView& volume);
+
+// ---------------------------------------------------------------------------------------
+// Meshes
+// ---------------------------------------------------------------------------------------
+struct Mesh {
+  Buffer<float> positions;         // x, y, z per vertex (world coordinates)
+  Buffer<std::uint32_t> triangles; // three vertex indices per triangle
+  Buffer<float> normals;           // empty, or x, y, z per vertex (unit, along -grad f)
+
+  std::size_t vertex_count() const noexcept { return positions.size() / 3; }
+  std::size_t triangle_count() const noexcept { return triangles.size() / 3; }
+};
+
+// Mesh files: .ply (binary little-endian), .obj, .stl (binary). The format follows the
+// extension. Writers go through a temporary file in the target directory and rename it,
+// so a failed write leaves no file behind.
+void write_mesh(const std::string& path, const Mesh& mesh);
+// Reads PLY (ascii or binary), OBJ and STL (ascii or binary). STL has no shared
+// vertices: its corners are welded by exact position.
+Mesh read_mesh(const std::string& path);
+
+// ---------------------------------------------------------------------------------------
+// Extraction
+// ---------------------------------------------------------------------------------------
+// Called with the fraction done in [0, 1]; return false to cancel (extract then throws
+// Error(Cancelled)). Called from the calling thread only.
+using ProgressCallback = std::function<bool(double fraction)>;
+
+struct ExtractOptions {
+  double isovalue = 0.0;
+  int threads = 0;         // 0: all hardware threads
+  bool normals = false;    // per-vertex normals from central-difference gradients
+  ProgressCallback progress;  // optional
+};
+
+// Marching Cubes on the whole volume. The view is validated first.
+Mesh extract(const VolumeView& volume, const ExtractOptions& options);
+
+// ---------------------------------------------------------------------------------------
+// Quality
+// ---------------------------------------------------------------------------------------
+// Radius ratio q = 2 r_in / r_circ of a triangle, in [0, 1] (1: equilateral).
+double radius_ratio(const float* a, const float* b, const float* c) noexcept;
+
+struct QualityReport {
+  std::size_t triangles = 0;
+  std::size_t vertices = 0;
+  // Radius ratio statistics (all 0 for an empty mesh).
+  double min = 0.0;
+  double p01 = 0.0;   // 1st percentile
+  double mean = 0.0;
+  std::size_t below_0_1 = 0;   // triangles with q < 0.1
+  std::size_t degenerate = 0;  // zero-area triangles: 2*area <= 1e-12 * (longest side)^2
+  std::array<std::size_t, 20> histogram{};  // 20 equal bins over [0, 1]; q = 1 in the last
+  // Topology
+  std::size_t boundary_edges = 0;     // mesh edges used by exactly one triangle
+  std::size_t nonmanifold_edges = 0;  // mesh edges used by more than two triangles
+  std::size_t duplicate_vertices = 0; // vertices at exactly the position of an earlier vertex
+  std::size_t edges = 0;              // distinct mesh edges
+  std::int64_t euler_characteristic = 0;  // V - E + F
+  std::size_t unreferenced_vertices = 0;  // vertices no triangle uses
+};
+
+QualityReport measure_quality(const Mesh& mesh);
+
+// The library version, "MAJOR.MINOR.PATCH".
+const char* version() noexcept;
+
+}  // namespace eg

@@ -1,0 +1,102 @@
+#include "support/test_support.h"
+
+#include <dirent.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace eg::test {
+
+TempDir::TempDir() {
+  char tmpl[] = "/tmp/eg_test_XXXXXX";
+  if (!mkdtemp(tmpl)) throw std::runtime_error("mkdtemp failed");
+  path_ = tmpl;
+}
+
+TempDir::~TempDir() {
+  const std::string cmd = "chmod -R u+w '" + path_ + "' 2>/dev/null; rm -rf '" + path_ + "'";
+  if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "could not remove %s\n", path_.c_str());
+}
+
+std::vector<float> sample_field(const Dims& dims, const std::function<float(double, double, double)>& f) {
+  std::vector<float> v(static_cast<std::size_t>(dims[0] * dims[1] * dims[2]));
+  std::size_t i = 0;
+  for (std::int64_t z = 0; z < dims[2]; ++z)
+    for (std::int64_t y = 0; y < dims[1]; ++y)
+      for (std::int64_t x = 0; x < dims[0]; ++x) v[i++] = f(double(x), double(y), double(z));
+  return v;
+}
+
+std::vector<float> sphere_field(const Dims& dims, const Vec3& c, double r) {
+  return sample_field(dims, [&](double x, double y, double z) {
+    return float(std::sqrt((x - c[0]) * (x - c[0]) + (y - c[1]) * (y - c[1]) + (z - c[2]) * (z - c[2])) - r);
+  });
+}
+
+std::vector<float> torus_field(const Dims& dims, const Vec3& c, double major, double minor) {
+  return sample_field(dims, [&](double x, double y, double z) {
+    const double dx = x - c[0], dy = y - c[1], dz = z - c[2];
+    const double q = std::sqrt(dx * dx + dy * dy) - major;
+    return float(std::sqrt(q * q + dz * dz) - minor);
+  });
+}
+
+VolumeView view_of(const std::vector<float>& field, const Dims& dims, Vec3 spacing, Vec3 origin) {
+  return VolumeView{field.data(), dims, VoxelType::Float32, spacing, origin};
+}
+
+CliResult run_cli(const std::string& args) {
+  TempDir tmp;
+  const std::string out = tmp.file("stdout"), err = tmp.file("stderr");
+  const std::string cmd = std::string("'") + EG_CLI + "' " + args + " >'" + out + "' 2>'" + err + "' </dev/null";
+  const int status = std::system(cmd.c_str());
+  CliResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = read_file(out);
+  r.err = read_file(err);
+  return r;
+}
+
+std::string shared_data(const std::string& name) {
+  const std::string p = std::string(EG_SHARED_DATA_DIR) + "/" + name;
+  return file_exists(p) ? p : std::string();
+}
+
+bool file_exists(const std::string& path) {
+  struct stat st;
+  return ::stat(path.c_str(), &st) == 0;
+}
+
+void write_file(const std::string& path, const std::string& bytes) {
+  std::ofstream f(path, std::ios::binary);
+  f.write(bytes.data(), std::streamsize(bytes.size()));
+  if (!f) throw std::runtime_error("cannot write " + path);
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+std::vector<std::string> list_dir(const std::string& path) {
+  std::vector<std::string> names;
+  if (DIR* d = opendir(path.c_str())) {
+    while (dirent* e = readdir(d)) {
+      const std::string n = e->d_name;
+      if (n != "." && n != "..") names.push_back(n);
+    }
+    closedir(d);
+  }
+  return names;
+}
+
+}  // namespace eg::test

@@ -1,0 +1,52 @@
+// Helpers shared by the tests: synthetic volumes, temporary directories, running the CLI.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "edgegroups/edgegroups.h"
+
+namespace eg::test {
+
+// A fresh directory under /tmp, removed with everything in it on destruction.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::string& path() const { return path_; }
+  std::string file(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
+// f(x, y, z) sampled at integer grid points, x fastest.
+std::vector<float> sample_field(const Dims& dims, const std::function<float(double, double, double)>& f);
+// Signed distance to a sphere: negative inside. Isovalue 0.
+std::vector<float> sphere_field(const Dims& dims, const Vec3& center, double radius);
+// Signed distance to a torus around the z axis: negative inside. Isovalue 0.
+std::vector<float> torus_field(const Dims& dims, const Vec3& center, double major, double minor);
+
+VolumeView view_of(const std::vector<float>& field, const Dims& dims, Vec3 spacing = {1, 1, 1},
+                   Vec3 origin = {0, 0, 0});
+
+struct CliResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+// Runs build/edgegroups with the given argument string (shell syntax).
+CliResult run_cli(const std::string& args);
+
+// Path of a file in ../shared/data, or "" when the shared data is not there.
+std::string shared_data(const std::string& name);
+
+bool file_exists(const std::string& path);
+void write_file(const std::string& path, const std::string& bytes);
+std::string read_file(const std::string& path);
+std::vector<std::string> list_dir(const std::string& path);
+
+}  // namespace eg::test

@@ -1,0 +1,22 @@
+// The edgegroups command line: one file per subcommand (tools/cli_<name>.cpp), each
+// adding itself to the CLI11 app. Subcommands report failures by throwing eg::Error;
+// tools/edgegroups.cpp turns that into one line on stderr and an exit code.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace eg::cli {
+
+// Exit codes shared by every subcommand.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;  // internal errors
+inline constexpr int kExitUsage = 2;    // usage and input errors (bad flags, bad files)
+
+void add_extract_command(CLI::App& app);  // tools/cli_extract.cpp
+void add_quality_command(CLI::App& app);  // tools/cli_quality.cpp
+void add_groups_command(CLI::App& app);   // tools/cli_groups.cpp
+
+// True when progress should be drawn: stderr is a terminal and --quiet was not given.
+bool progress_enabled(bool quiet);
+
+}  // namespace eg::cli

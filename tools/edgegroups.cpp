@@ -1,0 +1,48 @@
+// The `edgegroups` executable: argument parsing and error reporting, nothing else.
+#include <unistd.h>
+
+#include <cstdio>
+#include <exception>
+#include <iostream>
+
+#include "edgegroups/edgegroups.h"
+#include "tools/cli.h"
+
+namespace eg::cli {
+bool progress_enabled(bool quiet) { return !quiet && isatty(STDERR_FILENO); }
+}  // namespace eg::cli
+
+int main(int argc, char** argv) {
+  using namespace eg::cli;
+  CLI::App app{
+      "edgegroups: isosurface extraction with Marching Cubes and the edge-group analysis of\n"
+      "Dietrich et al. (IEEE Vis 2008). Run `edgegroups <command> --help` for a command's flags.",
+      "edgegroups"};
+  app.set_version_flag("--version", std::string("edgegroups ") + eg::version());
+  app.require_subcommand(1);
+  add_extract_command(app);
+  add_quality_command(app);
+  add_groups_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "edgegroups: " << e.what() << " (see --help)\n";
+    return kExitUsage;
+  } catch (const eg::Error& e) {
+    std::cerr << "edgegroups: " << e.what() << "\n";
+    return e.code() == eg::ErrorCode::Internal ? kExitFailure : kExitUsage;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "edgegroups: out of memory\n";
+    return kExitFailure;
+  } catch (const std::exception& e) {
+    std::cerr << "edgegroups: internal error: " << e.what() << "\n";
+    return kExitFailure;
+  }
+  return kExitOk;
+}

@@ -40,8 +40,8 @@ CaseTable parse_case_table(const char* const (&rows)[256], bool flip_winding) {
 }
 
 const CaseTable& classic_case_table() {
-  // Bourke's triangles face +grad f with our bit rule; flip them to our -grad f convention.
-  static const CaseTable table = parse_case_table(kClassicRows, /*flip_winding=*/true);
+  // With bit = below, Bourke's winding already faces -grad f (tested per case).
+  static const CaseTable table = parse_case_table(kClassicRows, /*flip_winding=*/false);
   return table;
 }
 

@@ -9,6 +9,8 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <tuple>
 #include <limits>
 #include <type_traits>
 #include <vector>
@@ -58,8 +60,19 @@ struct BelowTest {
 struct RowInfo {
   std::int32_t lo = 0;  // points [0, lo] of the row share the state of point 0
   std::int32_t hi = 0;  // points [hi, X-1] share the state of point X-1
+  std::uint8_t first = 0, last = 0;  // states of points 0 and X-1
+  bool has_nan = false;
   std::uint32_t nx = 0, ny = 0, nz = 0;  // active edges whose lower end is in this row
   std::uint32_t triangles = 0;           // triangles of the cell row starting here
+};
+
+// Per-task scratch: the states of up to four sample rows (never the whole volume, so the
+// kernel needs no memory proportional to the volume) and the cell cases of one row.
+struct Scratch {
+  explicit Scratch(std::int64_t X) : states(4 * std::size_t(X)), cases(std::size_t(X)) {}
+  Buffer<std::uint8_t> states;
+  Buffer<std::uint8_t> cases;
+  std::uint8_t* row(int k, std::int64_t X) { return states.data() + k * X; }
 };
 
 template <class T>
@@ -69,23 +82,22 @@ class Kernel {
       : data_(static_cast<const T*>(v.data)),
         X_(v.dims[0]), Y_(v.dims[1]), Z_(v.dims[2]),
         spacing_(v.spacing), origin_(v.origin),
-        iso_(p.isovalue), normals_(p.normals),
+        iso_(p.isovalue), below_(p.isovalue), normals_(p.normals),
         table_(p.table ? *p.table : classic_case_table()),
         progress_(p.progress, 4.0 * double(v.dims[1] * v.dims[2])) {}
 
   Mesh run() {
     const std::int64_t rows = Y_ * Z_;
     rows_.resize(std::size_t(rows));
-    state_.resize(std::size_t(X_ * rows));
-    for_rows(rows, [&](std::int64_t r) { classify_row(r); });
-    for_rows(rows, [&](std::int64_t r) { count_row(r); });
+    for_rows(rows, [&](std::int64_t r, Scratch& s) { classify_row(r, s); });
+    for_rows(rows, [&](std::int64_t r, Scratch& s) { count_row(r, s); });
     const auto [vertices, triangles] = prefix_sums();
     Mesh mesh;
     mesh.positions.resize(3 * vertices);
     if (normals_) mesh.normals.resize(3 * vertices);
     mesh.triangles.resize(3 * triangles);
-    for_rows(rows, [&](std::int64_t r) { place_vertices(r, mesh); });
-    for_rows(rows, [&](std::int64_t r) { emit_triangles(r, mesh); });
+    for_rows(rows, [&](std::int64_t r, Scratch& s) { place_vertices(r, s, mesh); });
+    for_rows(rows, [&](std::int64_t r, Scratch& s) { emit_triangles(r, s, mesh); });
     if (has_nan_) drop_unreferenced_vertices(mesh);
     progress_.finish();
     return mesh;
@@ -98,36 +110,65 @@ class Kernel {
     const std::int64_t grain = std::max<std::int64_t>(1, 16384 / X_);
     tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, rows, grain), [&](const tbb::blocked_range<std::int64_t>& range) {
       if (progress_.cancelled()) return;
-      for (std::int64_t r = range.begin(); r != range.end(); ++r) body(r);
+      Scratch scratch(X_);
+      for (std::int64_t r = range.begin(); r != range.end(); ++r) body(r, scratch);
       progress_.advance(double(range.size()));
     });
     progress_.check();
   }
 
-  const std::uint8_t* state(std::int64_t row) const { return state_.data() + row * X_; }
   const T* values(std::int64_t row) const { return data_ + row * X_; }
 
-  // Pass 1: states of one row of samples, its trim range and its active x-edges.
-  void classify_row(std::int64_t r) {
-    const BelowTest<T> below(iso_);
-    const T* v = values(r);
-    std::uint8_t* s = state_.data() + r * X_;
-    for (std::int64_t x = 0; x < X_; ++x) s[x] = below(v[x]);
+  // States of the samples [first, last] of a row (vectorizes: one compare per sample).
+  void classify(std::int64_t row, std::int64_t first, std::int64_t last, std::uint8_t* out) const {
+    const T* v = values(row);
+    for (std::int64_t x = first; x <= last; ++x) out[x] = below_(v[x]);
+  }
+
+  // First x in [from, X-1) with s[x] != s[x+1], or X-1; compares eight at a time.
+  std::int64_t first_change(const std::uint8_t* s) const {
+    std::int64_t x = 0;
+    for (; x + 9 <= X_; x += 8) {
+      std::uint64_t a, b;
+      std::memcpy(&a, s + x, 8);
+      std::memcpy(&b, s + x + 1, 8);
+      if (a != b) break;
+    }
+    while (x < X_ - 1 && s[x] == s[x + 1]) ++x;
+    return x;
+  }
+  std::int64_t last_change(const std::uint8_t* s) const {
+    std::int64_t x = X_ - 1;  // answer: largest x with s[x-1] != s[x]
+    for (; x - 8 >= 1; x -= 8) {
+      std::uint64_t a, b;
+      std::memcpy(&a, s + x - 8, 8);
+      std::memcpy(&b, s + x - 7, 8);
+      if (a != b) break;
+    }
+    while (s[x - 1] == s[x]) --x;
+    return x;
+  }
+
+  // Pass 1: trim range and active x-edges of one row of samples.
+  void classify_row(std::int64_t r, Scratch& scratch) {
+    std::uint8_t* s = scratch.row(0, X_);
+    classify(r, 0, X_ - 1, s);
+    RowInfo& info = rows_[std::size_t(r)];
+    info.first = s[0];
+    info.last = s[X_ - 1];
     if constexpr (!std::is_integral_v<T>) {
       std::uint8_t any = 0;
       for (std::int64_t x = 0; x < X_; ++x) any |= s[x];
-      if (any & kNaN) has_nan_.store(true, std::memory_order_relaxed);
+      info.has_nan = (any & kNaN) != 0;
+      if (info.has_nan) has_nan_.store(true, std::memory_order_relaxed);
     }
-    RowInfo& info = rows_[std::size_t(r)];
-    std::int64_t lo = 0;
-    while (lo < X_ - 1 && s[lo] == s[lo + 1]) ++lo;
+    const std::int64_t lo = first_change(s);
     if (lo == X_ - 1) {
       info.lo = std::int32_t(X_ - 1);
       info.hi = 0;
       return;
     }
-    std::int64_t hi = X_ - 1;
-    while (s[hi - 1] == s[hi]) --hi;
+    const std::int64_t hi = last_change(s);
     std::uint32_t n = 0;
     for (std::int64_t x = lo; x < hi; ++x) n += active(s[x], s[x + 1]);
     info.lo = std::int32_t(lo);
@@ -135,77 +176,92 @@ class Kernel {
     info.nx = n;
   }
 
-  // Inclusive range of points where the edges between rows a and b can be active.
-  std::pair<std::int64_t, std::int64_t> pair_range(std::int64_t a, std::int64_t b) const {
-    const RowInfo &ra = rows_[std::size_t(a)], &rb = rows_[std::size_t(b)];
-    std::int64_t first = std::min(ra.lo, rb.lo), last = std::max(ra.hi, rb.hi);
-    const std::uint8_t *sa = state(a), *sb = state(b);
-    if (sa[0] != sb[0]) first = 0;
-    if (sa[X_ - 1] != sb[X_ - 1]) last = X_ - 1;
+  // Inclusive range of points outside which rows `rows` are constant and pairwise equal
+  // (so no edge between them, and no cell on them, is active there).
+  template <std::size_t N>
+  std::pair<std::int64_t, std::int64_t> span(const std::array<std::int64_t, N>& rows, std::size_t n) const {
+    std::int64_t first = X_ - 1, last = 0;
+    const RowInfo& r0 = rows_[std::size_t(rows[0])];
+    bool first_differs = false, last_differs = false;
+    for (std::size_t k = 0; k < n; ++k) {
+      const RowInfo& ri = rows_[std::size_t(rows[k])];
+      first = std::min<std::int64_t>(first, ri.lo);
+      last = std::max<std::int64_t>(last, ri.hi);
+      first_differs |= ri.first != r0.first;
+      last_differs |= ri.last != r0.last;
+    }
+    if (first_differs) first = 0;
+    if (last_differs) last = X_ - 1;
     return {first, last};
   }
 
-  std::uint32_t count_pair(std::int64_t a, std::int64_t b) const {
-    const auto [first, last] = pair_range(a, b);
-    const std::uint8_t *sa = state(a), *sb = state(b);
-    std::uint32_t n = 0;
-    for (std::int64_t x = first; x <= last; ++x) n += active(sa[x], sb[x]);
+  // The sample rows a row's work touches: itself, (y+1), (z+1), (y+1, z+1) where they
+  // exist; their states over the span are put in scratch rows 0..3.
+  struct Neighbourhood {
+    std::array<std::int64_t, 4> rows{};
+    bool has_y = false, has_z = false;
+    std::int64_t first = 0, last = -1;  // span, inclusive
+  };
+  Neighbourhood load(std::int64_t r, Scratch& scratch, bool cells_only) const {
+    Neighbourhood n;
+    const std::int64_t y = r % Y_, z = r / Y_;
+    n.has_y = y + 1 < Y_;
+    n.has_z = z + 1 < Z_;
+    n.rows = {r, r + 1, r + Y_, r + Y_ + 1};
+    if (cells_only && !(n.has_y && n.has_z)) return n;
+    std::array<std::int64_t, 4> present{};
+    std::size_t count = 0;
+    for (int k = 0; k < 4; ++k)
+      if ((k & 1 ? n.has_y : true) && (k & 2 ? n.has_z : true)) present[count++] = n.rows[k];
+    std::tie(n.first, n.last) = span(present, count);
+    if (n.first > n.last) return n;
+    for (int k = 0; k < 4; ++k)
+      if ((k & 1 ? n.has_y : true) && (k & 2 ? n.has_z : true)) classify(n.rows[k], n.first, n.last, scratch.row(k, X_));
     return n;
   }
 
-  // Cells [first, last) of the cell row whose lower corner row is r: outside it all
-  // eight corners of every cell share one state.
-  std::pair<std::int64_t, std::int64_t> cell_range(const std::int64_t (&r)[4]) const {
-    std::int64_t first = X_, last = 0;
-    bool ends_differ_first = false, ends_differ_last = false;
-    const std::uint8_t s0 = state(r[0])[0], s1 = state(r[0])[X_ - 1];
-    for (std::int64_t row : r) {
-      first = std::min<std::int64_t>(first, rows_[std::size_t(row)].lo);
-      last = std::max<std::int64_t>(last, rows_[std::size_t(row)].hi);
-      ends_differ_first |= state(row)[0] != s0;
-      ends_differ_last |= state(row)[X_ - 1] != s1;
+  bool any_nan(const Neighbourhood& n) const {
+    if constexpr (std::is_integral_v<T>) {
+      return false;
+    } else {
+      for (std::int64_t row : n.rows)
+        if (rows_[std::size_t(row)].has_nan) return true;
+      return false;
     }
-    if (ends_differ_first) first = 0;
-    if (ends_differ_last) last = X_ - 1;
-    return {first, last};
   }
 
-  // The four sample rows around a cell row: (y,z), (y+1,z), (y,z+1), (y+1,z+1).
-  void cell_rows(std::int64_t r, std::int64_t (&out)[4]) const {
-    out[0] = r;
-    out[1] = r + 1;
-    out[2] = r + Y_;
-    out[3] = r + Y_ + 1;
+  std::uint32_t count_pair(const std::uint8_t* a, const std::uint8_t* b, std::int64_t first, std::int64_t last) const {
+    std::uint32_t n = 0;
+    for (std::int64_t x = first; x <= last; ++x) n += active(a[x], b[x]);
+    return n;
   }
 
-  static int case_index(const std::uint8_t* s0, const std::uint8_t* s1, const std::uint8_t* s2, const std::uint8_t* s3,
-                        std::int64_t x) {
+  // Cases of the cells [first, last) of the cell row in n (cells touching a NaN get 0).
+  void cell_cases(const Neighbourhood& n, Scratch& scratch) const {
+    const std::uint8_t *s0 = scratch.row(0, X_), *s1 = scratch.row(1, X_), *s2 = scratch.row(2, X_), *s3 = scratch.row(3, X_);
+    std::uint8_t* c = scratch.cases.data();
     // Corner numbering of engine/cube.h: 0 (x,y,z) 1 (x+1,y,z) 2 (x+1,y+1,z) 3 (x,y+1,z), 4-7 at z+1.
-    return s0[x] | (s0[x + 1] << 1) | (s1[x + 1] << 2) | (s1[x] << 3) | (s2[x] << 4) | (s2[x + 1] << 5) |
-           (s3[x + 1] << 6) | (s3[x] << 7);
-  }
-  static bool touches_nan(const std::uint8_t* s0, const std::uint8_t* s1, const std::uint8_t* s2, const std::uint8_t* s3,
-                          std::int64_t x) {
-    return ((s0[x] | s0[x + 1] | s1[x] | s1[x + 1] | s2[x] | s2[x + 1] | s3[x] | s3[x + 1]) & kNaN) != 0;
+    for (std::int64_t x = n.first; x < n.last; ++x)
+      c[x] = std::uint8_t(s0[x] | (s0[x + 1] << 1) | (s1[x + 1] << 2) | (s1[x] << 3) | (s2[x] << 4) | (s2[x + 1] << 5) |
+                          (s3[x + 1] << 6) | (s3[x] << 7));
+    if (!any_nan(n)) return;
+    for (std::int64_t x = n.first; x < n.last; ++x)
+      if ((s0[x] | s0[x + 1] | s1[x] | s1[x + 1] | s2[x] | s2[x + 1] | s3[x] | s3[x + 1]) & kNaN) c[x] = 0;
   }
 
   // Pass 2: active y- and z-edges of a sample row and triangles of its cell row.
-  void count_row(std::int64_t r) {
-    const std::int64_t y = r % Y_, z = r / Y_;
+  void count_row(std::int64_t r, Scratch& scratch) {
+    const Neighbourhood n = load(r, scratch, false);
+    if (n.first > n.last) return;
     RowInfo& info = rows_[std::size_t(r)];
-    if (y + 1 < Y_) info.ny = count_pair(r, r + 1);
-    if (z + 1 < Z_) info.nz = count_pair(r, r + Y_);
-    if (y + 1 >= Y_ || z + 1 >= Z_) return;
-    std::int64_t cr[4];
-    cell_rows(r, cr);
-    const auto [first, last] = cell_range(cr);
-    const std::uint8_t *s0 = state(cr[0]), *s1 = state(cr[1]), *s2 = state(cr[2]), *s3 = state(cr[3]);
-    std::uint32_t n = 0;
-    for (std::int64_t x = first; x < last; ++x) {
-      if (touches_nan(s0, s1, s2, s3, x)) continue;  // cells touching a NaN emit nothing
-      n += table_.triangle_count[case_index(s0, s1, s2, s3, x)];
-    }
-    info.triangles = n;
+    const std::uint8_t* s0 = scratch.row(0, X_);
+    if (n.has_y) info.ny = count_pair(s0, scratch.row(1, X_), n.first, n.last);
+    if (n.has_z) info.nz = count_pair(s0, scratch.row(2, X_), n.first, n.last);
+    if (!(n.has_y && n.has_z)) return;
+    cell_cases(n, scratch);
+    std::uint32_t t = 0;
+    for (std::int64_t x = n.first; x < n.last; ++x) t += table_.triangle_count[scratch.cases[x]];
+    info.triangles = t;
   }
 
   // Pass 3: offsets. Serial: one addition per row.
@@ -270,32 +326,31 @@ class Kernel {
   }
 
   // Pass 4: one vertex per active edge whose lower end is in row r.
-  void place_vertices(std::int64_t r, Mesh& mesh) const {
-    const std::int64_t y = r % Y_, z = r / Y_;
+  void place_vertices(std::int64_t r, Scratch& scratch, Mesh& mesh) const {
     const RowInfo& info = rows_[std::size_t(r)];
+    if (info.nx + info.ny + info.nz == 0) return;
+    const Neighbourhood n = load(r, scratch, false);
+    const std::int64_t y = r % Y_, z = r / Y_;
     std::size_t id = vertex_base_[std::size_t(r)];
-    const std::uint8_t* s = state(r);
+    const std::uint8_t* s = scratch.row(0, X_);
     for (std::int64_t x = info.lo; x < info.hi; ++x)
       if (active(s[x], s[x + 1])) write_vertex(mesh, id++, x, y, z, 0);
     for (int axis = 1; axis <= 2; ++axis) {
-      const std::int64_t other = axis == 1 ? r + 1 : r + Y_;
-      if ((axis == 1 && y + 1 >= Y_) || (axis == 2 && z + 1 >= Z_)) continue;
-      const auto [first, last] = pair_range(r, other);
-      const std::uint8_t* so = state(other);
-      for (std::int64_t x = first; x <= last; ++x)
+      if (!(axis == 1 ? n.has_y : n.has_z)) continue;
+      const std::uint8_t* so = scratch.row(axis == 1 ? 1 : 2, X_);
+      for (std::int64_t x = n.first; x <= n.last; ++x)
         if (active(s[x], so[x])) write_vertex(mesh, id++, x, y, z, axis);
     }
   }
 
   // Pass 5: triangles of the cell row whose lower sample row is r. Running counters
   // give the vertex id of every edge of the current cell (Flying Edges' edge uses).
-  void emit_triangles(std::int64_t r, Mesh& mesh) const {
-    const std::int64_t y = r % Y_, z = r / Y_;
-    if (y + 1 >= Y_ || z + 1 >= Z_) return;
-    std::int64_t cr[4];
-    cell_rows(r, cr);
-    const auto [first, last] = cell_range(cr);
-    const std::uint8_t *s0 = state(cr[0]), *s1 = state(cr[1]), *s2 = state(cr[2]), *s3 = state(cr[3]);
+  void emit_triangles(std::int64_t r, Scratch& scratch, Mesh& mesh) const {
+    if (rows_[std::size_t(r)].triangles == 0) return;
+    const Neighbourhood n = load(r, scratch, true);
+    cell_cases(n, scratch);
+    const std::uint8_t *s0 = scratch.row(0, X_), *s1 = scratch.row(1, X_), *s2 = scratch.row(2, X_), *s3 = scratch.row(3, X_);
+    const std::int64_t* cr = n.rows.data();
     auto x_base = [&](std::int64_t row) { return std::uint32_t(vertex_base_[std::size_t(row)]); };
     auto y_base = [&](std::int64_t row) { return std::uint32_t(vertex_base_[std::size_t(row)] + rows_[std::size_t(row)].nx); };
     auto z_base = [&](std::int64_t row) {
@@ -307,13 +362,17 @@ class Kernel {
     std::uint32_t ey0 = y_base(cr[0]), ey2 = y_base(cr[2]);
     std::uint32_t ez0 = z_base(cr[0]), ez1 = z_base(cr[1]);
     std::uint32_t* out = mesh.triangles.data() + 3 * triangle_base_[std::size_t(r)];
-    for (std::int64_t x = first; x < last; ++x) {
-      // States are 0/1 unless a corner is NaN; only then can the case index be off.
-      const bool nan = touches_nan(s0, s1, s2, s3, x);
-      const int c = nan ? -1 : case_index(s0, s1, s2, s3, x);
-      if (c == 0 || c == 255) continue;  // no active edge: counters stay
-      const std::uint16_t edges = nan ? nan_cell_edges(s0, s1, s2, s3, x) : kActiveEdges[c];
-      if (!nan) {
+    const bool nan_rows = any_nan(n);
+    for (std::int64_t x = n.first; x < n.last; ++x) {
+      const int c = scratch.cases[x];
+      std::uint16_t edges;
+      if (nan_rows) {
+        edges = nan_cell_edges(s0, s1, s2, s3, x);  // exact, also for cells touching a NaN
+      } else {
+        if (c == 0 || c == 255) continue;  // no active edge: counters stay
+        edges = kActiveEdges[c];
+      }
+      if (c != 0) {
         std::uint32_t id[12];
         id[0] = ex0, id[2] = ex1, id[4] = ex2, id[6] = ex3;
         id[3] = ey0, id[7] = ey2, id[8] = ez0, id[11] = ez1;
@@ -322,7 +381,7 @@ class Kernel {
         id[9] = ez0 + ((edges >> 8) & 1);
         id[10] = ez1 + ((edges >> 11) & 1);
         const std::int8_t* tri = table_.triangles[c].data();
-        for (int k = 0, n = 3 * table_.triangle_count[c]; k < n; ++k) *out++ = id[tri[k]];
+        for (int k = 0, m = 3 * table_.triangle_count[c]; k < m; ++k) *out++ = id[tri[k]];
       }
       ex0 += edges & 1;
       ex1 += (edges >> 2) & 1;
@@ -376,11 +435,11 @@ class Kernel {
   const std::int64_t X_, Y_, Z_;
   const Vec3 spacing_, origin_;
   const double iso_;
+  const BelowTest<T> below_;
   const bool normals_;
   const CaseTable& table_;
   ProgressReporter progress_;
   std::atomic<bool> has_nan_{false};
-  Buffer<std::uint8_t> state_;
   Buffer<RowInfo> rows_;
   Buffer<std::uint64_t> vertex_base_, triangle_base_;
 };

@@ -13,6 +13,9 @@ foreach(src ${EG_TEST_SOURCES})
     EG_BINARY_DIR="${PROJECT_BINARY_DIR}"
     EG_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
     EG_CLI="$<TARGET_FILE:edgegroups_cli>")
+  if(EG_SANITIZE)
+    target_compile_definitions(${name} PRIVATE EG_TEST_SANITIZE)
+  endif()
   add_dependencies(${name} edgegroups_cli)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()

@@ -1,0 +1,6 @@
+cmake_minimum_required(VERSION 3.20)
+project(edgegroups_minimal LANGUAGES CXX)
+find_package(edgegroups REQUIRED)
+add_executable(minimal main.cpp)
+target_compile_features(minimal PRIVATE cxx_std_17)
+target_link_libraries(minimal PRIVATE edgegroups::edgegroups)

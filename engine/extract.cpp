@@ -11,6 +11,8 @@ Mesh extract(const VolumeView& volume, const ExtractOptions& options) {
   MarchingCubesParams params;
   params.isovalue = options.isovalue;
   params.normals = options.normals;
+  params.face_groups = options.face_groups;
+  params.table = &case_table(options.table);
   params.threads = options.threads;
   params.progress = options.progress;
   return marching_cubes(volume, params);

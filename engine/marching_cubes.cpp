@@ -15,7 +15,10 @@
 #include <type_traits>
 #include <vector>
 
+#include "engine/case_polygons.h"
 #include "engine/cube.h"
+#include "engine/edge_groups.h"
+#include "engine/quality.h"
 #include "engine/cut_policy.h"
 #include "engine/progress.h"
 
@@ -82,7 +85,7 @@ class Kernel {
       : data_(static_cast<const T*>(v.data)),
         X_(v.dims[0]), Y_(v.dims[1]), Z_(v.dims[2]),
         spacing_(v.spacing), origin_(v.origin),
-        iso_(p.isovalue), below_(p.isovalue), normals_(p.normals),
+        iso_(p.isovalue), below_(p.isovalue), normals_(p.normals), face_groups_(p.face_groups),
         table_(p.table ? *p.table : classic_case_table()),
         progress_(p.progress, 4.0 * double(v.dims[1] * v.dims[2])) {}
 
@@ -96,6 +99,7 @@ class Kernel {
     mesh.positions.resize(3 * vertices);
     if (normals_) mesh.normals.resize(3 * vertices);
     mesh.triangles.resize(3 * triangles);
+    if (face_groups_) mesh.face_groups.resize(triangles);
     for_rows(rows, [&](std::int64_t r, Scratch& s) { place_vertices(r, s, mesh); });
     for_rows(rows, [&](std::int64_t r, Scratch& s) { emit_triangles(r, s, mesh); });
     if (has_nan_) drop_unreferenced_vertices(mesh);
@@ -361,7 +365,8 @@ class Kernel {
     std::uint32_t ex0 = x_base(cr[0]), ex1 = x_base(cr[1]), ex2 = x_base(cr[2]), ex3 = x_base(cr[3]);
     std::uint32_t ey0 = y_base(cr[0]), ey2 = y_base(cr[2]);
     std::uint32_t ez0 = z_base(cr[0]), ez1 = z_base(cr[1]);
-    std::uint32_t* out = mesh.triangles.data() + 3 * triangle_base_[std::size_t(r)];
+    TriangleWriter out{mesh.triangles.data() + 3 * triangle_base_[std::size_t(r)],
+                       face_groups_ ? mesh.face_groups.data() + triangle_base_[std::size_t(r)] : nullptr};
     const bool nan_rows = any_nan(n);
     for (std::int64_t x = n.first; x < n.last; ++x) {
       const int c = scratch.cases[x];
@@ -380,8 +385,10 @@ class Kernel {
         id[5] = ey2 + ((edges >> 7) & 1);
         id[9] = ez0 + ((edges >> 8) & 1);
         id[10] = ez1 + ((edges >> 11) & 1);
-        const std::int8_t* tri = table_.triangles[c].data();
-        for (int k = 0, m = 3 * table_.triangle_count[c]; k < m; ++k) *out++ = id[tri[k]];
+        if (table_.dynamic)
+          emit_dynamic(c, id, mesh, out);
+        else
+          emit_fixed(c, id, out);
       }
       ex0 += edges & 1;
       ex1 += (edges >> 2) & 1;
@@ -391,6 +398,52 @@ class Kernel {
       ey2 += (edges >> 7) & 1;
       ez0 += (edges >> 8) & 1;
       ez1 += (edges >> 11) & 1;
+    }
+  }
+
+  struct TriangleWriter {
+    std::uint32_t* vertices;
+    std::uint8_t* groups;  // null unless face groups were asked for
+    void put(std::uint32_t a, std::uint32_t b, std::uint32_t c, int group) {
+      vertices[0] = a, vertices[1] = b, vertices[2] = c;
+      vertices += 3;
+      if (groups) *groups++ = std::uint8_t(group);
+    }
+  };
+
+  void emit_fixed(int c, const std::uint32_t (&id)[12], TriangleWriter& out) const {
+    const std::int8_t* tri = table_.triangles[c].data();
+    for (int t = 0; t < table_.triangle_count[c]; ++t, tri += 3) out.put(id[tri[0]], id[tri[1]], id[tri[2]], table_.groups[c][t]);
+  }
+
+  Point3d position(const Mesh& mesh, std::uint32_t v) const {
+    const float* p = mesh.positions.data() + 3 * std::size_t(v);
+    return {p[0], p[1], p[2]};
+  }
+
+  // Each polygon of four or more corners gets its legal triangulation with the best
+  // worst radius ratio on the final vertex positions; the first such wins ties.
+  void emit_dynamic(int c, const std::uint32_t (&id)[12], const Mesh& mesh, TriangleWriter& out) const {
+    for (int i = 0; i < table_.polygon_count[c]; ++i) {
+      const CaseTable::Polygon& poly = table_.polygons[c][i];
+      std::uint32_t v[CaseTable::kMaxPolygonSize];
+      Point3d p[CaseTable::kMaxPolygonSize];
+      for (int k = 0; k < poly.size; ++k) {
+        v[k] = id[poly.edges[k]];
+        p[k] = position(mesh, v[k]);
+      }
+      const auto& candidates = polygon_triangulations(poly.size);
+      std::size_t best = 0;
+      double best_q = -1.0;
+      for (std::size_t k = 0; k < candidates.size(); ++k) {
+        if (!(poly.legal >> k & 1)) continue;
+        double worst = 2.0;
+        for (const LocalTriangle& t : candidates[k]) worst = std::min(worst, radius_ratio(p[t[0]], p[t[1]], p[t[2]]));
+        if (worst > best_q) best_q = worst, best = k;
+      }
+      for (const LocalTriangle& t : candidates[best])
+        out.put(v[t[0]], v[t[1]], v[t[2]],
+                face_groups_ ? edge_group(poly.edges[t[0]], poly.edges[t[1]], poly.edges[t[2]]) : 0);
     }
   }
 
@@ -437,6 +490,7 @@ class Kernel {
   const double iso_;
   const BelowTest<T> below_;
   const bool normals_;
+  const bool face_groups_;
   const CaseTable& table_;
   ProgressReporter progress_;
   std::atomic<bool> has_nan_{false};

@@ -19,6 +19,7 @@ struct MarchingCubesParams {
   const CaseTable* table = nullptr;  // null: the classic table
   double isovalue = 0.0;
   bool normals = false;
+  bool face_groups = false;  // fill Mesh::face_groups
   int threads = 0;  // 0: all hardware threads
   ProgressCallback progress;
 };

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "edgegroups/edgegroups.h"
+#include "engine/edge_group_stats.h"
 #include "io/atomic_file.h"
 #include "tools/cli.h"
 #include "tools/cli_report.h"
@@ -23,6 +24,8 @@ struct ExtractArgs {
   int threads = 0;
   bool normals = false;
   bool quiet = false;
+  std::string table = "classic";
+  bool face_groups = false;
 };
 
 std::string extension_of(const std::string& path) {
@@ -59,6 +62,14 @@ ProgressCallback progress_bar(bool enabled) {
   };
 }
 
+std::string edge_group_text(const EdgeGroupHistogram& h) {
+  std::string s = "edge groups (0-7), all triangles:";
+  for (std::size_t n : h.all) s += " " + std::to_string(n);
+  s += "\nedge groups (0-7), 1000 worst:    ";
+  for (std::size_t n : h.worst) s += " " + std::to_string(n);
+  return s + "\n";
+}
+
 void run_extract(const ExtractArgs& a) {
   const std::string ext = extension_of(a.output);
   if (ext != ".ply" && ext != ".obj" && ext != ".stl")
@@ -77,11 +88,17 @@ void run_extract(const ExtractArgs& a) {
   options.isovalue = a.iso;
   options.threads = a.threads;
   options.normals = a.normals;
+  const auto table = parse_table(a.table);
+  if (!table) throw Error(ErrorCode::InvalidArgument, "unknown table '" + a.table + "' (use classic, edgegroup or dynamic)");
+  options.table = *table;
+  options.face_groups = true;  // for the edge-group statistics; dropped before writing unless asked for
   options.progress = progress_bar(progress_enabled(a.quiet));
   const auto start = std::chrono::steady_clock::now();
-  const Mesh mesh = extract(view, options);
+  Mesh mesh = extract(view, options);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
+  const EdgeGroupHistogram groups = edge_group_histogram(mesh);
+  if (!a.face_groups) mesh.face_groups = {};
   write_mesh(a.output, mesh);
   const QualityReport report = measure_quality(mesh);
   nlohmann::json stats = quality_json(report);
@@ -93,12 +110,14 @@ void run_extract(const ExtractArgs& a) {
                     {"spacing", {view.spacing[0], view.spacing[1], view.spacing[2]}},
                     {"origin", {view.origin[0], view.origin[1], view.origin[2]}}};
   stats["isovalue"] = a.iso;
+  stats["table"] = a.table;
+  stats["edge_groups"] = {{"histogram", groups.all}, {"worst_1000", groups.worst}};
   if (!a.stats.empty()) write_json_file(a.stats, stats);
   if (!a.quiet) {
     std::cout << "wrote " << a.output << ": " << mesh.vertex_count() << " vertices, " << mesh.triangle_count()
               << " triangles in " << seconds << " s (" << stats["timing"]["mvoxels_per_second"].get<double>()
               << " Mvoxel/s)\n"
-              << quality_text(report);
+              << quality_text(report) << edge_group_text(groups);
   }
 }
 
@@ -123,6 +142,12 @@ void add_extract_command(CLI::App& app) {
   cmd->add_option("--origin", args->origin, "World position OX OY OZ of sample (0,0,0) (overrides the file's)")->expected(3);
   cmd->add_option("--threads", args->threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--normals", args->normals, "Write per-vertex normals from central-difference gradients");
+  cmd->add_option("--table", args->table,
+                  "How cells are triangulated: classic (Bourke's table), edgegroup (the paper's table\n"
+                  "avoiding edge group 2), dynamic (per cell, the best worst radius ratio)")
+      ->check(CLI::IsMember({"classic", "edgegroup", "dynamic"}))
+      ->capture_default_str();
+  cmd->add_flag("--face-groups", args->face_groups, "Write each triangle's edge group (0-7) as a PLY face property 'edge_group'");
   cmd->add_option("--stats", args->stats, "Write the quality report and timing as JSON to this file");
   cmd->add_flag("-q,--quiet", args->quiet, "No progress and no report on stdout");
   cmd->callback([args] { run_extract(*args); });

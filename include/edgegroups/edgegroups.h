@@ -148,6 +148,7 @@ struct Mesh {
   Buffer<float> positions;         // x, y, z per vertex (world coordinates)
   Buffer<std::uint32_t> triangles; // three vertex indices per triangle
   Buffer<float> normals;           // empty, or x, y, z per vertex (unit, along -grad f)
+  Buffer<std::uint8_t> face_groups;  // empty, or the edge group (0..7) of each triangle
 
   std::size_t vertex_count() const noexcept { return positions.size() / 3; }
   std::size_t triangle_count() const noexcept { return triangles.size() / 3; }
@@ -168,10 +169,21 @@ Mesh read_mesh(const std::string& path);
 // Error(Cancelled)). Called from the calling thread only.
 using ProgressCallback = std::function<bool(double fraction)>;
 
+// How each cell's polygons are cut into triangles (paper Sections 4.1 and 6).
+enum class Table {
+  Classic,    // Bourke's table, the paper's "original MC table"
+  EdgeGroup,  // the paper's modified table: fewest edge-group-2 triangles per polygon
+  Dynamic,    // per cell, the legal triangulation with the best worst radius ratio
+};
+const char* table_name(Table table) noexcept;  // "classic", "edgegroup", "dynamic"
+std::optional<Table> parse_table(std::string_view name) noexcept;
+
 struct ExtractOptions {
   double isovalue = 0.0;
   int threads = 0;         // 0: all hardware threads
   bool normals = false;    // per-vertex normals from central-difference gradients
+  Table table = Table::Classic;
+  bool face_groups = false;  // fill Mesh::face_groups
   ProgressCallback progress;  // optional
 };
 

@@ -1,0 +1,40 @@
+// The polygons inside the Marching Cubes cases and their triangulations (paper Section
+// 4.1). A case table's triangles in one cell form polygons without interior vertices;
+// any table that keeps those polygons (same oriented boundary cycles) has the same
+// topology and joins its neighbours crack-free, whatever triangulation it picks.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "engine/case_table.h"
+
+namespace eg {
+
+inline constexpr int kMaxPolygonSize = 7;  // the heptagon of the complement of case 6
+
+struct CasePolygon {
+  int size = 0;
+  std::array<int, kMaxPolygonSize> edges{};  // cube edges in boundary order (the table's winding)
+};
+
+// The polygons of case c of a table, from the boundary of its triangles: directed sides
+// used once, chained into cycles. Each cycle starts at its smallest edge; cycles are
+// ordered by that edge. Throws Error(Internal) if the triangles do not form polygons.
+std::vector<CasePolygon> case_polygons(const CaseTable& table, int c);
+
+using LocalTriangle = std::array<std::uint8_t, 3>;  // polygon corner indices, polygon winding
+using Triangulation = std::vector<LocalTriangle>;
+
+// All triangulations of a convex n-gon (3 <= n <= 7; Catalan(n-2) of them) in a fixed
+// order: triangle (0, k, n-1) for k = 1..n-2, recursively.
+const std::vector<Triangulation>& polygon_triangulations(int n);
+
+// True when the three cube edges lie on one face: such a triangle is flat in the face.
+bool is_face_triangle(int e0, int e1, int e2);
+
+// True when no triangle of t, on polygon p, lies in a cube face.
+bool is_legal(const CasePolygon& p, const Triangulation& t);
+
+}  // namespace eg

@@ -77,9 +77,22 @@ bool is_face_triangle(int e0, int e1, int e2) {
   return false;
 }
 
+bool share_a_face(int e0, int e1) {
+  if (e0 == e1) return false;
+  const std::uint16_t pair = std::uint16_t((1u << e0) | (1u << e1));
+  for (int f = 0; f < 6; ++f)
+    if ((pair & cube::face_edges(f)) == pair) return true;
+  return false;
+}
+
 bool is_legal(const CasePolygon& p, const Triangulation& t) {
+  auto is_diagonal = [&](int i, int j) { return (i + 1) % p.size != j && (j + 1) % p.size != i; };
   return std::none_of(t.begin(), t.end(), [&](const LocalTriangle& tri) {
-    return is_face_triangle(p.edges[tri[0]], p.edges[tri[1]], p.edges[tri[2]]);
+    for (int k = 0; k < 3; ++k) {
+      const int i = tri[k], j = tri[(k + 1) % 3];
+      if (is_diagonal(i, j) && share_a_face(p.edges[i], p.edges[j])) return true;
+    }
+    return false;
   });
 }
 

@@ -34,7 +34,13 @@ const std::vector<Triangulation>& polygon_triangulations(int n);
 // True when the three cube edges lie on one face: such a triangle is flat in the face.
 bool is_face_triangle(int e0, int e1, int e2);
 
-// True when no triangle of t, on polygon p, lies in a cube face.
+// True when two distinct cube edges lie on a common face.
+bool share_a_face(int e0, int e1);
+
+// A triangulation is legal when none of its diagonals (sides that are not polygon
+// sides) joins two vertices on a common cube face. Such a diagonal lies in that face,
+// where the neighbouring cell may use it too: the edge would then have four triangles.
+// This also rules out the flat triangles on three edges of one face.
 bool is_legal(const CasePolygon& p, const Triangulation& t);
 
 }  // namespace eg

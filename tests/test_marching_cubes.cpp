@@ -11,6 +11,7 @@
 #include "edgegroups/edgegroups.h"
 #include "engine/case_table.h"
 #include "engine/cube.h"
+#include "engine/edge_groups.h"
 #include "engine/marching_cubes.h"
 #include "support/test_support.h"
 
@@ -18,6 +19,21 @@ namespace eg {
 namespace {
 
 using test::sphere_field;
+
+// Every kernel property holds for every case table.
+class EveryTable : public ::testing::TestWithParam<Table> {
+ protected:
+  const CaseTable& table() const { return case_table(GetParam()); }
+  MarchingCubesParams params(double iso = 0.0) const {
+    MarchingCubesParams p;
+    p.table = &table();
+    p.isovalue = iso;
+    p.face_groups = true;
+    return p;
+  }
+};
+INSTANTIATE_TEST_SUITE_P(Tables, EveryTable, ::testing::Values(Table::Classic, Table::EdgeGroup, Table::Dynamic),
+                         [](const auto& info) { return std::string(table_name(info.param)); });
 using test::torus_field;
 using test::view_of;
 
@@ -68,14 +84,12 @@ int edge_of(const std::array<double, 3>& p) {
   return -1;
 }
 
-TEST(SingleCell, EveryCaseMatchesItsActiveEdgesAndTable) {
-  const CaseTable& table = classic_case_table();
+TEST_P(EveryTable, EveryCaseMatchesItsActiveEdgesAndTable) {
+  const CaseTable& table = this->table();
   for (int c = 0; c < 256; ++c) {
     SCOPED_TRACE("case " + std::to_string(c));
     const auto v = single_cell(c);
-    MarchingCubesParams p;
-    p.isovalue = 0.5;
-    const Mesh m = marching_cubes(view_of(v, {2, 2, 2}), p);
+    const Mesh m = marching_cubes(view_of(v, {2, 2, 2}), params(0.5));
     const std::uint16_t active = cube::active_edges(c);
     EXPECT_EQ(m.vertex_count(), std::bitset<12>(active).count());
     EXPECT_EQ(m.triangle_count(), table.triangle_count[c]);
@@ -89,6 +103,10 @@ TEST(SingleCell, EveryCaseMatchesItsActiveEdgesAndTable) {
         tri |= std::uint16_t(1u << e);
       }
       EXPECT_EQ(std::bitset<12>(tri).count(), 3u) << "triangle repeats an edge";
+      int e[3], k = 0;
+      for (int b = 0; b < 12; ++b)
+        if (tri >> b & 1) e[k++] = b;
+      EXPECT_EQ(m.face_groups[t], edge_group(e[0], e[1], e[2]));
       for (int f = 0; f < 6; ++f) EXPECT_NE(tri & cube::face_edges(f), tri) << "triangle lies in face " << f;
       used |= tri;
     }
@@ -98,8 +116,8 @@ TEST(SingleCell, EveryCaseMatchesItsActiveEdgesAndTable) {
 
 // The table's triangles on a cube face depend only on that face's four corners, and the
 // two faces glued by a translation agree: neighbouring cells meet without cracks.
-TEST(SingleCell, FaceSegmentsDependOnlyOnTheFace) {
-  const CaseTable& table = classic_case_table();
+TEST_P(EveryTable, FaceSegmentsDependOnlyOnTheFace) {
+  const CaseTable& table = this->table();
   for (int axis = 0; axis < 3; ++axis) {
     // Corners on the low and high face of this axis, matched by translation.
     std::vector<int> low, high;
@@ -140,13 +158,11 @@ TEST(SingleCell, FaceSegmentsDependOnlyOnTheFace) {
   }
 }
 
-TEST(SingleCell, TrianglesFaceAwayFromTheGradient) {
+TEST_P(EveryTable, TrianglesFaceAwayFromTheGradient) {
   // For one cell, -grad f points from the above corners toward the below corners.
   for (int c = 1; c < 255; ++c) {
     const auto v = single_cell(c);
-    MarchingCubesParams p;
-    p.isovalue = 0.5;
-    const Mesh m = marching_cubes(view_of(v, {2, 2, 2}), p);
+    const Mesh m = marching_cubes(view_of(v, {2, 2, 2}), params(0.5));
     for (std::size_t t = 0; t < m.triangle_count(); ++t) {
       // Trilinear gradient at the triangle's centroid.
       const auto q = centroid(m, t);
@@ -168,14 +184,12 @@ TEST(SingleCell, TrianglesFaceAwayFromTheGradient) {
 
 QualityReport sphere_report(const Mesh& m) { return measure_quality(m); }
 
-TEST(Sphere, WatertightGenusZeroAndOnTheSurface) {
+TEST_P(EveryTable, SphereIsWatertightGenusZeroAndOnTheSurface) {
   const Dims dims{64, 64, 64};
   const Vec3 c{31.7, 32.3, 31.9};
   const double r = 24.0;
   const auto f = sphere_field(dims, c, r);
-  MarchingCubesParams p;
-  p.isovalue = 0.0;
-  const Mesh m = marching_cubes(view_of(f, dims), p);
+  const Mesh m = marching_cubes(view_of(f, dims), params());
   const QualityReport q = sphere_report(m);
   EXPECT_GT(m.triangle_count(), 10000u);
   EXPECT_EQ(q.boundary_edges, 0u);
@@ -201,11 +215,10 @@ TEST(Sphere, BrightObjectFacesOutward) {
   for (std::size_t t = 0; t < m.triangle_count(); ++t) ASSERT_GT(dot(triangle_normal(m, t), sub(centroid(m, t), c)), 0);
 }
 
-TEST(Torus, WatertightGenusOne) {
+TEST_P(EveryTable, TorusIsWatertightGenusOne) {
   const Dims dims{72, 72, 40};
   const auto f = torus_field(dims, {35.6, 36.2, 19.7}, 22.0, 8.0);
-  MarchingCubesParams p;
-  const Mesh m = marching_cubes(view_of(f, dims), p);
+  const Mesh m = marching_cubes(view_of(f, dims), params());
   const QualityReport q = measure_quality(m);
   EXPECT_EQ(q.boundary_edges, 0u);
   EXPECT_EQ(q.nonmanifold_edges, 0u);
@@ -213,7 +226,7 @@ TEST(Torus, WatertightGenusOne) {
   EXPECT_EQ(q.euler_characteristic, 0);
 }
 
-TEST(RandomField, CrackFreeEverywhereInside) {
+TEST_P(EveryTable, RandomFieldIsCrackFreeEverywhereInside) {
   // On noise every table case occurs; interior mesh edges must have exactly two
   // triangles, and only edges on the volume's faces may be boundary.
   std::mt19937 rng(7);
@@ -221,9 +234,7 @@ TEST(RandomField, CrackFreeEverywhereInside) {
   const Dims dims{17, 13, 11};
   std::vector<float> f(std::size_t(dims[0] * dims[1] * dims[2]));
   for (float& x : f) x = u(rng);
-  MarchingCubesParams p;
-  p.isovalue = 0.5;
-  const Mesh m = marching_cubes(view_of(f, dims), p);
+  const Mesh m = marching_cubes(view_of(f, dims), params(0.5));
   std::map<std::pair<std::uint32_t, std::uint32_t>, int> uses;
   for (std::size_t t = 0; t < m.triangle_count(); ++t)
     for (int k = 0; k < 3; ++k) {
@@ -248,7 +259,7 @@ TEST(RandomField, CrackFreeEverywhereInside) {
   EXPECT_EQ(measure_quality(m).duplicate_vertices, 0u);
 }
 
-TEST(Determinism, SameArraysForAnyThreadCount) {
+TEST_P(EveryTable, SameArraysForAnyThreadCount) {
   const Dims dims{61, 47, 53};
   const auto f = test::sample_field(dims, [](double x, double y, double z) {
     return float(std::sin(0.3 * x) * std::cos(0.27 * y) + std::sin(0.31 * y) * std::cos(0.22 * z) +
@@ -256,7 +267,7 @@ TEST(Determinism, SameArraysForAnyThreadCount) {
   });
   std::vector<Mesh> meshes;
   for (int threads : {1, 2, 8}) {
-    MarchingCubesParams p;
+    MarchingCubesParams p = params();
     p.threads = threads;
     p.normals = true;
     meshes.push_back(marching_cubes(view_of(f, dims), p));
@@ -266,10 +277,11 @@ TEST(Determinism, SameArraysForAnyThreadCount) {
     EXPECT_TRUE(meshes[i].positions == meshes[0].positions);
     EXPECT_TRUE(meshes[i].triangles == meshes[0].triangles);
     EXPECT_TRUE(meshes[i].normals == meshes[0].normals);
+    EXPECT_TRUE(meshes[i].face_groups == meshes[0].face_groups);
   }
 }
 
-TEST(ExactIsovalue, SamplesOnTheIsovalueMakeNoHolesNorDuplicates) {
+TEST_P(EveryTable, SamplesOnTheIsovalueMakeNoHolesNorDuplicates) {
   // Integer distances: thousands of samples equal the isovalue exactly.
   const Dims dims{30, 30, 30};
   std::vector<std::uint8_t> f(std::size_t(dims[0] * dims[1] * dims[2]));
@@ -283,8 +295,7 @@ TEST(ExactIsovalue, SamplesOnTheIsovalueMakeNoHolesNorDuplicates) {
         ++i;
       }
   ASSERT_GT(hits, 100u);
-  MarchingCubesParams p;
-  p.isovalue = 10.0;
+  const MarchingCubesParams p = params(10.0);
   const Mesh m = marching_cubes(VolumeView{f.data(), dims, VoxelType::UInt8}, p);
   const QualityReport q = measure_quality(m);
   EXPECT_GT(m.triangle_count(), 500u);
@@ -382,6 +393,31 @@ TEST(Progress, ReportsAndCancels) {
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::Cancelled);
   }
+}
+
+}  // namespace
+}  // namespace eg
+
+namespace eg {
+namespace {
+
+TEST(DynamicTable, NeverWorseThanTheClassicTableOnAnyCell) {
+  // Per polygon the dynamic choice maximises the worst radius ratio among all legal
+  // triangulations, the classic one among them: so cell by cell it cannot lose.
+  const Dims dims{40, 36, 33};
+  const auto f = test::sample_field(dims, [](double x, double y, double z) {
+    return float(std::sin(0.41 * x) * std::cos(0.37 * y) + std::sin(0.29 * y + 0.3) * std::cos(0.43 * z) +
+                 std::sin(0.31 * z) * std::cos(0.47 * x + 0.1));
+  });
+  MarchingCubesParams p;
+  p.table = &classic_case_table();
+  const Mesh classic = marching_cubes(test::view_of(f, dims), p);
+  p.table = &dynamic_case_table();
+  const Mesh dynamic = marching_cubes(test::view_of(f, dims), p);
+  ASSERT_TRUE(classic.positions == dynamic.positions);  // same vertices, other connectivity
+  ASSERT_EQ(classic.triangle_count(), dynamic.triangle_count());
+  EXPECT_GE(measure_quality(dynamic).min, measure_quality(classic).min);
+  EXPECT_FALSE(classic.triangles == dynamic.triangles);
 }
 
 }  // namespace

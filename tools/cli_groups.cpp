@@ -1,0 +1,107 @@
+// `edgegroups groups`: the quality bounds of the cube's edge groups (the paper's Tables 1
+// and 4), as text or JSON.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "edgegroups/edgegroups.h"
+#include "engine/group_bounds.h"
+#include "tools/cli.h"
+
+namespace eg::cli {
+namespace {
+
+struct GroupsArgs {
+  bool json = false;
+  std::string cell = "cube";
+  int samples = kDefaultSamplesPerAxis;
+};
+
+// One character per bin, darker for larger fractions; any non-empty bin shows.
+std::string histogram_sketch(const std::array<double, 20>& bins) {
+  static const std::string shades = " .:-=+*#%@";
+  const double top = *std::max_element(bins.begin(), bins.end());
+  std::string out;
+  for (double b : bins) {
+    int level = top > 0 ? static_cast<int>(std::ceil(b / top * 9.0)) : 0;
+    out += shades[std::clamp(level, 0, 9)];
+  }
+  return out;
+}
+
+std::string table_text(const std::string& title, const std::vector<GroupStats>& rows) {
+  std::string out = title + "\n group     min     max    mean  q<0.05   q<0.1   q<0.2  histogram 0..1 (20 bins)\n";
+  char line[160];
+  for (const auto& s : rows) {
+    std::snprintf(line, sizeof line, " %5d  %6.4f  %6.4f  %6.4f  %6.4f  %6.4f  %6.4f  |%s|\n", s.group, s.min,
+                  s.max, s.mean, s.below_0_05, s.below_0_1, s.below_0_2, histogram_sketch(s.histogram).c_str());
+    out += line;
+  }
+  return out;
+}
+
+nlohmann::ordered_json table_json(const std::vector<GroupStats>& rows) {
+  nlohmann::ordered_json out = nlohmann::ordered_json::array();
+  for (const auto& s : rows)
+    out.push_back({{"group", s.group},
+                   {"min", s.min},
+                   {"max", s.max},
+                   {"mean", s.mean},
+                   {"below_0_05", s.below_0_05},
+                   {"below_0_1", s.below_0_1},
+                   {"below_0_2", s.below_0_2},
+                   {"histogram", s.histogram}});
+  return out;
+}
+
+void run_groups(const GroupsArgs& a) {
+  if (a.cell != "cube")
+    throw Error(ErrorCode::Unsupported, "--cell " + a.cell + ": not implemented yet (only cube is)");
+  const auto cube = cube_group_bounds(false, a.samples);
+  const auto transformed = cube_group_bounds(true, a.samples);
+  if (a.json) {
+    nlohmann::ordered_json out;
+    out["cube"] = table_json(cube);
+    out["cube_transformed"] = table_json(transformed);
+    std::cout << out.dump(2) << "\n";
+    return;
+  }
+  const std::string grid = std::to_string(a.samples) + "^3 samples";
+  std::cout << table_text("cube: radius ratio of the cut-point triangle (Table 1), " + grid, cube) << "\n"
+            << table_text("cube_transformed: projected edge midpoints, Macet (Table 4), " + grid, transformed);
+}
+
+}  // namespace
+
+void add_groups_command(CLI::App& app) {
+  auto args = std::make_shared<GroupsArgs>();
+  CLI::App* cmd = app.add_subcommand("groups", "Print the quality bounds of the edge groups (paper Tables 1 and 4)");
+  cmd->footer(
+      "For each of the 8 edge groups, the radius ratio q of a triangle with one vertex on each\n"
+      "of the group's three cube edges, over all cut parameters t in [0,1]^3:\n"
+      "  cube              vertices at the cut points (paper Table 1);\n"
+      "  cube_transformed  each vertex is its edge's midpoint projected onto the plane through\n"
+      "                    the three cut points (Macet as a projection, paper Table 4).\n"
+      "min and max are found by sampling and local search; mean, the fractions with q below\n"
+      "0.05/0.1/0.2 and the histogram (20 equal bins over [0,1], fractions summing to 1) come\n"
+      "from the centres of N^3 equal cells of [0,1]^3. docs/edge_groups.md has the details.\n"
+      "JSON: {\"cube\": [...], \"cube_transformed\": [...]}, one object per group with keys group,\n"
+      "min, max, mean, below_0_05, below_0_1, below_0_2, histogram.\n"
+      "Exit codes: 0 success, 2 usage error or unsupported cell, 1 internal error.");
+  cmd->add_flag("--json", args->json, "Print JSON instead of text tables");
+  cmd->add_option("--cell", args->cell, "Cell shape: cube (bcc and kuhn are not implemented yet)")
+      ->check(CLI::IsMember({"cube", "bcc", "kuhn"}))
+      ->capture_default_str();
+  cmd->add_option("--samples", args->samples, "Samples N per axis of the parameter cube (N^3 in all)")
+      ->check(CLI::Range(2, 1000))
+      ->capture_default_str();
+  cmd->callback([args] { run_groups(*args); });
+}
+
+}  // namespace eg::cli

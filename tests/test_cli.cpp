@@ -124,7 +124,7 @@ TEST(Cli, BadInputsFailCleanly) {
   // Unknown type.
   expect_clean_failure("extract '" + ball + "' --dims 24 24 24 --type complex128" + o, "complex128", out);
   // Zero and absurd dimensions.
-  expect_clean_failure("extract '" + ball + "' --dims 0 24 24 --type float32" + o, "ball.raw", out);
+  expect_clean_failure("extract '" + ball + "' --dims 0 24 24 --type float32" + o, "dims", out);
   expect_clean_failure("extract '" + ball + "' --dims 4000000000 4000000000 4000000000 --type float32" + o, "ball.raw", out);
   // No dims at all for a raw file.
   expect_clean_failure("extract '" + ball + "'" + o, "--dims", out);

@@ -1,9 +1,13 @@
-// Where the vertex of an active grid edge goes. Every policy is a pure function of the
-// edge and a fixed stencil of samples around it, so all cells sharing the edge agree
-// bit for bit and the mesh stays welded.
+// Where the vertex of an active grid edge goes. Every rule here is a pure function of
+// the edge and a fixed stencil of samples around it (its two ends and their
+// central-difference neighbours), so all cells sharing the edge agree bit for bit and
+// the mesh stays welded and crack-free.
 #pragma once
 
 #include <algorithm>
+#include <cmath>
+
+#include "edgegroups/edgegroups.h"
 
 namespace eg {
 
@@ -12,11 +16,46 @@ namespace eg {
 // at one position. 2^-10 of a cell is exact in float for coordinates below 8192 cells.
 inline constexpr double kCutMargin = 1.0 / 1024.0;
 
+inline double clamp_cut(double t) noexcept { return std::clamp(t, kCutMargin, 1.0 - kCutMargin); }
+
 // Linear interpolation along the edge from f0 (at t = 0) to f1 (at t = 1). The caller
 // guarantees that exactly one of f0, f1 is below iso, so f0 != f1.
-inline double linear_cut(double f0, double f1, double iso) noexcept {
-  const double t = (iso - f0) / (f1 - f0);
-  return std::clamp(t, kCutMargin, 1.0 - kCutMargin);
+inline double linear_cut(double f0, double f1, double iso) noexcept { return clamp_cut((iso - f0) / (f1 - f0)); }
+
+// Perlin & Hoffert's gain (notes section 6): bias(b, t) = t^(ln b / ln 0.5);
+// gain(g, t) = bias(1 - g, 2t) / 2 below 1/2, 1 - bias(1 - g, 2 - 2t) / 2 above. For
+// g < 1/2 it pulls t toward the middle of the edge, most near the ends; 0, 1/2 and 1
+// are fixed and gain(1 - t) = 1 - gain(t), so the edge's direction does not matter.
+inline double perlin_gain(double g, double t) noexcept {
+  const double exponent = std::log(1.0 - g) / std::log(0.5);
+  return t < 0.5 ? 0.5 * std::pow(2.0 * t, exponent) : 1.0 - 0.5 * std::pow(2.0 - 2.0 * t, exponent);
+}
+
+// The cut-point rule of one extraction (the kernel's parameter; see ExtractOptions).
+struct CutPolicy {
+  double gain = 0.0;  // 0: none; else Perlin gain on t
+  Macet macet = Macet::None;
+  double max_move = 0.5;  // projection guard: the largest move, in cells (see project_midpoint)
+};
+
+// Macet as a projection (the paper's Section 4.2): the edge midpoint m projected onto
+// the tangent plane at the cut point c with unit normal n. Guard: a move longer than
+// max_move (world units) is shortened to max_move along the same direction rather than
+// dropped, because a plain vertex beside projected ones makes new slivers (notes 5b).
+// Returns true when the move was shortened.
+inline bool project_midpoint(const double m[3], const double c[3], const double n[3], double max_move, double out[3]) {
+  double d = 0;
+  for (int a = 0; a < 3; ++a) d += (m[a] - c[a]) * n[a];
+  double move[3], len2 = 0;
+  for (int a = 0; a < 3; ++a) {
+    move[a] = (m[a] - d * n[a]) - c[a];
+    len2 += move[a] * move[a];
+  }
+  const double len = std::sqrt(len2);
+  const bool shortened = len > max_move;
+  const double s = shortened ? max_move / len : 1.0;
+  for (int a = 0; a < 3; ++a) out[a] = c[a] + s * move[a];
+  return shortened;
 }
 
 }  // namespace eg

@@ -2,6 +2,7 @@
 #include <cmath>
 
 #include "edgegroups/edgegroups.h"
+#include "engine/case_table.h"
 #include "engine/marching_cubes.h"
 
 namespace eg {
@@ -15,6 +16,14 @@ Mesh extract(const VolumeView& volume, const ExtractOptions& options) {
   params.table = &case_table(options.table);
   params.threads = options.threads;
   params.progress = options.progress;
+  if (!(options.displace >= 0 && options.displace < 1))
+    throw Error(ErrorCode::InvalidArgument, "the displacement gain must be in [0, 1)");
+  if (!(options.macet_max_move > 0) || !std::isfinite(options.macet_max_move))
+    throw Error(ErrorCode::InvalidArgument, "the Macet move limit must be a positive number of cells");
+  params.cut.gain = options.displace;
+  params.cut.macet = options.macet;
+  params.cut.max_move = options.macet_max_move;
+  params.stats = options.stats;
   return marching_cubes(volume, params);
 }
 

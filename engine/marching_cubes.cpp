@@ -12,6 +12,7 @@
 #include <cstring>
 #include <tuple>
 #include <limits>
+#include <mutex>
 #include <type_traits>
 #include <vector>
 
@@ -75,6 +76,7 @@ struct Scratch {
   explicit Scratch(std::int64_t X) : states(4 * std::size_t(X)), cases(std::size_t(X)) {}
   Buffer<std::uint8_t> states;
   Buffer<std::uint8_t> cases;
+  ExtractStats tally;  // this task's share of the guard statistics
   std::uint8_t* row(int k, std::int64_t X) { return states.data() + k * X; }
 };
 
@@ -85,9 +87,9 @@ class Kernel {
       : data_(static_cast<const T*>(v.data)),
         X_(v.dims[0]), Y_(v.dims[1]), Z_(v.dims[2]),
         spacing_(v.spacing), origin_(v.origin),
-        iso_(p.isovalue), below_(p.isovalue), normals_(p.normals), face_groups_(p.face_groups),
+        iso_(p.isovalue), below_(p.isovalue), normals_(p.normals), face_groups_(p.face_groups), cut_(p.cut),
         table_(p.table ? *p.table : classic_case_table()),
-        progress_(p.progress, 4.0 * double(v.dims[1] * v.dims[2])) {}
+        progress_(p.progress, 4.0 * double(v.dims[1] * v.dims[2])), stats_(p.stats) {}
 
   Mesh run() {
     const std::int64_t rows = Y_ * Z_;
@@ -104,6 +106,7 @@ class Kernel {
     for_rows(rows, [&](std::int64_t r, Scratch& s) { emit_triangles(r, s, mesh); });
     if (has_nan_) drop_unreferenced_vertices(mesh);
     progress_.finish();
+    if (stats_) *stats_ = tally_;
     return mesh;
   }
 
@@ -116,12 +119,22 @@ class Kernel {
       if (progress_.cancelled()) return;
       Scratch scratch(X_);
       for (std::int64_t r = range.begin(); r != range.end(); ++r) body(r, scratch);
+      merge(scratch.tally);
       progress_.advance(double(range.size()));
     });
     progress_.check();
   }
 
   const T* values(std::int64_t row) const { return data_ + row * X_; }
+
+  void merge(const ExtractStats& t) {
+    if (t.vertices_moved == 0 && t.flat_gradients == 0) return;
+    std::lock_guard<std::mutex> lock(tally_mutex_);
+    tally_.vertices_moved += t.vertices_moved;
+    tally_.moves_shortened += t.moves_shortened;
+    tally_.flat_gradients += t.flat_gradients;
+    tally_.max_displacement = std::max(tally_.max_displacement, t.max_displacement);
+  }
 
   // States of the samples [first, last] of a row (vectorizes: one compare per sample).
   void classify(std::int64_t row, std::int64_t first, std::int64_t last, std::uint8_t* out) const {
@@ -299,34 +312,70 @@ class Kernel {
     }
   }
 
-  void write_vertex(Mesh& mesh, std::size_t id, std::int64_t x, std::int64_t y, std::int64_t z, int axis) const {
-    const std::int64_t stride[3] = {1, X_, X_ * Y_};
-    const std::int64_t i0 = x + X_ * (y + Y_ * z), i1 = i0 + stride[axis];
-    const double f0 = value(i0), f1 = value(i1);
-    const double t = linear_cut(f0, f1, iso_);
-    double p[3] = {double(x), double(y), double(z)};
-    p[axis] += t;
-    float* out = mesh.positions.data() + 3 * id;
-    for (int a = 0; a < 3; ++a) out[a] = float(origin_[a] + p[a] * spacing_[a]);
-    if (!normals_) return;
+  // -grad f at the cut parameter t of the edge from sample (x,y,z) along axis, made a
+  // unit vector; false when the gradient vanishes or is not finite there.
+  bool unit_normal(std::int64_t x, std::int64_t y, std::int64_t z, int axis, double t, double n[3]) const {
     double g0[3], g1[3];
     std::int64_t q[3] = {x, y, z};
     gradient(q[0], q[1], q[2], g0);
     q[axis] += 1;
     gradient(q[0], q[1], q[2], g1);
-    double n[3], len = 0;
+    double len = 0;
     for (int a = 0; a < 3; ++a) {
       n[a] = -((1 - t) * g0[a] + t * g1[a]);
       len += n[a] * n[a];
     }
     len = std::sqrt(len);
-    if (!(len > 0)) {  // flat field: point from the above end to the below end
-      for (double& c : n) c = 0;
-      n[axis] = f0 < f1 ? -1.0 : 1.0;
-      len = 1;
+    if (!(len > 1e-12) || !std::isfinite(len)) return false;
+    for (int a = 0; a < 3; ++a) n[a] /= len;
+    return true;
+  }
+
+  // The vertex of one active edge: the cut point, moved by the cut policy.
+  void write_vertex(Mesh& mesh, std::size_t id, std::int64_t x, std::int64_t y, std::int64_t z, int axis,
+                    ExtractStats& tally) const {
+    const std::int64_t stride[3] = {1, X_, X_ * Y_};
+    const std::int64_t i0 = x + X_ * (y + Y_ * z), i1 = i0 + stride[axis];
+    const double f0 = value(i0), f1 = value(i1);
+    const double t_plain = linear_cut(f0, f1, iso_);
+    const double t = cut_.gain > 0 ? clamp_cut(perlin_gain(cut_.gain, t_plain)) : t_plain;
+    const double index[3] = {double(x), double(y), double(z)};
+    double c[3], m[3];  // cut point and edge midpoint, world units
+    for (int a = 0; a < 3; ++a) c[a] = m[a] = origin_[a] + index[a] * spacing_[a];
+    c[axis] += t * spacing_[axis];
+    m[axis] += 0.5 * spacing_[axis];
+    double n[3] = {0, 0, 0}, v[3] = {c[0], c[1], c[2]};
+    const bool need_normal = normals_ || cut_.macet != Macet::None;
+    const bool has_normal = need_normal && unit_normal(x, y, z, axis, t, n);
+    if (need_normal && !has_normal) {
+      ++tally.flat_gradients;
+      n[axis] = f0 < f1 ? -1.0 : 1.0;  // flat field: point from the above end to the below end
     }
+    if (cut_.macet == Macet::Projection && has_normal) {
+      tally.moves_shortened += project_midpoint(m, c, n, cut_.max_move * spacing_[axis], v);
+      // Keep the vertex in the cells around its edge (and so inside the volume).
+      const std::int64_t dims[3] = {X_, Y_, Z_};
+      for (int a = 0; a < 3; ++a) {
+        const double lo = a == axis ? index[a] : std::max(0.0, index[a] - 1);
+        const double hi = a == axis ? index[a] + 1 : std::min(double(dims[a] - 1), index[a] + 1);
+        v[a] = std::clamp(v[a], origin_[a] + lo * spacing_[a], origin_[a] + hi * spacing_[a]);
+      }
+    }
+    // Displacement from the plain cut point, in cells.
+    double d2 = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double plain = origin_[a] + (index[a] + (a == axis ? t_plain : 0.0)) * spacing_[a];
+      d2 += ((v[a] - plain) / spacing_[a]) * ((v[a] - plain) / spacing_[a]);
+    }
+    if (d2 > 0) {
+      ++tally.vertices_moved;
+      tally.max_displacement = std::max(tally.max_displacement, std::sqrt(d2));
+    }
+    float* out = mesh.positions.data() + 3 * id;
+    for (int a = 0; a < 3; ++a) out[a] = float(v[a]);
+    if (!normals_) return;
     float* nout = mesh.normals.data() + 3 * id;
-    for (int a = 0; a < 3; ++a) nout[a] = float(n[a] / len);
+    for (int a = 0; a < 3; ++a) nout[a] = float(n[a]);
   }
 
   // Pass 4: one vertex per active edge whose lower end is in row r.
@@ -338,12 +387,12 @@ class Kernel {
     std::size_t id = vertex_base_[std::size_t(r)];
     const std::uint8_t* s = scratch.row(0, X_);
     for (std::int64_t x = info.lo; x < info.hi; ++x)
-      if (active(s[x], s[x + 1])) write_vertex(mesh, id++, x, y, z, 0);
+      if (active(s[x], s[x + 1])) write_vertex(mesh, id++, x, y, z, 0, scratch.tally);
     for (int axis = 1; axis <= 2; ++axis) {
       if (!(axis == 1 ? n.has_y : n.has_z)) continue;
       const std::uint8_t* so = scratch.row(axis == 1 ? 1 : 2, X_);
       for (std::int64_t x = n.first; x <= n.last; ++x)
-        if (active(s[x], so[x])) write_vertex(mesh, id++, x, y, z, axis);
+        if (active(s[x], so[x])) write_vertex(mesh, id++, x, y, z, axis, scratch.tally);
     }
   }
 
@@ -491,8 +540,12 @@ class Kernel {
   const BelowTest<T> below_;
   const bool normals_;
   const bool face_groups_;
+  const CutPolicy cut_;
+  std::mutex tally_mutex_;
+  ExtractStats tally_;
   const CaseTable& table_;
   ProgressReporter progress_;
+  ExtractStats* stats_;
   std::atomic<bool> has_nan_{false};
   Buffer<RowInfo> rows_;
   Buffer<std::uint64_t> vertex_base_, triangle_base_;

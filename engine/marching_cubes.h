@@ -12,6 +12,7 @@
 
 #include "edgegroups/edgegroups.h"
 #include "engine/case_table.h"
+#include "engine/cut_policy.h"
 
 namespace eg {
 
@@ -21,7 +22,9 @@ struct MarchingCubesParams {
   bool normals = false;
   bool face_groups = false;  // fill Mesh::face_groups
   int threads = 0;  // 0: all hardware threads
+  CutPolicy cut;    // where each active edge's vertex goes
   ProgressCallback progress;
+  ExtractStats* stats = nullptr;  // optional: what the cut policy's guards did
 };
 
 // Throws eg::Error(Unsupported) when the mesh would need more than 2^32 - 1 vertices

@@ -8,9 +8,11 @@
 
 #include "edgegroups/edgegroups.h"
 #include "engine/edge_group_stats.h"
+#include "engine/isovalue_error.h"
 #include "io/atomic_file.h"
 #include "tools/cli.h"
 #include "tools/cli_report.h"
+#include "tools/cli_volume_args.h"
 
 namespace eg::cli {
 namespace {
@@ -18,14 +20,15 @@ namespace {
 struct ExtractArgs {
   std::string input, output, stats;
   double iso = 0.0;
-  std::vector<std::int64_t> dims;
-  std::string type;
-  std::vector<double> spacing, origin;
+  VolumeArgs volume;  // --dims, --type, --spacing, --origin (tools/cli_volume_args.h)
   int threads = 0;
   bool normals = false;
   bool quiet = false;
   std::string table = "classic";
   bool face_groups = false;
+  double displace = 0.0;
+  std::string macet = "none";
+  double macet_max_move = 0.5;
 };
 
 std::string extension_of(const std::string& path) {
@@ -35,20 +38,6 @@ std::string extension_of(const std::string& path) {
   std::string ext = path.substr(dot);
   for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
   return ext;
-}
-
-ReadOptions read_options(const ExtractArgs& a) {
-  ReadOptions o;
-  if (!a.dims.empty()) o.dims = Dims{a.dims[0], a.dims[1], a.dims[2]};
-  if (!a.type.empty()) {
-    o.type = parse_voxel_type(a.type);
-    if (!o.type)
-      throw Error(ErrorCode::InvalidArgument, "unknown voxel type '" + a.type +
-                                                  "' (use uint8, int8, uint16, int16, uint32, int32, float32, float64)");
-  }
-  if (!a.spacing.empty()) o.spacing = Vec3{a.spacing[0], a.spacing[1], a.spacing[2]};
-  if (!a.origin.empty()) o.origin = Vec3{a.origin[0], a.origin[1], a.origin[2]};
-  return o;
 }
 
 // A progress line on stderr, redrawn in place.
@@ -77,7 +66,7 @@ void run_extract(const ExtractArgs& a) {
   { io::AtomicFile probe(a.output); }  // fail now, not after the extraction, if OUT is unwritable
   if (!a.stats.empty()) { io::AtomicFile probe(a.stats); }
 
-  const Volume volume = read_volume(a.input, read_options(a));
+  const Volume volume = read_volume(a.input, read_options(a.volume));
   const VolumeView view = volume.view();
   const auto range = value_range(view);
   if (!(a.iso > range[0] && a.iso <= range[1]))
@@ -92,12 +81,18 @@ void run_extract(const ExtractArgs& a) {
   if (!table) throw Error(ErrorCode::InvalidArgument, "unknown table '" + a.table + "' (use classic, edgegroup or dynamic)");
   options.table = *table;
   options.face_groups = true;  // for the edge-group statistics; dropped before writing unless asked for
+  options.displace = a.displace;
+  options.macet = a.macet == "projection" ? Macet::Projection : Macet::None;
+  options.macet_max_move = a.macet_max_move;
+  ExtractStats guard;
+  options.stats = &guard;
   options.progress = progress_bar(progress_enabled(a.quiet));
   const auto start = std::chrono::steady_clock::now();
   Mesh mesh = extract(view, options);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   const EdgeGroupHistogram groups = edge_group_histogram(mesh);
+  const IsovalueError iso_error = isovalue_error(mesh, view, a.iso);  // after the timing on purpose
   if (!a.face_groups) mesh.face_groups = {};
   write_mesh(a.output, mesh);
   const QualityReport report = measure_quality(mesh);
@@ -111,13 +106,21 @@ void run_extract(const ExtractArgs& a) {
                     {"origin", {view.origin[0], view.origin[1], view.origin[2]}}};
   stats["isovalue"] = a.iso;
   stats["table"] = a.table;
+  stats["cut_policy"] = {{"displace", a.displace},
+                         {"macet", a.macet},
+                         {"macet_max_move", a.macet_max_move},
+                         {"vertices_moved", guard.vertices_moved},
+                         {"moves_shortened", guard.moves_shortened},
+                         {"flat_gradients", guard.flat_gradients},
+                         {"max_displacement_cells", guard.max_displacement}};
   stats["edge_groups"] = {{"histogram", groups.all}, {"worst_1000", groups.worst}};
+  stats["isovalue_error"] = isovalue_error_json(iso_error);
   if (!a.stats.empty()) write_json_file(a.stats, stats);
   if (!a.quiet) {
     std::cout << "wrote " << a.output << ": " << mesh.vertex_count() << " vertices, " << mesh.triangle_count()
               << " triangles in " << seconds << " s (" << stats["timing"]["mvoxels_per_second"].get<double>()
               << " Mvoxel/s)\n"
-              << quality_text(report) << edge_group_text(groups);
+              << quality_text(report) << edge_group_text(groups) << isovalue_error_text(iso_error);
   }
 }
 
@@ -136,16 +139,28 @@ void add_extract_command(CLI::App& app) {
   cmd->add_option("input", args->input, "Volume file to read")->required();
   cmd->add_option("-o,--output", args->output, "Mesh file to write (.ply, .obj or .stl)")->required();
   cmd->add_option("--iso", args->iso, "Isovalue: samples below it are inside (Bourke's rule)")->required();
-  cmd->add_option("--dims", args->dims, "Dimensions X Y Z of a raw file (overrides the file name)")->expected(3);
-  cmd->add_option("--type", args->type, "Voxel type of a raw file: uint8, int8, uint16, int16, uint32, int32, float32, float64");
-  cmd->add_option("--spacing", args->spacing, "Sample spacing SX SY SZ in world units (overrides the file's)")->expected(3);
-  cmd->add_option("--origin", args->origin, "World position OX OY OZ of sample (0,0,0) (overrides the file's)")->expected(3);
+  add_volume_options(cmd, args->volume);
   cmd->add_option("--threads", args->threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--normals", args->normals, "Write per-vertex normals from central-difference gradients");
   cmd->add_option("--table", args->table,
                   "How cells are triangulated: classic (Bourke's table), edgegroup (the paper's table\n"
                   "avoiding edge group 2), dynamic (per cell, the best worst radius ratio)")
       ->check(CLI::IsMember({"classic", "edgegroup", "dynamic"}))
+      ->capture_default_str();
+  cmd->add_option("--displace", args->displace,
+                  "Perlin gain G on each cut parameter, pulling cut points toward edge middles\n"
+                  "(the paper's displacement; 0.3 when given without a value)")
+      ->expected(0, 1)
+      ->default_str("0.3")
+      ->check(CLI::Range(0.0, 0.999));
+  cmd->add_option("--macet", args->macet,
+                  "Move vertices: none, or projection (edge midpoint projected onto the tangent plane at\n"
+                  "the cut point, the paper's Section 4.2)")
+      ->check(CLI::IsMember({"none", "projection"}))
+      ->capture_default_str();
+  cmd->add_option("--macet-max-move", args->macet_max_move,
+                  "Projection guard: a move longer than this many cells is shortened to it")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_flag("--face-groups", args->face_groups, "Write each triangle's edge group (0-7) as a PLY face property 'edge_group'");
   cmd->add_option("--stats", args->stats, "Write the quality report and timing as JSON to this file");

@@ -178,6 +178,20 @@ enum class Table {
 const char* table_name(Table table) noexcept;  // "classic", "edgegroup", "dynamic"
 std::optional<Table> parse_table(std::string_view name) noexcept;
 
+// Macet (Dietrich et al.): move each active edge's vertex for better triangles.
+enum class Macet {
+  None,
+  Projection,  // the paper's Section 4.2: the edge midpoint projected onto the tangent plane at the cut point
+};
+
+// What the guards of the cut-point rules did (filled when ExtractOptions::stats is set).
+struct ExtractStats {
+  std::size_t vertices_moved = 0;      // vertices placed away from the plain cut point
+  std::size_t moves_shortened = 0;     // projections longer than max_move, shortened to it
+  std::size_t flat_gradients = 0;      // no usable gradient: the vertex stays at its cut point
+  double max_displacement = 0.0;       // largest move from the plain MC cut point, in cells
+};
+
 struct ExtractOptions {
   double isovalue = 0.0;
   int threads = 0;         // 0: all hardware threads
@@ -185,6 +199,10 @@ struct ExtractOptions {
   Table table = Table::Classic;
   bool face_groups = false;  // fill Mesh::face_groups
   ProgressCallback progress;  // optional
+  double displace = 0.0;      // Perlin gain on the cut parameter (0: off; the paper uses 0.3)
+  Macet macet = Macet::None;
+  double macet_max_move = 0.5;  // projection guard: the longest move, in cells
+  ExtractStats* stats = nullptr;  // optional out-parameter
 };
 
 // Marching Cubes on the whole volume. The view is validated first.

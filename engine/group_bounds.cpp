@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <optional>
 #include <string>
 
 #include "edgegroups/edgegroups.h"
@@ -25,14 +27,14 @@ Vec cross(const Vec& a, const Vec& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
 
-// The three edges of a group's representative, as start points, directions and midpoints.
-struct TriangleFamily {
+// The three edges of a cube group's representative, as start points, directions and midpoints.
+struct CubeFamily {
   std::array<Vec, 3> start, dir, mid;
 };
 
-TriangleFamily family_of(int group) {
+CubeFamily family_of(int group) {
   const EdgeTriple edges = group_representative(group);  // validates the group
-  TriangleFamily f;
+  CubeFamily f;
   for (int i = 0; i < 3; ++i) {
     const auto& a = cube::kCorner[cube::kEdgeCorners[edges[i]][0]];
     const auto& b = cube::kCorner[cube::kEdgeCorners[edges[i]][1]];
@@ -45,24 +47,44 @@ TriangleFamily family_of(int group) {
   return f;
 }
 
-double quality_at(const TriangleFamily& f, const Vec& t, bool transformed) {
+std::array<Vec, 3> cut_points(const std::array<Vec, 3>& start, const std::array<Vec, 3>& dir, const Vec& t) {
   std::array<Vec, 3> c;
   for (int i = 0; i < 3; ++i)
-    for (int k = 0; k < 3; ++k) c[i][k] = f.start[i][k] + t[i] * f.dir[i][k];
-  if (!transformed) return radius_ratio(c[0], c[1], c[2]);
+    for (int k = 0; k < 3; ++k) c[i][k] = start[i][k] + t[i] * dir[i][k];
+  return c;
+}
+
+std::optional<Triangle3d> cube_triangle(const CubeFamily& f, const Vec& t, bool transformed) {
+  const std::array<Vec, 3> c = cut_points(f.start, f.dir, t);
+  if (!transformed) return c;
   Vec n = cross(sub(c[1], c[0]), sub(c[2], c[0]));
   const double length = std::sqrt(dot(n, n));
   // Collinear cut points span no plane. Near them the normal is ill-conditioned (relative
   // error ~1e-16 / length), so stop at 1e-9: still close enough to reach the suprema that
   // lie on this boundary (group 2's maximum, docs/edge_groups.md) to ~1e-9.
-  if (!(length > 1e-9)) return std::numeric_limits<double>::quiet_NaN();
+  if (!(length > 1e-9)) return std::nullopt;
   for (double& x : n) x /= length;
   std::array<Vec, 3> v;
   for (int i = 0; i < 3; ++i) {
     const double height = dot(sub(f.mid[i], c[i]), n);
     for (int k = 0; k < 3; ++k) v[i][k] = f.mid[i][k] - height * n[k];
   }
-  return radius_ratio(v[0], v[1], v[2]);
+  return v;
+}
+
+TriangleFamilyFn cube_family(int group, bool transformed) {
+  const CubeFamily f = family_of(group);
+  return [f, transformed](const Vec& t) { return cube_triangle(f, t, transformed); };
+}
+
+// The radius ratio of the family's triangle at t, NaN where there is none.
+using QualityFn = std::function<double(const Vec&)>;
+
+QualityFn quality_of(const TriangleFamilyFn& family) {
+  return [&family](const Vec& t) {
+    const std::optional<Triangle3d> tri = family(t);
+    return tri ? radius_ratio((*tri)[0], (*tri)[1], (*tri)[2]) : std::numeric_limits<double>::quiet_NaN();
+  };
 }
 
 Vec clamp_box(Vec t) {
@@ -145,13 +167,13 @@ struct SliceTally {
 
 constexpr std::array<double, 3> kThresholds = {0.05, 0.1, 0.2};
 
-SliceTally tally_slice(const TriangleFamily& f, bool transformed, int n, int i) {
+SliceTally tally_slice(const QualityFn& quality, int n, int i) {
   SliceTally s;
   const double h = 1.0 / n;
   for (int j = 0; j < n; ++j)
     for (int k = 0; k < n; ++k) {
       const Vec t = {(i + 0.5) * h, (j + 0.5) * h, (k + 0.5) * h};
-      const double q = quality_at(f, t, transformed);
+      const double q = quality(t);
       if (std::isnan(q)) continue;
       ++s.valid;
       s.sum += q;
@@ -165,13 +187,13 @@ SliceTally tally_slice(const TriangleFamily& f, bool transformed, int n, int i) 
 
 // The best few slice extrema and the box corners are the seeds of the local search.
 template <class Better>
-std::vector<QualityExtremum> seeds(const std::vector<SliceTally>& slices, const TriangleFamily& f,
-                                   bool transformed, bool lowest, Better better) {
+std::vector<QualityExtremum> seeds(const std::vector<SliceTally>& slices, const QualityFn& quality,
+                                   bool lowest, Better better) {
   std::vector<QualityExtremum> out;
   for (const auto& s : slices) out.push_back(lowest ? s.lowest : s.highest);
   for (int corner = 0; corner < 8; ++corner) {
     const Vec t = {double(corner & 1), double((corner >> 1) & 1), double((corner >> 2) & 1)};
-    const double q = quality_at(f, t, transformed);
+    const double q = quality(t);
     if (!std::isnan(q)) out.push_back({q, t});
   }
   std::stable_sort(out.begin(), out.end(), better);
@@ -181,21 +203,23 @@ std::vector<QualityExtremum> seeds(const std::vector<SliceTally>& slices, const 
 
 }  // namespace
 
-double group_triangle_quality(int group, const std::array<double, 3>& t, bool transformed) {
-  return quality_at(family_of(group), t, transformed);
+TriangleFamilyFn cut_point_family(const std::array<Point3d, 3>& start, const std::array<Point3d, 3>& end) {
+  std::array<Vec, 3> dir;
+  for (int i = 0; i < 3; ++i) dir[i] = sub(end[i], start[i]);
+  return [start, dir](const Vec& t) -> std::optional<Triangle3d> { return cut_points(start, dir, t); };
 }
 
-GroupStats group_bounds(int group, bool transformed, int samples_per_axis, GroupExtrema* where) {
+GroupStats triangle_family_bounds(const TriangleFamilyFn& family, int samples_per_axis, GroupExtrema* where) {
   if (samples_per_axis < 2 || samples_per_axis > 1000)
     throw Error(ErrorCode::InvalidArgument,
                 "samples per axis must be in 2..1000, not " + std::to_string(samples_per_axis));
-  const TriangleFamily f = family_of(group);
+  const QualityFn q = quality_of(family);
   const int n = samples_per_axis;
 
   // One tally per slice, combined in slice order: the sums do not depend on threads.
   std::vector<SliceTally> slices(n);
   tbb::parallel_for(tbb::blocked_range<int>(0, n), [&](const tbb::blocked_range<int>& r) {
-    for (int i = r.begin(); i != r.end(); ++i) slices[i] = tally_slice(f, transformed, n, i);
+    for (int i = r.begin(); i != r.end(); ++i) slices[i] = tally_slice(q, n, i);
   });
   SliceTally all;
   for (const auto& s : slices) {
@@ -204,21 +228,18 @@ GroupStats group_bounds(int group, bool transformed, int samples_per_axis, Group
     for (int b = 0; b < 20; ++b) all.bins[b] += s.bins[b];
     for (int b = 0; b < 3; ++b) all.below[b] += s.below[b];
   }
-  if (all.valid == 0) throw Error(ErrorCode::Internal, "no valid sample for an edge group");
+  if (all.valid == 0) throw Error(ErrorCode::Internal, "no valid sample for a triangle family");
 
   const double step = 2.0 / n;
-  const auto q = [&](const Vec& t) { return quality_at(f, t, transformed); };
   QualityExtremum lo{std::numeric_limits<double>::infinity(), {}};
-  for (const auto& seed : seeds(slices, f, transformed, true,
-                                [](const auto& a, const auto& b) { return a.q < b.q; })) {
+  for (const auto& seed : seeds(slices, q, true, [](const auto& a, const auto& b) { return a.q < b.q; })) {
     if (seed.q < lo.q) lo = seed;
     const QualityExtremum refined = nelder_mead(q, seed.t, step);
     if (refined.q < lo.q) lo = refined;
   }
   QualityExtremum hi{-std::numeric_limits<double>::infinity(), {}};
   const auto negated = [&](const Vec& t) { return -q(t); };
-  for (const auto& seed : seeds(slices, f, transformed, false,
-                                [](const auto& a, const auto& b) { return a.q > b.q; })) {
+  for (const auto& seed : seeds(slices, q, false, [](const auto& a, const auto& b) { return a.q > b.q; })) {
     if (seed.q > hi.q) hi = seed;
     const QualityExtremum refined = nelder_mead(negated, seed.t, step);
     if (-refined.q > hi.q) hi = {-refined.q, refined.t};
@@ -226,7 +247,6 @@ GroupStats group_bounds(int group, bool transformed, int samples_per_axis, Group
   if (where) *where = {lo, hi};
 
   GroupStats stats;
-  stats.group = group;
   stats.min = lo.q;
   stats.max = hi.q;
   const double count = static_cast<double>(all.valid);
@@ -235,6 +255,20 @@ GroupStats group_bounds(int group, bool transformed, int samples_per_axis, Group
   stats.below_0_1 = all.below[1] / count;
   stats.below_0_2 = all.below[2] / count;
   for (int b = 0; b < 20; ++b) stats.histogram[b] = all.bins[b] / count;
+  return stats;
+}
+
+double group_triangle_quality(int group, const std::array<double, 3>& t, bool transformed) {
+  const std::optional<Triangle3d> tri = cube_triangle(family_of(group), t, transformed);
+  return tri ? radius_ratio((*tri)[0], (*tri)[1], (*tri)[2]) : std::numeric_limits<double>::quiet_NaN();
+}
+
+GroupStats group_bounds(int group, bool transformed, int samples_per_axis, GroupExtrema* where) {
+  if (samples_per_axis < 2 || samples_per_axis > 1000)  // before the group, as before
+    throw Error(ErrorCode::InvalidArgument,
+                "samples per axis must be in 2..1000, not " + std::to_string(samples_per_axis));
+  GroupStats stats = triangle_family_bounds(cube_family(group, transformed), samples_per_axis, where);
+  stats.group = group;
   return stats;
 }
 

@@ -1,4 +1,6 @@
-// Quality bounds of the edge groups of the cube (the paper's Tables 1 and 4).
+// Quality bounds of the edge groups of the cube (the paper's Tables 1 and 4), and the
+// generic machinery behind them: statistics of the radius ratio of any family of triangles
+// parameterised by t in [0, 1]^3 (used for the tetrahedral cells too, engine/tet_groups.h).
 //
 // A group's representative triple (A, B, C) (group_representative) has cut points
 // c_i = start_i + t_i (end_i - start_i), t in [0, 1]^3. Table 1 is the radius ratio of
@@ -9,7 +11,11 @@
 #pragma once
 
 #include <array>
+#include <functional>
+#include <optional>
 #include <vector>
+
+#include "engine/quality.h"
 
 namespace eg {
 
@@ -43,5 +49,23 @@ struct GroupExtrema {
 // 2..1000. Deterministic for any thread count.
 GroupStats group_bounds(int group, bool transformed, int samples_per_axis, GroupExtrema* where = nullptr);
 std::vector<GroupStats> cube_group_bounds(bool transformed, int samples_per_axis = kDefaultSamplesPerAxis);
+
+// ---- the generic machinery -------------------------------------------------------------
+
+using Triangle3d = std::array<Point3d, 3>;
+
+// A family of triangles: the triangle at t in [0, 1]^3, or nullopt where there is none (such
+// t are skipped by the statistics and count as +infinity / -infinity for the searches).
+using TriangleFamilyFn = std::function<std::optional<Triangle3d>(const std::array<double, 3>& t)>;
+
+// Vertex i at start[i] + t_i (end[i] - start[i]): cut points moving along three segments.
+TriangleFamilyFn cut_point_family(const std::array<Point3d, 3>& start, const std::array<Point3d, 3>& end);
+
+// The statistics of the radius ratio over the family, computed as group_bounds describes
+// (group_bounds is this applied to the cube group's family). The result's group is 0.
+// Throws Error(InvalidArgument) unless samples_per_axis is in 2..1000, Error(Internal) when
+// no sample has a triangle. Deterministic for any thread count.
+GroupStats triangle_family_bounds(const TriangleFamilyFn& family, int samples_per_axis,
+                                  GroupExtrema* where = nullptr);
 
 }  // namespace eg

@@ -349,6 +349,7 @@ class Kernel {
     const bool has_normal = need_normal && unit_normal(x, y, z, axis, t, n);
     if (need_normal && !has_normal) {
       ++tally.flat_gradients;
+      n[0] = n[1] = n[2] = 0.0;
       n[axis] = f0 < f1 ? -1.0 : 1.0;  // flat field: point from the above end to the below end
     }
     if (cut_.macet == Macet::Projection && has_normal) {

@@ -562,12 +562,8 @@ TEST(GroupsCommand, TextHasOneRowPerGroupInEachTable) {
   EXPECT_EQ(rows, 16);
 }
 
-TEST(GroupsCommand, OtherCellsAreNotImplementedYet) {
-  for (const char* cell : {"bcc", "kuhn"}) {
-    const auto r = eg::test::run_cli(std::string("groups --cell ") + cell);
-    EXPECT_EQ(r.exit_code, 2);
-    EXPECT_NE(r.err.find("not implemented yet"), std::string::npos) << r.err;
-  }
+// --cell bcc and kuhn are tested in test_tet_groups.cpp.
+TEST(GroupsCommand, UnknownCellsAndBadSamplesAreUsageErrors) {
   EXPECT_EQ(eg::test::run_cli("groups --cell sphere").exit_code, 2);
   EXPECT_EQ(eg::test::run_cli("groups --samples 1").exit_code, 2);
 }

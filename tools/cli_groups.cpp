@@ -1,5 +1,5 @@
 // `edgegroups groups`: the quality bounds of the cube's edge groups (the paper's Tables 1
-// and 4), as text or JSON.
+// and 4) and of the BCC and Kuhn tetrahedra's (Table 5), as text or JSON.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +12,7 @@
 
 #include "edgegroups/edgegroups.h"
 #include "engine/group_bounds.h"
+#include "engine/tet_groups.h"
 #include "tools/cli.h"
 
 namespace eg::cli {
@@ -61,20 +62,32 @@ nlohmann::ordered_json table_json(const std::vector<GroupStats>& rows) {
 }
 
 void run_groups(const GroupsArgs& a) {
-  if (a.cell != "cube")
-    throw Error(ErrorCode::Unsupported, "--cell " + a.cell + ": not implemented yet (only cube is)");
-  const auto cube = cube_group_bounds(false, a.samples);
-  const auto transformed = cube_group_bounds(true, a.samples);
-  if (a.json) {
-    nlohmann::ordered_json out;
+  const bool all = a.cell == "all";
+  const std::string grid = std::to_string(a.samples) + "^3 samples";
+  nlohmann::ordered_json out;
+  std::string text;
+  if (all || a.cell == "cube") {
+    const auto cube = cube_group_bounds(false, a.samples);
+    const auto transformed = cube_group_bounds(true, a.samples);
     out["cube"] = table_json(cube);
     out["cube_transformed"] = table_json(transformed);
-    std::cout << out.dump(2) << "\n";
-    return;
+    text += table_text("cube: radius ratio of the cut-point triangle (Table 1), " + grid, cube) + "\n" +
+            table_text("cube_transformed: projected edge midpoints, Macet (Table 4), " + grid, transformed);
   }
-  const std::string grid = std::to_string(a.samples) + "^3 samples";
-  std::cout << table_text("cube: radius ratio of the cut-point triangle (Table 1), " + grid, cube) << "\n"
-            << table_text("cube_transformed: projected edge midpoints, Macet (Table 4), " + grid, transformed);
+  for (const tet::Cell cell : {tet::Cell::Bcc, tet::Cell::Kuhn}) {
+    const std::string name = tet::cell_name(cell);
+    if (!all && a.cell != name) continue;
+    const auto rows = tet::tet_groups_bounds(cell, a.samples);
+    out[name] = table_json(rows);
+    if (!text.empty()) text += "\n";
+    text += table_text(name + ": radius ratio of the cut-point triangle (Table 5), " + grid, rows);
+    const auto& groups = tet::edge_groups(cell);
+    for (std::size_t g = 0; g < groups.size(); ++g)
+      text += " " + std::to_string(g) + ": " + tet::describe(cell, groups[g].triples.front(), groups[g].kind) +
+              ", " + std::to_string(groups[g].triples.size()) + " triple(s)\n";
+  }
+  if (a.json) std::cout << out.dump(2) << "\n";
+  else std::cout << text;
 }
 
 }  // namespace
@@ -91,12 +104,15 @@ void add_groups_command(CLI::App& app) {
       "min and max are found by sampling and local search; mean, the fractions with q below\n"
       "0.05/0.1/0.2 and the histogram (20 equal bins over [0,1], fractions summing to 1) come\n"
       "from the centres of N^3 equal cells of [0,1]^3. docs/edge_groups.md has the details.\n"
-      "JSON: {\"cube\": [...], \"cube_transformed\": [...]}, one object per group with keys group,\n"
-      "min, max, mean, below_0_05, below_0_1, below_0_2, histogram.\n"
-      "Exit codes: 0 success, 2 usage error or unsupported cell, 1 internal error.");
+      "--cell bcc / kuhn: the same for the edge groups of the BCC and Kuhn tetrahedra (Table 5),\n"
+      "vertices at the cut points; --cell all: all four tables.\n"
+      "JSON: {\"cube\": [...], \"cube_transformed\": [...]} (or {\"bcc\": [...]}, {\"kuhn\": [...]}),\n"
+      "one object per group with keys group, min, max, mean, below_0_05, below_0_1, below_0_2,\n"
+      "histogram.\n"
+      "Exit codes: 0 success, 2 usage error, 1 internal error.");
   cmd->add_flag("--json", args->json, "Print JSON instead of text tables");
-  cmd->add_option("--cell", args->cell, "Cell shape: cube (bcc and kuhn are not implemented yet)")
-      ->check(CLI::IsMember({"cube", "bcc", "kuhn"}))
+  cmd->add_option("--cell", args->cell, "Cell shape: cube (Tables 1 and 4), bcc or kuhn (Table 5), or all")
+      ->check(CLI::IsMember({"cube", "bcc", "kuhn", "all"}))
       ->capture_default_str();
   cmd->add_option("--samples", args->samples, "Samples N per axis of the parameter cube (N^3 in all)")
       ->check(CLI::Range(2, 1000))

@@ -1,0 +1,131 @@
+// Cut-point policies: the gain function, and every policy with every table keeping
+// closed surfaces closed, welded and of the same genus; no NaN anywhere.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <tuple>
+
+#include "edgegroups/edgegroups.h"
+#include "engine/cut_policy.h"
+#include "support/test_support.h"
+
+namespace eg {
+namespace {
+
+TEST(PerlinGain, FixedPointsSymmetryAndDirection) {
+  for (double t : {0.0, 0.5, 1.0}) EXPECT_NEAR(perlin_gain(0.3, t), t, 1e-12);
+  for (double t = 0.01; t < 1; t += 0.01) {
+    EXPECT_NEAR(perlin_gain(0.3, 1 - t), 1 - perlin_gain(0.3, t), 1e-12);
+    // g = 0.3 pulls cut points toward the middle of the edge.
+    EXPECT_LE(std::abs(perlin_gain(0.3, t) - 0.5), std::abs(t - 0.5) + 1e-12);
+  }
+  EXPECT_GT(perlin_gain(0.3, 0.1), 0.2);  // the biggest moves are near the ends
+  EXPECT_NEAR(perlin_gain(0.5, 0.2), 0.2, 1e-12);  // g = 0.5 is the identity
+}
+
+TEST(MacetProjection, MidpointLandsOnTheTangentPlane) {
+  const double m[3] = {0.5, 0, 0}, c[3] = {0.2, 0, 0};
+  const double n[3] = {1 / std::sqrt(2.0), 1 / std::sqrt(2.0), 0};
+  double v[3];
+  EXPECT_FALSE(project_midpoint(m, c, n, 10.0, v));
+  EXPECT_NEAR((v[0] - c[0]) * n[0] + (v[1] - c[1]) * n[1], 0.0, 1e-12);  // on the plane through c
+  EXPECT_NEAR(v[0], 0.35, 1e-12);
+  EXPECT_NEAR(v[1], -0.15, 1e-12);
+  EXPECT_TRUE(project_midpoint(m, c, n, 0.1, v));  // shortened, same direction
+  EXPECT_NEAR(std::hypot(v[0] - c[0], v[1] - c[1]), 0.1, 1e-12);
+}
+
+struct Policy {
+  const char* name;
+  double displace;
+  Macet macet;
+};
+const Policy kPolicies[] = {{"linear", 0.0, Macet::None},
+                            {"displace", 0.3, Macet::None},
+                            {"projection", 0.0, Macet::Projection},
+                            {"projection_displace", 0.3, Macet::Projection}};
+
+class EveryPolicyAndTable : public ::testing::TestWithParam<std::tuple<Policy, Table>> {
+ protected:
+  ExtractOptions options() const {
+    ExtractOptions o;
+    o.displace = std::get<0>(GetParam()).displace;
+    o.macet = std::get<0>(GetParam()).macet;
+    o.table = std::get<1>(GetParam());
+    o.normals = true;
+    return o;
+  }
+};
+INSTANTIATE_TEST_SUITE_P(All, EveryPolicyAndTable, ::testing::Combine(::testing::ValuesIn(kPolicies),
+                                                                      ::testing::Values(Table::Classic, Table::EdgeGroup,
+                                                                                        Table::Dynamic)),
+                         [](const auto& info) {
+                           return std::string(std::get<0>(info.param).name) + "_" + table_name(std::get<1>(info.param));
+                         });
+
+void expect_closed(const Mesh& m, std::int64_t euler) {
+  ASSERT_GT(m.triangle_count(), 100u);
+  const QualityReport q = measure_quality(m);
+  EXPECT_EQ(q.boundary_edges, 0u);
+  EXPECT_EQ(q.nonmanifold_edges, 0u);
+  EXPECT_EQ(q.duplicate_vertices, 0u);
+  EXPECT_EQ(q.unreferenced_vertices, 0u);
+  EXPECT_EQ(q.euler_characteristic, euler);
+  for (float c : m.positions) ASSERT_TRUE(std::isfinite(c));
+  for (float c : m.normals) ASSERT_TRUE(std::isfinite(c));
+}
+
+TEST_P(EveryPolicyAndTable, SphereStaysClosed) {
+  const Dims dims{48, 48, 48};
+  const auto f = test::sphere_field(dims, {23.3, 24.1, 23.7}, 17.0);
+  expect_closed(extract(test::view_of(f, dims, {1.0, 1.2, 0.9}), options()), 2);
+}
+
+TEST_P(EveryPolicyAndTable, TorusStaysClosed) {
+  const Dims dims{64, 64, 32};
+  const auto f = test::torus_field(dims, {31.4, 32.2, 15.6}, 19.0, 7.0);
+  expect_closed(extract(test::view_of(f, dims), options()), 0);
+}
+
+TEST_P(EveryPolicyAndTable, ThinAndFlatInputsGiveNoNaN) {
+  // One voxel thick with a NaN next to the surface, and a plateau where gradients vanish.
+  const Dims dims{20, 20, 3};
+  auto f = test::sample_field(dims, [](double x, double y, double z) { return float(z == 1 && x > 5 && x < 15 ? 1.0 : 0.0); });
+  f[std::size_t(7 + 20 * (10 + 20 * 1))] = std::nanf("");
+  ExtractStats stats;
+  ExtractOptions o = options();
+  o.isovalue = 0.5;
+  o.stats = &stats;
+  const Mesh m = extract(test::view_of(f, dims), o);
+  EXPECT_GT(m.triangle_count(), 0u);
+  for (float c : m.positions) ASSERT_TRUE(std::isfinite(c));
+  for (float c : m.normals) ASSERT_TRUE(std::isfinite(c));
+  EXPECT_EQ(measure_quality(m).duplicate_vertices, 0u);
+}
+
+TEST(MacetProjection, ImprovesTheWorstTriangleAndStaysNearTheSurface) {
+  const Dims dims{48, 48, 48};
+  const Vec3 c{23.3, 24.1, 23.7};
+  const auto f = test::sphere_field(dims, c, 17.0);
+  ExtractOptions plain, macet;
+  macet.macet = Macet::Projection;
+  macet.displace = 0.3;
+  macet.table = Table::Dynamic;
+  ExtractStats stats;
+  macet.stats = &stats;
+  const Mesh a = extract(test::view_of(f, dims), plain), b = extract(test::view_of(f, dims), macet);
+  EXPECT_GT(measure_quality(b).min, 5 * measure_quality(a).min);
+  EXPECT_GT(stats.vertices_moved, b.vertex_count() / 2);
+  EXPECT_LE(stats.max_displacement, 1.0);
+  // Without displacement the cut points are on the sphere and the projection stays on
+  // their tangent planes, within half a cell: about (1/2)^2 / (2 r) off the sphere.
+  macet.displace = 0.0;
+  const Mesh p = extract(test::view_of(f, dims), macet);
+  for (std::size_t i = 0; i < p.vertex_count(); ++i) {
+    const double d = std::hypot(p.positions[3 * i] - c[0], p.positions[3 * i + 1] - c[1], p.positions[3 * i + 2] - c[2]);
+    ASSERT_NEAR(d, 17.0, 0.05);
+  }
+}
+
+}  // namespace
+}  // namespace eg

@@ -71,8 +71,9 @@ TEST(Cli, WritesEveryFormatAndNormals) {
 TEST(Cli, SpacingAndOriginGiveWorldCoordinates) {
   TempDir tmp;
   const std::string in = sphere_raw(tmp, "ball.raw");
-  ASSERT_EQ(run_cli("extract '" + in + "' --dims 24 24 24 --type float32 --iso 0 -q -o '" + tmp.file("a.ply") + "'").exit_code, 0);
-  ASSERT_EQ(run_cli("extract '" + in + "' --dims 24 24 24 --type float32 --iso 0 -q --spacing 2 1 0.5 --origin 10 20 30 -o '" +
+  // Plain MC: its cut points scale with the spacing (Macet's projection does not).
+  ASSERT_EQ(run_cli("extract '" + in + "' --plain --dims 24 24 24 --type float32 --iso 0 -q -o '" + tmp.file("a.ply") + "'").exit_code, 0);
+  ASSERT_EQ(run_cli("extract '" + in + "' --plain --dims 24 24 24 --type float32 --iso 0 -q --spacing 2 1 0.5 --origin 10 20 30 -o '" +
                     tmp.file("b.ply") + "'")
                 .exit_code,
             0);
@@ -90,6 +91,26 @@ TEST(Cli, IsovalueOutsideTheRangeWarnsAndWritesAnEmptyMesh) {
   EXPECT_EQ(read_mesh(tmp.file("e.ply")).triangle_count(), 0u);
 }
 
+TEST(Cli, PlainMakesPlainTheDefaultButExplicitOptionsWin) {
+  TempDir tmp;
+  auto stats = [&](const std::string& flags) {
+    const auto r = run_cli("extract '" + kDemo + "' -q --iso 140.5 -o '" + tmp.file("m.ply") + "' --stats '" + tmp.file("s.json") + "' " + flags);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return nlohmann::json::parse(test::read_file(tmp.file("s.json")));
+  };
+  const auto quality = stats(""), plain = stats("--plain"), mixed = stats("--plain --table edgegroup");
+  EXPECT_EQ(quality["table"], "dynamic");
+  EXPECT_EQ(quality["cut_policy"]["macet"], "projection");
+  EXPECT_EQ(quality["cut_policy"]["displace"], 0.3);
+  EXPECT_EQ(plain["table"], "classic");
+  EXPECT_EQ(plain["cut_policy"]["macet"], "none");
+  EXPECT_EQ(plain["cut_policy"]["displace"], 0.0);
+  EXPECT_EQ(mixed["table"], "edgegroup");
+  EXPECT_EQ(mixed["cut_policy"]["macet"], "none");
+  EXPECT_GT(quality["quality"]["min"].get<double>(), 10 * plain["quality"]["min"].get<double>());
+  EXPECT_EQ(quality["triangles"], plain["triangles"]);  // same topology, better triangles
+}
+
 TEST(Cli, HelpAndVersion) {
   for (const char* cmd : {"--help", "extract --help", "quality --help", "groups --help"}) {
     const auto r = run_cli(cmd);
@@ -97,7 +118,8 @@ TEST(Cli, HelpAndVersion) {
     EXPECT_FALSE(r.out.empty()) << cmd;
   }
   const auto h = run_cli("extract --help");
-  for (const char* flag : {"--iso", "--dims", "--type", "--spacing", "--origin", "--threads", "--normals", "--stats", "--quiet"})
+  for (const char* flag : {"--iso", "--dims", "--type", "--spacing", "--origin", "--threads", "--normals", "--stats", "--quiet",
+                           "--table", "--displace", "--macet", "--plain", "--face-groups"})
     EXPECT_NE(h.out.find(flag), std::string::npos) << flag;
   EXPECT_NE(run_cli("--version").out.find(version()), std::string::npos);
 }

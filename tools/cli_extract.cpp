@@ -24,12 +24,24 @@ struct ExtractArgs {
   int threads = 0;
   bool normals = false;
   bool quiet = false;
-  std::string table = "classic";
+  // The quality mode's defaults; --plain turns every one of them to plain Marching Cubes
+  // unless it is given explicitly (apply_mode_defaults).
+  std::string table = "dynamic";
   bool face_groups = false;
-  double displace = 0.0;
-  std::string macet = "none";
+  double displace = 0.3;
+  std::string macet = "projection";
   double macet_max_move = 0.5;
+  bool plain = false;
 };
+
+// --plain: classic table, linear cut points, no displacement, no Macet, for every
+// quality option the user did not set.
+void apply_mode_defaults(ExtractArgs& a, const CLI::App& cmd) {
+  if (!a.plain) return;
+  if (cmd.count("--table") == 0) a.table = "classic";
+  if (cmd.count("--displace") == 0) a.displace = 0.0;
+  if (cmd.count("--macet") == 0) a.macet = "none";
+}
 
 std::string extension_of(const std::string& path) {
   const auto slash = path.find_last_of('/');
@@ -135,6 +147,8 @@ void add_extract_command(CLI::App& app) {
       "Outputs by extension: .ply (binary little-endian), .obj, .stl (binary). Positions are in\n"
       "world coordinates: origin + index * spacing. Triangles are wound so that their normals\n"
       "point toward decreasing values (-grad f); --normals uses the same convention.\n"
+      "Default quality mode: --table dynamic --displace 0.3 --macet projection (see README,\n"
+      "'Quality and speed'); --plain for the classic algorithm.\n"
       "Exit codes: 0 success, 2 usage or input error, 1 internal error.");
   cmd->add_option("input", args->input, "Volume file to read")->required();
   cmd->add_option("-o,--output", args->output, "Mesh file to write (.ply, .obj or .stl)")->required();
@@ -165,7 +179,13 @@ void add_extract_command(CLI::App& app) {
   cmd->add_flag("--face-groups", args->face_groups, "Write each triangle's edge group (0-7) as a PLY face property 'edge_group'");
   cmd->add_option("--stats", args->stats, "Write the quality report and timing as JSON to this file");
   cmd->add_flag("-q,--quiet", args->quiet, "No progress and no report on stdout");
-  cmd->callback([args] { run_extract(*args); });
+  cmd->add_flag("--plain", args->plain,
+                "Plain Marching Cubes: makes --table classic, no --displace and --macet none the\n"
+                "defaults (options given explicitly still win). Fastest; worst triangles near 0.");
+  cmd->callback([args, cmd] {
+    apply_mode_defaults(*args, *cmd);
+    run_extract(*args);
+  });
 }
 
 }  // namespace eg::cli

@@ -53,13 +53,13 @@ set_target_properties(edgegroups_cli PROPERTIES OUTPUT_NAME edgegroups
 target_link_libraries(edgegroups_cli PRIVATE edgegroups_internal CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(edgegroups_cli PRIVATE EG_VERSION="${PROJECT_VERSION}")
 
-# Table generators (tools/gen_*.cpp): one executable each.
-file(GLOB EG_GENERATORS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tools/gen_*.cpp)
+# Table generators and plotting helpers (tools/gen_*.cpp, tools/plot_*.cpp): one executable each.
+file(GLOB EG_GENERATORS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tools/gen_*.cpp ${PROJECT_SOURCE_DIR}/tools/plot_*.cpp)
 foreach(src ${EG_GENERATORS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE edgegroups_internal)
-  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tools)
 endforeach()
 
 # ---- install: find_package(edgegroups) ----------------------------------------------

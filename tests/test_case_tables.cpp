@@ -28,7 +28,7 @@ int case_of(std::initializer_list<int> corners) {
 
 TEST(EdgeGroupTable, CommittedFileIsWhatTheGeneratorMakes) {
   const std::string committed = test::read_file(std::string(EG_SOURCE_DIR) + "/engine/tables/edgegroup_table.inc");
-  EXPECT_EQ(committed, edgegroup_table_source()) << "run build/gen_edgegroup_table engine/tables/edgegroup_table.inc";
+  EXPECT_EQ(committed, edgegroup_table_source()) << "run build/tools/gen_edgegroup_table engine/tables/edgegroup_table.inc";
 }
 
 TEST(EdgeGroupTable, KeepsTheClassicPolygonsAndWinding) {

@@ -17,14 +17,16 @@ add_executable(eg_throughput ${CMAKE_CURRENT_SOURCE_DIR}/eg_throughput.cpp)
 target_link_libraries(eg_throughput PRIVATE eg_bench_common edgegroups_internal)
 
 if(EG_BENCH_VTK)
-  find_package(VTK 9 QUIET COMPONENTS CommonCore CommonDataModel CommonExecutionModel FiltersCore)
+  find_package(VTK 9 QUIET COMPONENTS CommonCore CommonDataModel CommonExecutionModel CommonMisc FiltersCore)
   if(VTK_FOUND)
     # One translation unit includes VTK headers; our library is linked only for reading.
     add_executable(vtk_throughput ${CMAKE_CURRENT_SOURCE_DIR}/vtk_throughput.cpp)
     target_link_libraries(vtk_throughput PRIVATE eg_bench_common
-      VTK::CommonCore VTK::CommonDataModel VTK::CommonExecutionModel VTK::FiltersCore)
+      VTK::CommonCore VTK::CommonDataModel VTK::CommonExecutionModel VTK::CommonMisc
+      VTK::FiltersCore)
     vtk_module_autoinit(TARGETS vtk_throughput
-      MODULES VTK::CommonCore VTK::CommonDataModel VTK::CommonExecutionModel VTK::FiltersCore)
+      MODULES VTK::CommonCore VTK::CommonDataModel VTK::CommonExecutionModel VTK::CommonMisc
+      VTK::FiltersCore)
     message(STATUS "bench: VTK ${VTK_VERSION} found; building vtk_throughput")
   else()
     message(STATUS "bench: VTK not found; skipping vtk_throughput")

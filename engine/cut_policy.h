@@ -36,14 +36,18 @@ struct CutPolicy {
   double gain = 0.0;  // 0: none; else Perlin gain on t
   Macet macet = Macet::None;
   double max_move = 0.5;  // projection guard: the largest move, in cells (see project_midpoint)
+  double strength = 1.0;  // fraction of the projection's move that is made (1: the paper's)
 };
 
 // Macet as a projection (the paper's Section 4.2): the edge midpoint m projected onto
 // the tangent plane at the cut point c with unit normal n. Guard: a move longer than
 // max_move (world units) is shortened to max_move along the same direction rather than
 // dropped, because a plain vertex beside projected ones makes new slivers (notes 5b).
-// Returns true when the move was shortened.
-inline bool project_midpoint(const double m[3], const double c[3], const double n[3], double max_move, double out[3]) {
+// Only `strength` of the move is made: half-way moves gave better worst triangles than
+// full ones on the paper's CT data (bench/README.md). Returns true when the move was
+// shortened.
+inline bool project_midpoint(const double m[3], const double c[3], const double n[3], double max_move, double strength,
+                             double out[3]) {
   double d = 0;
   for (int a = 0; a < 3; ++a) d += (m[a] - c[a]) * n[a];
   double move[3], len2 = 0;
@@ -53,7 +57,7 @@ inline bool project_midpoint(const double m[3], const double c[3], const double 
   }
   const double len = std::sqrt(len2);
   const bool shortened = len > max_move;
-  const double s = shortened ? max_move / len : 1.0;
+  const double s = strength * (shortened ? max_move / len : 1.0);
   for (int a = 0; a < 3; ++a) out[a] = c[a] + s * move[a];
   return shortened;
 }

@@ -23,6 +23,9 @@ Mesh extract(const VolumeView& volume, const ExtractOptions& options) {
   params.cut.gain = options.displace;
   params.cut.macet = options.macet;
   params.cut.max_move = options.macet_max_move;
+  if (!(options.macet_strength > 0 && options.macet_strength <= 1))
+    throw Error(ErrorCode::InvalidArgument, "the Macet strength must be in (0, 1]");
+  params.cut.strength = options.macet_strength;
   params.stats = options.stats;
   return marching_cubes(volume, params);
 }

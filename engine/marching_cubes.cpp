@@ -353,7 +353,7 @@ class Kernel {
       n[axis] = f0 < f1 ? -1.0 : 1.0;  // flat field: point from the above end to the below end
     }
     if (cut_.macet == Macet::Projection && has_normal) {
-      tally.moves_shortened += project_midpoint(m, c, n, cut_.max_move * spacing_[axis], v);
+      tally.moves_shortened += project_midpoint(m, c, n, cut_.max_move * spacing_[axis], cut_.strength, v);
       // Keep the vertex in the cells around its edge (and so inside the volume).
       const std::int64_t dims[3] = {X_, Y_, Z_};
       for (int a = 0; a < 3; ++a) {

@@ -27,12 +27,15 @@ TEST(MacetProjection, MidpointLandsOnTheTangentPlane) {
   const double m[3] = {0.5, 0, 0}, c[3] = {0.2, 0, 0};
   const double n[3] = {1 / std::sqrt(2.0), 1 / std::sqrt(2.0), 0};
   double v[3];
-  EXPECT_FALSE(project_midpoint(m, c, n, 10.0, v));
+  EXPECT_FALSE(project_midpoint(m, c, n, 10.0, 1.0, v));
   EXPECT_NEAR((v[0] - c[0]) * n[0] + (v[1] - c[1]) * n[1], 0.0, 1e-12);  // on the plane through c
   EXPECT_NEAR(v[0], 0.35, 1e-12);
   EXPECT_NEAR(v[1], -0.15, 1e-12);
-  EXPECT_TRUE(project_midpoint(m, c, n, 0.1, v));  // shortened, same direction
+  EXPECT_TRUE(project_midpoint(m, c, n, 0.1, 1.0, v));  // shortened, same direction
   EXPECT_NEAR(std::hypot(v[0] - c[0], v[1] - c[1]), 0.1, 1e-12);
+  EXPECT_FALSE(project_midpoint(m, c, n, 10.0, 0.5, v));  // half the move
+  EXPECT_NEAR(v[0], 0.275, 1e-12);
+  EXPECT_NEAR(v[1], -0.075, 1e-12);
 }
 
 struct Policy {

@@ -31,6 +31,7 @@ struct ExtractArgs {
   double displace = 0.3;
   std::string macet = "projection";
   double macet_max_move = 0.5;
+  double macet_strength = 0.5;
   bool plain = false;
 };
 
@@ -96,6 +97,7 @@ void run_extract(const ExtractArgs& a) {
   options.displace = a.displace;
   options.macet = a.macet == "projection" ? Macet::Projection : Macet::None;
   options.macet_max_move = a.macet_max_move;
+  options.macet_strength = a.macet_strength;
   ExtractStats guard;
   options.stats = &guard;
   options.progress = progress_bar(progress_enabled(a.quiet));
@@ -121,6 +123,7 @@ void run_extract(const ExtractArgs& a) {
   stats["cut_policy"] = {{"displace", a.displace},
                          {"macet", a.macet},
                          {"macet_max_move", a.macet_max_move},
+                         {"macet_strength", a.macet_strength},
                          {"vertices_moved", guard.vertices_moved},
                          {"moves_shortened", guard.moves_shortened},
                          {"flat_gradients", guard.flat_gradients},
@@ -147,7 +150,8 @@ void add_extract_command(CLI::App& app) {
       "Outputs by extension: .ply (binary little-endian), .obj, .stl (binary). Positions are in\n"
       "world coordinates: origin + index * spacing. Triangles are wound so that their normals\n"
       "point toward decreasing values (-grad f); --normals uses the same convention.\n"
-      "Default quality mode: --table dynamic --displace 0.3 --macet projection (see README,\n"
+      "Default quality mode: --table dynamic --displace 0.3 --macet projection --macet-strength 0.5\n"
+      "(see README,\n"
       "'Quality and speed'); --plain for the classic algorithm.\n"
       "Exit codes: 0 success, 2 usage or input error, 1 internal error.");
   cmd->add_option("input", args->input, "Volume file to read")->required();
@@ -175,6 +179,10 @@ void add_extract_command(CLI::App& app) {
   cmd->add_option("--macet-max-move", args->macet_max_move,
                   "Projection guard: a move longer than this many cells is shortened to it")
       ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--macet-strength", args->macet_strength,
+                  "Fraction of the projection's move that is made (1 = the paper's full projection)")
+      ->check(CLI::Range(0.001, 1.0))
       ->capture_default_str();
   cmd->add_flag("--face-groups", args->face_groups, "Write each triangle's edge group (0-7) as a PLY face property 'edge_group'");
   cmd->add_option("--stats", args->stats, "Write the quality report and timing as JSON to this file");

@@ -202,6 +202,7 @@ struct ExtractOptions {
   double displace = 0.0;      // Perlin gain on the cut parameter (0: off; the paper uses 0.3)
   Macet macet = Macet::None;
   double macet_max_move = 0.5;  // projection guard: the longest move, in cells
+  double macet_strength = 1.0;  // fraction of the projection's move made (1: the paper's full projection)
   ExtractStats* stats = nullptr;  // optional out-parameter
 };
 

@@ -53,10 +53,14 @@ std::string extension_of(const std::string& path) {
   return ext;
 }
 
-// A progress line on stderr, redrawn in place.
+// A progress line on stderr, redrawn in place, once the work has taken a second (short
+// runs stay quiet).
 ProgressCallback progress_bar(bool enabled) {
   if (!enabled) return {};
-  return [](double f) {
+  const auto start = std::chrono::steady_clock::now();
+  return [start, shown = false](double f) mutable {
+    if (!shown && std::chrono::steady_clock::now() - start < std::chrono::seconds(1)) return true;
+    shown = true;
     std::fprintf(stderr, "\rextracting %3d%%", int(std::lround(100 * f)));
     if (f >= 1.0) std::fprintf(stderr, "\r               \r");
     std::fflush(stderr);

@@ -4,6 +4,7 @@
 #include "edgegroups/edgegroups.h"
 #include "engine/case_table.h"
 #include "engine/marching_cubes.h"
+#include "engine/marching_tetrahedra.h"
 
 namespace eg {
 
@@ -27,6 +28,9 @@ Mesh extract(const VolumeView& volume, const ExtractOptions& options) {
     throw Error(ErrorCode::InvalidArgument, "the Macet strength must be in (0, 1]");
   params.cut.strength = options.macet_strength;
   params.stats = options.stats;
+  if (options.cell != Cell::Cube)  // Marching Tetrahedra (engine/marching_tetrahedra.h)
+    return marching_tetrahedra(volume, {options.cell, params.isovalue, params.normals, params.face_groups,
+                                        params.threads, params.cut, params.progress, params.stats});
   return marching_cubes(volume, params);
 }
 

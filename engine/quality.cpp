@@ -9,8 +9,11 @@
 #include <cstring>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
@@ -37,14 +40,32 @@ Corners corners(const Mesh& mesh, std::size_t f) {
   return {point(mesh, t[0]), point(mesh, t[1]), point(mesh, t[2])};
 }
 
-// Zero area up to rounding: 2 * area <= 1e-12 * (longest side)^2.
-bool is_degenerate(const Corners& c) {
+double ratio_from_sides(double a, double b, double c) {
+  if (!(a > 0 && b > 0 && c > 0)) return 0.0;
+  const double ratio = (b + c - a) * (c + a - b) * (a + b - c) / (a * b * c);
+  return ratio > 0 ? std::min(ratio, 1.0) : 0.0;  // rounding can leave [0, 1]; NaN -> 0
+}
+
+struct Shape {
+  double quality;
+  bool degenerate;  // zero area up to rounding: 2 * area <= 1e-12 * (longest side)^2
+};
+
+// Both measures from one computation of the sides. Degenerate is tested squared, with no
+// square root: (2 area)^2 <= 1e-24 (longest side)^4 (no under/overflow from float inputs).
+Shape shape(const Corners& c) {
+  auto squared = [](const Point3d& p, const Point3d& q) {
+    const double dx = p[0] - q[0], dy = p[1] - q[1], dz = p[2] - q[2];
+    return dx * dx + dy * dy + dz * dz;
+  };
+  const double a2 = squared(c.q, c.r), b2 = squared(c.r, c.p), c2 = squared(c.p, c.q);
   const Point3d u{c.q[0] - c.p[0], c.q[1] - c.p[1], c.q[2] - c.p[2]};
   const Point3d v{c.r[0] - c.p[0], c.r[1] - c.p[1], c.r[2] - c.p[2]};
   const Point3d n{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
-  const double twice_area = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-  const double longest = std::max({distance(c.p, c.q), distance(c.q, c.r), distance(c.r, c.p)});
-  return !(twice_area > 1e-12 * longest * longest);  // NaN coordinates count as degenerate
+  const double twice_area2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+  const double longest2 = std::max({a2, b2, c2});
+  return {ratio_from_sides(std::sqrt(a2), std::sqrt(b2), std::sqrt(c2)),
+          !(twice_area2 > 1e-24 * longest2 * longest2)};  // NaN coordinates: degenerate
 }
 
 void validate(const Mesh& mesh) {
@@ -58,6 +79,8 @@ void validate(const Mesh& mesh) {
         return m;
       },
       [](std::uint32_t a, std::uint32_t b) { return std::max(a, b); });
+  if (mesh.vertex_count() > UINT32_MAX)
+    throw Error(ErrorCode::InvalidArgument, "measure_quality: more than 2^32 - 1 vertices");
   if (!mesh.triangles.empty() && max_index >= mesh.vertex_count())
     throw Error(ErrorCode::InvalidArgument, "measure_quality: a triangle uses vertex " + std::to_string(max_index) +
                                                 " but the mesh has " + std::to_string(mesh.vertex_count()) + " vertices");
@@ -89,13 +112,13 @@ void measure_triangles(const Mesh& mesh, QualityReport& report) {
       tbb::blocked_range<std::size_t>(0, n, 1 << 14), QualityStats{},
       [&](const tbb::blocked_range<std::size_t>& r, QualityStats s) {
         for (std::size_t f = r.begin(); f != r.end(); ++f) {
-          const Corners c = corners(mesh, f);
-          const double v = radius_ratio(c.p, c.q, c.r);
+          const Shape t = shape(corners(mesh, f));
+          const double v = t.quality;
           q[f] = v;
           s.min = std::min(s.min, v);
           s.sum += v;
           s.below_0_1 += v < 0.1;
-          s.degenerate += is_degenerate(c);
+          s.degenerate += t.degenerate;
           ++s.histogram[histogram_bin(v)];
         }
         return s;
@@ -114,57 +137,96 @@ void measure_triangles(const Mesh& mesh, QualityReport& report) {
   report.p01 = q[k];
 }
 
-// ---- grouping by key: a parallel counting sort -------------------------------------------
-// Bucket b holds items[offsets[b] .. offsets[b + 1]), in no particular order.
-struct Buckets {
-  Buffer<std::uint64_t> offsets;
-  Buffer<std::uint32_t> items;
-};
-
+// ---- grouping by key: a parallel two-level counting sort ------------------------------------
+// reduce_buckets sums per_bucket(items, count) over buckets [0, bucket_count), where
 // emit_all(i, emit) calls emit(bucket, item) for each item that source i contributes.
-// It runs twice (count, then place), in parallel over i.
-template <class EmitAll>
-Buckets group_by_bucket(std::size_t bucket_count, std::size_t source_count, const EmitAll& emit_all) {
-  std::unique_ptr<std::atomic<std::uint64_t>[]> fill(new std::atomic<std::uint64_t>[bucket_count]);
-  const tbb::blocked_range<std::size_t> buckets(0, bucket_count, 1 << 14), sources(0, source_count, 1 << 14);
-  tbb::parallel_for(buckets, [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t b = r.begin(); b != r.end(); ++b) fill[b].store(0, std::memory_order_relaxed);
-  });
-  tbb::parallel_for(sources, [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t i = r.begin(); i != r.end(); ++i)
-      emit_all(i, [&](std::size_t b, std::uint32_t) { fill[b].fetch_add(1, std::memory_order_relaxed); });
-  });
-  Buckets g;
-  g.offsets.resize(bucket_count + 1);
-  std::uint64_t total = 0;
-  for (std::size_t b = 0; b < bucket_count; ++b) {
-    g.offsets[b] = total;
-    total += fill[b].load(std::memory_order_relaxed);
-    fill[b].store(g.offsets[b], std::memory_order_relaxed);
-  }
-  g.offsets[bucket_count] = total;
-  g.items.resize(total);
-  tbb::parallel_for(sources, [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t i = r.begin(); i != r.end(); ++i)
-      emit_all(i, [&](std::size_t b, std::uint32_t item) {
-        g.items[fill[b].fetch_add(1, std::memory_order_relaxed)] = item;
-      });
-  });
-  return g;
-}
+// emit_all runs several times per source, in parallel. Items come in no particular order.
+//
+// Atomic per-bucket counters cost more than the whole sort (random cache misses, locked
+// adds), so this is an MSD radix sort instead: items are spread over at most 256 coarse
+// bucket ranges with per-chunk counts, then each range is sorted into its buckets and
+// reduced locally, in cache. Ranges are done in a few rounds, each regenerating the
+// items but keeping only its ranges': that is cheaper than first-touching hundreds of
+// megabytes at once. The result does not depend on the thread count.
+constexpr std::size_t kMaxRanges = 256;
+constexpr std::uint64_t kMinRoundBytes = std::uint64_t{32} << 20;
+constexpr std::uint64_t kMaxRounds = 4;
 
-// Sums f(bucket's items, their count) over all buckets, in parallel.
-template <class Result, class PerBucket>
-Result reduce_buckets(Buckets& g, const PerBucket& per_bucket) {
-  const std::size_t n = g.offsets.size() - 1;
-  return tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, n, 1 << 12), Result{},
-      [&](const tbb::blocked_range<std::size_t>& r, Result acc) {
-        for (std::size_t b = r.begin(); b != r.end(); ++b)
-          acc += per_bucket(g.items.data() + g.offsets[b], static_cast<std::size_t>(g.offsets[b + 1] - g.offsets[b]));
-        return acc;
-      },
-      [](Result a, const Result& b) { return a += b; });
+template <class Result, class Item, class EmitAll, class PerBucket>
+Result reduce_buckets(std::size_t bucket_count, std::size_t source_count, const EmitAll& emit_all,
+                      const PerBucket& per_bucket) {
+  if (bucket_count == 0 || source_count == 0) return Result{};
+  int shift = 0;
+  while (((bucket_count - 1) >> shift) >= kMaxRanges) ++shift;
+  const std::size_t ranges = ((bucket_count - 1) >> shift) + 1;
+  constexpr std::size_t kChunk = std::size_t{1} << 16;
+  const std::size_t chunks = (source_count + kChunk - 1) / kChunk;
+  auto for_chunks = [&](auto&& body) {
+    tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
+      const std::size_t end = std::min(source_count, (c + 1) * kChunk);
+      for (std::size_t i = c * kChunk; i < end; ++i)
+        emit_all(i, [&](std::size_t b, Item item) { body(c, b >> shift, b, item); });
+    });
+  };
+
+  // cursor[c * ranges + r] counts chunk c's items in range r, then becomes where chunk c
+  // puts its next one (a round's ranges are contiguous, chunks in order within a range).
+  std::vector<std::uint64_t> cursor(chunks * ranges, 0);
+  for_chunks([&](std::size_t c, std::size_t r, std::size_t, Item) { ++cursor[c * ranges + r]; });
+  std::vector<std::uint64_t> range_size(ranges, 0);
+  for (std::size_t c = 0; c < chunks; ++c)
+    for (std::size_t r = 0; r < ranges; ++r) range_size[r] += cursor[c * ranges + r];
+
+  struct Entry {
+    std::uint32_t bucket;
+    Item item;
+  };
+  std::uint64_t all = 0;
+  for (std::uint64_t size : range_size) all += size;
+  const std::uint64_t round_bytes = std::max<std::uint64_t>(kMinRoundBytes, all * sizeof(Entry) / kMaxRounds + 1);
+  Buffer<Entry> entries;  // reused by every round
+  std::vector<std::uint64_t> range_start(ranges + 1);
+  struct Scratch {
+    std::vector<std::size_t> start, fill;
+    std::vector<Item> items;
+  };
+  tbb::enumerable_thread_specific<Scratch> scratch;
+  Result result{};
+  for (std::size_t r0 = 0, r1 = 0; r0 < ranges; r0 = r1) {
+    std::uint64_t total = 0;
+    for (; r1 < ranges && (r1 == r0 || (total + range_size[r1]) * sizeof(Entry) <= round_bytes); ++r1) {
+      range_start[r1] = total;
+      for (std::size_t c = 0; c < chunks; ++c) total += std::exchange(cursor[c * ranges + r1], total);
+    }
+    range_start[r1] = total;
+    entries.clear();  // growing then copies nothing
+    entries.resize(total);
+    for_chunks([&](std::size_t c, std::size_t r, std::size_t b, Item item) {
+      if (r >= r0 && r < r1) entries[cursor[c * ranges + r]++] = {static_cast<std::uint32_t>(b), item};
+    });
+    // Per range, a counting sort by bucket in per-thread scratch memory.
+    result += tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(r0, r1, 1), Result{},
+        [&](const tbb::blocked_range<std::size_t>& rr, Result acc) {
+          Scratch& s = scratch.local();
+          for (std::size_t r = rr.begin(); r != rr.end(); ++r) {
+            const std::size_t first = r << shift, count = std::min(bucket_count, (r + 1) << shift) - first;
+            const Entry* e = entries.data() + range_start[r];
+            const std::size_t n = static_cast<std::size_t>(range_start[r + 1] - range_start[r]);
+            s.start.assign(count + 1, 0);
+            for (std::size_t i = 0; i < n; ++i) ++s.start[e[i].bucket - first + 1];
+            for (std::size_t k = 0; k < count; ++k) s.start[k + 1] += s.start[k];
+            s.fill.assign(s.start.begin(), s.start.end() - 1);
+            s.items.resize(n);
+            for (std::size_t i = 0; i < n; ++i) s.items[s.fill[e[i].bucket - first]++] = e[i].item;
+            for (std::size_t k = 0; k < count; ++k)
+              acc += per_bucket(s.items.data() + s.start[k], s.start[k + 1] - s.start[k]);
+          }
+          return acc;
+        },
+        [](Result a, const Result& b) { return a += b; });
+  }
+  return result;
 }
 
 // ---- edges ----------------------------------------------------------------------------------
@@ -183,13 +245,13 @@ struct EdgeCounts {
 // in triangles with a repeated vertex, are not edges.)
 void measure_edges(const Mesh& mesh, QualityReport& report) {
   const std::uint32_t* t = mesh.triangles.data();
-  Buckets g = group_by_bucket(mesh.vertex_count(), mesh.triangle_count(), [t](std::size_t f, auto&& emit) {
+  auto emit_edges = [t](std::size_t f, auto&& emit) {
     for (int k = 0; k < 3; ++k) {
       const std::uint32_t a = t[3 * f + k], b = t[3 * f + (k + 1) % 3];
       if (a != b) emit(std::min(a, b), std::max(a, b));
     }
-  });
-  const EdgeCounts c = reduce_buckets<EdgeCounts>(g, [](std::uint32_t* items, std::size_t n) {
+  };
+  auto count_uses = [](std::uint32_t* items, std::size_t n) {
     std::sort(items, items + n);
     EdgeCounts c;
     for (std::size_t i = 0; i < n;) {
@@ -201,7 +263,8 @@ void measure_edges(const Mesh& mesh, QualityReport& report) {
       i = j;
     }
     return c;
-  });
+  };
+  const EdgeCounts c = reduce_buckets<EdgeCounts, std::uint32_t>(mesh.vertex_count(), mesh.triangle_count(), emit_edges, count_uses);
   report.edges = c.edges;
   report.boundary_edges = c.boundary;
   report.nonmanifold_edges = c.nonmanifold;
@@ -226,56 +289,77 @@ void count_unreferenced(const Mesh& mesh, QualityReport& report) {
 }
 
 // ---- duplicate vertices ---------------------------------------------------------------------
-// The bits of a position, with -0 and 0 made equal (they are the same place).
-struct PositionKey {
-  std::uint32_t x, y, z;
-  bool operator==(const PositionKey& o) const { return x == o.x && y == o.y && z == o.z; }
-  bool operator<(const PositionKey& o) const {
-    return x != o.x ? x < o.x : (y != o.y ? y < o.y : z < o.z);
+// A point's position bits (-0 made +0: the same place) and its index. Carrying the
+// position in the item means grouping never loads positions at random.
+struct PositionItem {
+  std::uint32_t x, y, z, index;
+  bool same_place(const PositionItem& o) const { return x == o.x && y == o.y && z == o.z; }
+  bool operator<(const PositionItem& o) const {
+    return x != o.x ? x < o.x : y != o.y ? y < o.y : z != o.z ? z < o.z : index < o.index;
   }
 };
 
-PositionKey position_key(const Mesh& mesh, std::size_t v) {
+PositionItem position_item(const float* xyz, std::size_t index) {
   std::uint32_t b[3];
   for (int k = 0; k < 3; ++k) {
-    const float f = mesh.positions[3 * v + k] == 0.0f ? 0.0f : mesh.positions[3 * v + k];
+    const float f = xyz[3 * index + k] == 0.0f ? 0.0f : xyz[3 * index + k];
     std::memcpy(&b[k], &f, 4);
   }
-  return {b[0], b[1], b[2]};
+  return {b[0], b[1], b[2], static_cast<std::uint32_t>(index)};
 }
 
-// Vertices hashed by position into as many buckets as vertices; within a bucket, every
-// vertex after the first at a position is a duplicate.
-void count_duplicates(const Mesh& mesh, QualityReport& report) {
-  const std::size_t n = mesh.vertex_count();
-  Buckets g = group_by_bucket(n, n, [&](std::size_t v, auto&& emit) {
-    const PositionKey k = position_key(mesh, v);
-    std::uint64_t h = (std::uint64_t{k.x} * 0x9E3779B97F4A7C15ull) ^ (std::uint64_t{k.y} * 0xC2B2AE3D27D4EB4Full) ^
-                      (std::uint64_t{k.z} * 0x165667B19E3779F9ull);
-    h ^= h >> 29;
-    emit(static_cast<std::size_t>(h % n), static_cast<std::uint32_t>(v));
-  });
-  report.duplicate_vertices = reduce_buckets<std::size_t>(g, [&](std::uint32_t* items, std::size_t count) {
-    if (count < 2) return std::size_t{0};
-    std::sort(items, items + count,
-              [&](std::uint32_t a, std::uint32_t b) { return position_key(mesh, a) < position_key(mesh, b); });
+// The splitmix64 finalizer: every input bit affects every output bit.
+std::uint64_t mix(std::uint64_t h) {
+  h = (h ^ (h >> 30)) * 0xBF58476D1CE4E5B9ull;
+  h = (h ^ (h >> 27)) * 0x94D049BB133111EBull;
+  return h ^ (h >> 31);
+}
+
+// Returns how many points repeat an earlier one, and fills first[p] (see
+// first_at_same_position) unless first is null: those writes land at random, which makes
+// them the slowest part. Points are hashed by position into as many buckets as points;
+// sorting a bucket puts equal positions together, lowest index first.
+std::size_t group_positions(const float* xyz, std::size_t n, std::uint32_t* first) {
+  if (n > UINT32_MAX) throw Error(ErrorCode::Unsupported, "more than 2^32 - 1 points to compare");
+  auto emit_point = [&](std::size_t p, auto&& emit) {
+    const PositionItem item = position_item(xyz, p);
+    const std::uint64_t h = mix(mix((std::uint64_t{item.x} << 32) | item.y) ^ item.z);
+    // The high bits of h * n: a uniform bucket in [0, n) without a division.
+    emit(static_cast<std::size_t>((static_cast<unsigned __int128>(h) * n) >> 64), item);
+  };
+  auto group_bucket = [&](PositionItem* items, std::size_t count) {
+    std::sort(items, items + count);
     std::size_t duplicates = 0;
-    for (std::size_t i = 1; i < count; ++i) duplicates += position_key(mesh, items[i]) == position_key(mesh, items[i - 1]);
+    std::uint32_t group_first = 0;
+    for (std::size_t k = 0; k < count; ++k) {
+      const bool repeat = k > 0 && items[k].same_place(items[k - 1]);
+      if (!repeat) group_first = items[k].index;
+      if (first) first[items[k].index] = group_first;
+      duplicates += repeat;
+    }
     return duplicates;
-  });
+  };
+  return reduce_buckets<std::size_t, PositionItem>(n, n, emit_point, group_bucket);
+}
+
+void count_duplicates(const Mesh& mesh, QualityReport& report) {
+  report.duplicate_vertices = group_positions(mesh.positions.data(), mesh.vertex_count(), nullptr);
 }
 
 }  // namespace
 
 double radius_ratio(const Point3d& p, const Point3d& q, const Point3d& r) noexcept {
-  const double a = distance(q, r), b = distance(r, p), c = distance(p, q);
-  if (!(a > 0 && b > 0 && c > 0)) return 0.0;
-  const double ratio = (b + c - a) * (c + a - b) * (a + b - c) / (a * b * c);
-  return ratio > 0 ? std::min(ratio, 1.0) : 0.0;  // rounding can leave [0, 1]; NaN -> 0
+  return ratio_from_sides(distance(q, r), distance(r, p), distance(p, q));
 }
 
 double radius_ratio(const float* a, const float* b, const float* c) noexcept {
   return radius_ratio(Point3d{a[0], a[1], a[2]}, Point3d{b[0], b[1], b[2]}, Point3d{c[0], c[1], c[2]});
+}
+
+Buffer<std::uint32_t> first_at_same_position(const float* xyz, std::size_t count) {
+  Buffer<std::uint32_t> first(count);
+  group_positions(xyz, count, first.data());
+  return first;
 }
 
 std::vector<double> triangle_qualities(const Mesh& mesh) {

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "edgegroups/edgegroups.h"
@@ -25,5 +26,11 @@ inline int histogram_bin(double q) noexcept {
 
 // Radius ratio of every triangle of the mesh, in triangle order (parallel).
 std::vector<double> triangle_qualities(const Mesh& mesh);
+
+// For each of `count` points (x, y, z floats), the lowest index of a point at exactly the
+// same position (0 and -0 are one place): point p repeats an earlier one when
+// result[p] != p. Parallel; measure_quality counts duplicate vertices with it and the STL
+// reader welds facet corners with it. Throws Error(Unsupported) above 2^32 - 1 points.
+Buffer<std::uint32_t> first_at_same_position(const float* xyz, std::size_t count);
 
 }  // namespace eg

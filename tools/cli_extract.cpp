@@ -9,6 +9,7 @@
 #include "edgegroups/edgegroups.h"
 #include "engine/edge_group_stats.h"
 #include "engine/isovalue_error.h"
+#include "engine/marching_tetrahedra.h"
 #include "io/atomic_file.h"
 #include "tools/cli.h"
 #include "tools/cli_report.h"
@@ -33,11 +34,13 @@ struct ExtractArgs {
   double macet_max_move = 0.5;
   double macet_strength = 0.5;
   bool plain = false;
+  std::string cell = "cube";  // cube, kuhn or bcc
 };
 
 // --plain: classic table, linear cut points, no displacement, no Macet, for every
 // quality option the user did not set.
 void apply_mode_defaults(ExtractArgs& a, const CLI::App& cmd) {
+  if (a.cell != "cube" && cmd.count("--macet") == 0) a.macet = "none";  // Macet is for cubes only
   if (!a.plain) return;
   if (cmd.count("--table") == 0) a.table = "classic";
   if (cmd.count("--displace") == 0) a.displace = 0.0;
@@ -68,10 +71,13 @@ ProgressCallback progress_bar(bool enabled) {
   };
 }
 
-std::string edge_group_text(const EdgeGroupHistogram& h) {
-  std::string s = "edge groups (0-7), all triangles:";
+std::string edge_group_text(const FaceGroupCounts& h, Cell cell) {
+  const std::string name = cell == Cell::Cube ? std::string("edge groups (0-7)")
+                                              : std::string("edge groups (") + cell_name(cell) + " 0-" +
+                                                    std::to_string(h.all.size() - 1) + ")";
+  std::string s = name + ", all triangles:";
   for (std::size_t n : h.all) s += " " + std::to_string(n);
-  s += "\nedge groups (0-7), 1000 worst:    ";
+  s += "\n" + name + ", 1000 worst:    ";
   for (std::size_t n : h.worst) s += " " + std::to_string(n);
   return s + "\n";
 }
@@ -102,6 +108,7 @@ void run_extract(const ExtractArgs& a) {
   options.macet = a.macet == "projection" ? Macet::Projection : Macet::None;
   options.macet_max_move = a.macet_max_move;
   options.macet_strength = a.macet_strength;
+  options.cell = a.cell == "kuhn" ? Cell::Kuhn : a.cell == "bcc" ? Cell::Bcc : Cell::Cube;
   ExtractStats guard;
   options.stats = &guard;
   options.progress = progress_bar(progress_enabled(a.quiet));
@@ -109,7 +116,13 @@ void run_extract(const ExtractArgs& a) {
   Mesh mesh = extract(view, options);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
-  const EdgeGroupHistogram groups = edge_group_histogram(mesh);
+  FaceGroupCounts groups;  // the cube's 8 groups, or the tetrahedron's (engine/marching_tetrahedra.h)
+  if (options.cell == Cell::Cube) {
+    const EdgeGroupHistogram h = edge_group_histogram(mesh);
+    groups = {{h.all.begin(), h.all.end()}, {h.worst.begin(), h.worst.end()}};
+  } else {
+    groups = face_group_counts(mesh, lattice_group_count(options.cell));
+  }
   const IsovalueError iso_error = isovalue_error(mesh, view, a.iso);  // after the timing on purpose
   if (!a.face_groups) mesh.face_groups = {};
   write_mesh(a.output, mesh);
@@ -124,6 +137,7 @@ void run_extract(const ExtractArgs& a) {
                     {"origin", {view.origin[0], view.origin[1], view.origin[2]}}};
   stats["isovalue"] = a.iso;
   stats["table"] = a.table;
+  stats["cell"] = a.cell;
   stats["cut_policy"] = {{"displace", a.displace},
                          {"macet", a.macet},
                          {"macet_max_move", a.macet_max_move},
@@ -139,7 +153,7 @@ void run_extract(const ExtractArgs& a) {
     std::cout << "wrote " << a.output << ": " << mesh.vertex_count() << " vertices, " << mesh.triangle_count()
               << " triangles in " << seconds << " s (" << stats["timing"]["mvoxels_per_second"].get<double>()
               << " Mvoxel/s)\n"
-              << quality_text(report) << edge_group_text(groups) << isovalue_error_text(iso_error);
+              << quality_text(report) << edge_group_text(groups, options.cell) << isovalue_error_text(iso_error);
   }
 }
 
@@ -188,7 +202,14 @@ void add_extract_command(CLI::App& app) {
                   "Fraction of the projection's move that is made (1 = the paper's full projection)")
       ->check(CLI::Range(0.001, 1.0))
       ->capture_default_str();
-  cmd->add_flag("--face-groups", args->face_groups, "Write each triangle's edge group (0-7) as a PLY face property 'edge_group'");
+  cmd->add_option("--cell", args->cell,
+                  "Cells: cube (Marching Cubes), kuhn (Marching Tetrahedra, 6 Kuhn tetrahedra per cube)\n"
+                  "or bcc (Marching Tetrahedra on the body-centred cubic lattice: grid points and cell\n"
+                  "centres). --table and --macet apply to cube only (kuhn and bcc default to --macet none)")
+      ->check(CLI::IsMember({"cube", "kuhn", "bcc"}))
+      ->capture_default_str();
+  cmd->add_flag("--face-groups", args->face_groups,
+                "Write each triangle's edge group (cube 0-7, kuhn 0-9, bcc 0-3) as a PLY face property 'edge_group'");
   cmd->add_option("--stats", args->stats, "Write the quality report and timing as JSON to this file");
   cmd->add_flag("-q,--quiet", args->quiet, "No progress and no report on stdout");
   cmd->add_flag("--plain", args->plain,

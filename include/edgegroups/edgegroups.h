@@ -192,6 +192,18 @@ struct ExtractStats {
   double max_displacement = 0.0;       // largest move from the plain MC cut point, in cells
 };
 
+// The cells the volume is cut into (issue 5). Cube: Marching Cubes with `table`.
+// Kuhn: Marching Tetrahedra on the 6 Kuhn (Freudenthal) tetrahedra of every grid cube,
+// split along its (0,0,0)-(1,1,1) diagonal. Bcc: Marching Tetrahedra on the body-centred
+// cubic lattice (grid points plus cell centres, a centre's value being the mean of its
+// cell's corners); the faces on the volume boundary are not closed, so a surface is
+// watertight when the two outermost sample layers are on one side. For Kuhn and Bcc:
+// `table` is ignored (a quad takes the diagonal with the better worst radius ratio),
+// Macet is not supported (Error(Unsupported)), and face_groups holds the tetrahedron's
+// edge groups (Kuhn 0..9, Bcc 0..3; engine/tet_groups.h). Vertices lie on the lattice
+// edges (for Bcc also on the edges to and between cell centres).
+enum class Cell { Cube, Kuhn, Bcc };
+
 struct ExtractOptions {
   double isovalue = 0.0;
   int threads = 0;         // 0: all hardware threads
@@ -204,6 +216,7 @@ struct ExtractOptions {
   double macet_max_move = 0.5;  // projection guard: the longest move, in cells
   double macet_strength = 1.0;  // fraction of the projection's move made (1: the paper's full projection)
   ExtractStats* stats = nullptr;  // optional out-parameter
+  Cell cell = Cell::Cube;
 };
 
 // Marching Cubes on the whole volume. The view is validated first.

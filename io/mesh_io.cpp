@@ -1,0 +1,209 @@
+// eg::write_mesh / eg::read_mesh: validation, dispatch by extension, whole-file reading,
+// and the buffered parallel writer the formats share.
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cstring>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_pipeline.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/task_arena.h>
+
+#include "edgegroups/edgegroups.h"
+#include "io/mesh_formats.h"
+
+namespace eg {
+
+namespace io {
+
+void throw_invalid(const std::string& path, const std::string& problem) {
+  throw Error(ErrorCode::InvalidInput, path + ": " + problem);
+}
+
+void write_items(AtomicFile& file, std::size_t count, std::size_t max_item_bytes, const FormatItems& format) {
+  if (count == 0) return;
+  // 4 MB blocks: large enough that each write() streams at disk speed, small enough that
+  // a few in flight per thread stay cheap.
+  constexpr std::size_t kBlockBytes = std::size_t{4} << 20;
+  const std::size_t per_block = std::max<std::size_t>(1, kBlockBytes / max_item_bytes);
+  struct Block {
+    std::size_t begin = 0, end = 0, size = 0;
+    Buffer<char> bytes;
+  };
+  // Blocks are recycled, so the buffers are paged in once rather than once per block.
+  // `owned` keeps them alive (and frees them if a write throws); `free` lists idle ones.
+  std::mutex pool_mutex;
+  std::vector<std::unique_ptr<Block>> owned;
+  std::vector<Block*> free;
+  std::size_t next = 0;
+
+  auto take_block = [&](tbb::flow_control& fc) -> Block* {
+    if (next >= count) {
+      fc.stop();
+      return nullptr;
+    }
+    std::lock_guard<std::mutex> lock(pool_mutex);
+    if (free.empty()) {
+      owned.push_back(std::make_unique<Block>());
+      free.push_back(owned.back().get());
+    }
+    Block* b = free.back();
+    free.pop_back();
+    b->begin = next;
+    b->end = next = std::min(count, next + per_block);
+    return b;
+  };
+  auto format_block = [&](Block* b) {
+    b->bytes.resize((b->end - b->begin) * max_item_bytes);
+    b->size = static_cast<std::size_t>(format(b->begin, b->end, b->bytes.data()) - b->bytes.data());
+    return b;
+  };
+  auto write_block = [&](Block* b) {
+    file.write(b->bytes.data(), b->size);
+    std::lock_guard<std::mutex> lock(pool_mutex);
+    free.push_back(b);
+  };
+  const auto tokens = static_cast<std::size_t>(2 * tbb::this_task_arena::max_concurrency());
+  tbb::parallel_pipeline(tokens,
+                         tbb::make_filter<void, Block*>(tbb::filter_mode::serial_in_order, take_block) &
+                             tbb::make_filter<Block*, Block*>(tbb::filter_mode::parallel, format_block) &
+                             tbb::make_filter<Block*, void>(tbb::filter_mode::serial_in_order, write_block));
+}
+
+}  // namespace io
+
+namespace {
+
+enum class Format { Ply, Obj, Stl };
+
+Format format_of(const std::string& path) {
+  const std::size_t slash = path.find_last_of('/');
+  const std::size_t dot = path.find_last_of('.');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
+    throw Error(ErrorCode::InvalidArgument,
+                "mesh file " + path + " has no extension (use .ply, .obj or .stl)");
+  std::string ext = path.substr(dot);
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (ext == ".ply") return Format::Ply;
+  if (ext == ".obj") return Format::Obj;
+  if (ext == ".stl") return Format::Stl;
+  throw Error(ErrorCode::InvalidArgument,
+              "unknown mesh format '" + path.substr(dot) + "' of " + path + " (use .ply, .obj or .stl)");
+}
+
+// Writers index positions by the triangles blindly; check once here.
+void validate(const Mesh& mesh, const std::string& path) {
+  auto bad = [&](const std::string& what) {
+    throw Error(ErrorCode::InvalidArgument, "cannot write " + path + ": " + what);
+  };
+  if (mesh.positions.size() % 3 != 0) bad("positions is not a multiple of 3 floats");
+  if (mesh.triangles.size() % 3 != 0) bad("triangles is not a multiple of 3 indices");
+  if (!mesh.normals.empty() && mesh.normals.size() != mesh.positions.size())
+    bad("normals must be empty or one per vertex");
+  const std::size_t vertices = mesh.vertex_count();
+  const std::uint32_t max_index = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, mesh.triangles.size(), 1 << 16), std::uint32_t{0},
+      [&](const tbb::blocked_range<std::size_t>& r, std::uint32_t m) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) m = std::max(m, mesh.triangles[i]);
+        return m;
+      },
+      [](std::uint32_t a, std::uint32_t b) { return std::max(a, b); });
+  if (!mesh.triangles.empty() && max_index >= vertices)
+    bad("a triangle uses vertex " + std::to_string(max_index) + " but the mesh has " +
+        std::to_string(vertices) + " vertices");
+}
+
+// A whole file in memory. Regular files are mapped: no copy and, above all, no fresh
+// pages to fault in (first-touching a big buffer costs more than parsing it). Pipes and
+// devices are read into a buffer.
+class FileBytes {
+ public:
+  explicit FileBytes(const std::string& path) : path_(path) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) fail(errno);
+    struct Closer {
+      int fd;
+      ~Closer() { ::close(fd); }
+    } closer{fd};
+    struct stat st;
+    if (::fstat(fd, &st) != 0) fail(errno);
+    if (S_ISDIR(st.st_mode)) fail(EISDIR);
+    if (S_ISREG(st.st_mode)) {
+      size_ = static_cast<std::size_t>(st.st_size);
+      if (size_ == 0) return;
+      map_ = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+      if (map_ != MAP_FAILED) return;
+      map_ = nullptr;
+    }
+    read_all(fd);
+  }
+  ~FileBytes() {
+    if (map_) ::munmap(map_, size_);
+  }
+  FileBytes(const FileBytes&) = delete;
+  FileBytes& operator=(const FileBytes&) = delete;
+
+  std::string_view bytes() const {
+    return map_ ? std::string_view(static_cast<const char*>(map_), size_) : std::string_view(buffer_.data(), size_);
+  }
+
+ private:
+  void read_all(int fd) {
+    size_ = 0;
+    for (;;) {
+      if (size_ == buffer_.size()) buffer_.resize(std::max<std::size_t>(2 * buffer_.size(), 1 << 16));
+      const ssize_t n = ::read(fd, buffer_.data() + size_, buffer_.size() - size_);
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) fail(errno);
+      if (n == 0) return;
+      size_ += static_cast<std::size_t>(n);
+    }
+  }
+  [[noreturn]] void fail(int err) const {
+    const char* why = err == ENOENT ? "no such file" : err == EACCES ? "permission denied"
+                    : err == EISDIR ? "is a directory" : std::strerror(err);
+    throw Error(ErrorCode::IoError, "cannot read " + path_ + ": " + why);
+  }
+
+  std::string path_;
+  void* map_ = nullptr;
+  std::size_t size_ = 0;
+  Buffer<char> buffer_;
+};
+
+}  // namespace
+
+void write_mesh(const std::string& path, const Mesh& mesh) {
+  const Format format = format_of(path);
+  validate(mesh, path);
+  io::AtomicFile file(path);
+  switch (format) {
+    case Format::Ply: io::write_ply(file, mesh); break;
+    case Format::Obj: io::write_obj(file, mesh); break;
+    case Format::Stl: io::write_stl(file, mesh); break;
+  }
+  file.commit();
+}
+
+Mesh read_mesh(const std::string& path) {
+  const Format format = format_of(path);
+  const FileBytes file(path);
+  const std::string_view bytes = file.bytes();
+  switch (format) {
+    case Format::Ply: return io::read_ply(path, bytes);
+    case Format::Obj: return io::read_obj(path, bytes);
+    case Format::Stl: return io::read_stl(path, bytes);
+  }
+  throw Error(ErrorCode::Internal, "unhandled mesh format");
+}
+
+}  // namespace eg

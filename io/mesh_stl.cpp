@@ -1,0 +1,170 @@
+// STL: we write binary; we read binary and ascii. STL stores three positions per facet
+// and no connectivity, so the reader welds corners with exactly equal positions.
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <string>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include "edgegroups/edgegroups.h"
+#include "engine/quality.h"
+#include "io/mesh_formats.h"
+
+namespace eg::io {
+
+namespace {
+constexpr std::size_t kHeaderBytes = 80;
+constexpr std::size_t kFacetBytes = 50;  // normal, 3 corners (12 floats), attribute count
+}  // namespace
+
+// ---------------------------------------------------------------------------------------
+// Writing
+// ---------------------------------------------------------------------------------------
+void write_stl(AtomicFile& file, const Mesh& mesh) {
+  if (mesh.triangle_count() > UINT32_MAX)
+    throw Error(ErrorCode::Unsupported, "cannot write " + file.path() + ": binary STL holds at most 2^32 - 1 triangles");
+  char header[kHeaderBytes + 4] = "binary STL written by edgegroups";
+  put_le32(header + kHeaderBytes, static_cast<std::uint32_t>(mesh.triangle_count()));
+  file.write(header, sizeof header);
+
+  const float* p = mesh.positions.data();
+  const std::uint32_t* t = mesh.triangles.data();
+  write_items(file, mesh.triangle_count(), kFacetBytes, [&](std::size_t begin, std::size_t end, char* out) {
+    for (std::size_t f = begin; f != end; ++f) {
+      const float* c[3] = {p + 3 * t[3 * f], p + 3 * t[3 * f + 1], p + 3 * t[3 * f + 2]};
+      // The facet normal from the winding (readers mostly ignore it, some check it).
+      const double u[3] = {double(c[1][0]) - c[0][0], double(c[1][1]) - c[0][1], double(c[1][2]) - c[0][2]};
+      const double v[3] = {double(c[2][0]) - c[0][0], double(c[2][1]) - c[0][1], double(c[2][2]) - c[0][2]};
+      double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+      const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+      for (double& x : n) x = len > 0 ? x / len : 0.0;
+      for (double x : n) out = put_le32(out, static_cast<float>(x));
+      for (const float* corner : c)
+        for (int k = 0; k < 3; ++k) out = put_le32(out, corner[k]);
+      *out++ = 0;  // attribute byte count
+      *out++ = 0;
+    }
+    return out;
+  });
+}
+
+// ---------------------------------------------------------------------------------------
+// Reading
+// ---------------------------------------------------------------------------------------
+namespace {
+
+// Merges corners (x, y, z per corner, 3 corners per facet) with exactly equal positions
+// (0 and -0 count as equal). Vertices are numbered by first appearance.
+Mesh weld(const Buffer<float>& corners) {
+  const std::size_t n = corners.size() / 3;
+  Mesh mesh;
+  // triangles[c] first holds the first corner at c's position, then c's vertex number:
+  // first[c] <= c, so first[c]'s number is already known when c is reached.
+  mesh.triangles = first_at_same_position(corners.data(), n);
+  std::uint32_t* t = mesh.triangles.data();
+  const std::size_t vertices = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, n), std::size_t{0},
+      [&](const tbb::blocked_range<std::size_t>& r, std::size_t count) {
+        for (std::size_t c = r.begin(); c != r.end(); ++c) count += t[c] == c;
+        return count;
+      },
+      [](std::size_t a, std::size_t b) { return a + b; });
+  mesh.positions.resize(3 * vertices);
+  std::uint32_t next = 0;
+  for (std::size_t c = 0; c < n; ++c) {
+    if (t[c] == c) {
+      std::copy(corners.begin() + 3 * c, corners.begin() + 3 * c + 3, mesh.positions.begin() + 3 * next);
+      t[c] = next++;
+    } else {
+      t[c] = t[t[c]];
+    }
+  }
+  return mesh;
+}
+
+Buffer<float> read_binary_corners(std::string_view bytes, std::uint32_t count) {
+  Buffer<float> corners(std::size_t{9} * count);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t f = r.begin(); f != r.end(); ++f) {
+      const char* facet = bytes.data() + kHeaderBytes + 4 + kFacetBytes * f + 12;  // skip the stored normal
+      for (int k = 0; k < 9; ++k) {
+        const std::uint32_t v = get_le32(facet + 4 * k);
+        std::memcpy(&corners[9 * f + k], &v, 4);
+      }
+    }
+  });
+  return corners;
+}
+
+// "solid ... facet normal n n n outer loop vertex x y z (x3) endloop endfacet ... endsolid".
+// Only the vertex coordinates matter; the structure is checked enough to catch truncation.
+Buffer<float> read_ascii_corners(const std::string& path, std::string_view text) {
+  std::size_t pos = 0, line = 1;
+  auto next = [&](std::string_view& word) {
+    for (; pos < text.size() && std::isspace(static_cast<unsigned char>(text[pos])); ++pos)
+      if (text[pos] == '\n') ++line;
+    if (pos == text.size()) return false;
+    const std::size_t start = pos;
+    while (pos < text.size() && !std::isspace(static_cast<unsigned char>(text[pos]))) ++pos;
+    word = text.substr(start, pos - start);
+    return true;
+  };
+  auto fail = [&](const std::string& problem) { throw_invalid(path, "line " + std::to_string(line) + ": " + problem); };
+
+  Buffer<float> corners;
+  int in_facet = -1;  // corners seen in the open facet; -1: none open
+  bool solid_open = false;
+  std::string_view w;
+  while (next(w)) {
+    if (w == "solid") {
+      solid_open = true;
+    } else if (w == "endsolid") {
+      if (in_facet >= 0) fail("endsolid inside a facet");
+      solid_open = false;
+    } else if (w == "facet") {
+      if (in_facet >= 0) fail("facet inside a facet");
+      in_facet = 0;
+    } else if (w == "vertex") {
+      if (in_facet < 0) fail("vertex outside a facet");
+      if (++in_facet > 3) fail("facet with more than 3 vertices");
+      for (int k = 0; k < 3; ++k) {
+        float v;
+        if (!next(w)) fail("vertex needs 3 coordinates (truncated file?)");
+        const auto r = std::from_chars(w.data(), w.data() + w.size(), v);
+        if (r.ec != std::errc() || r.ptr != w.data() + w.size()) fail("bad number '" + std::string(w) + "'");
+        corners.push_back(v);
+      }
+    } else if (w == "endfacet") {
+      if (in_facet != 3) fail("facet with " + std::to_string(std::max(in_facet, 0)) + " vertices (need 3)");
+      in_facet = -1;
+    }
+    // "normal", its numbers, "outer", "loop", "endloop" and solid names need no checks.
+  }
+  if (in_facet >= 0 || solid_open) fail("file ends inside a " + std::string(in_facet >= 0 ? "facet" : "solid") + " (truncated?)");
+  return corners;
+}
+
+}  // namespace
+
+Mesh read_stl(const std::string& path, std::string_view bytes) {
+  // Binary files may also start with "solid"; their exact size gives them away.
+  const bool has_count = bytes.size() >= kHeaderBytes + 4;
+  const std::uint32_t declared = has_count ? get_le32(bytes.data() + kHeaderBytes) : 0;
+  const std::uint64_t binary_size = kHeaderBytes + 4 + std::uint64_t{kFacetBytes} * declared;
+  const bool binary = has_count && bytes.size() == binary_size;
+  if (!binary && bytes.substr(0, 5) == "solid") return weld(read_ascii_corners(path, bytes));
+  if (!has_count) throw_invalid(path, "too short for a binary STL (" + std::to_string(bytes.size()) + " bytes)");
+  if (bytes.size() < binary_size)
+    throw_invalid(path, "truncated binary STL: " + std::to_string(declared) + " facets need " + std::to_string(binary_size) +
+                            " bytes, the file has " + std::to_string(bytes.size()));
+  // Longer than declared: trailing bytes after the last facet, which we ignore.
+  return weld(read_binary_corners(bytes, declared));
+}
+
+}  // namespace eg::io

@@ -343,7 +343,7 @@ TEST(IsovalueErrorCli, RawVolumeFlagsAndUsageErrors) {
   const auto f = test::sphere_field(dims, {11.7, 12.2, 11.9}, 8.0);
   const std::string raw = tmp.file("ball.raw");
   test::write_file(raw, std::string(reinterpret_cast<const char*>(f.data()), f.size() * sizeof(float)));
-  ASSERT_EQ(run_cli("extract '" + raw + "' --dims 24 24 24 --type float32 --spacing 1 1 1.4 --origin 5 0 0 --iso 0 -q -o '" +
+  ASSERT_EQ(run_cli("extract '" + raw + "' --plain --dims 24 24 24 --type float32 --spacing 1 1 1.4 --origin 5 0 0 --iso 0 -q -o '" +
                     tmp.file("m.ply") + "'")
                 .exit_code,
             0);

@@ -23,7 +23,10 @@ void write_ply(AtomicFile& file, const Mesh& mesh) {
   header += "property float x\nproperty float y\nproperty float z\n";
   if (normals) header += "property float nx\nproperty float ny\nproperty float nz\n";
   header += "element face " + std::to_string(mesh.triangle_count()) + "\n";
-  header += "property list uchar uint vertex_indices\nend_header\n";
+  header += "property list uchar uint vertex_indices\n";
+  const bool groups = mesh.face_groups.size() == mesh.triangle_count() && !mesh.face_groups.empty();
+  if (groups) header += "property uchar edge_group\n";  // the triangle's edge group (0-7)
+  header += "end_header\n";
   file.write(header);
 
   const float* p = mesh.positions.data();
@@ -37,10 +40,12 @@ void write_ply(AtomicFile& file, const Mesh& mesh) {
     return out;
   });
   const std::uint32_t* t = mesh.triangles.data();
-  write_items(file, mesh.triangle_count(), 13, [&](std::size_t begin, std::size_t end, char* out) {
+  const std::uint8_t* g = mesh.face_groups.data();
+  write_items(file, mesh.triangle_count(), 14, [&](std::size_t begin, std::size_t end, char* out) {
     for (std::size_t f = begin; f != end; ++f) {
       *out++ = 3;
       for (int k = 0; k < 3; ++k) out = put_le32(out, t[3 * f + k]);
+      if (groups) *out++ = char(g[f]);
     }
     return out;
   });

@@ -111,6 +111,25 @@ TEST(Cli, PlainMakesPlainTheDefaultButExplicitOptionsWin) {
   EXPECT_EQ(quality["triangles"], plain["triangles"]);  // same topology, better triangles
 }
 
+TEST(Cli, FaceGroupsBecomeAPlyFaceProperty) {
+  TempDir tmp;
+  const auto r = run_cli("extract '" + kDemo + "' -q --plain --iso 140.5 --face-groups -o '" + tmp.file("g.ply") + "' --stats '" +
+                         tmp.file("s.json") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string ply = test::read_file(tmp.file("g.ply"));
+  const auto header_end = ply.find("end_header\n") + 11;
+  ASSERT_NE(ply.find("property uchar edge_group\n"), std::string::npos);
+  const auto j = nlohmann::json::parse(test::read_file(tmp.file("s.json")));
+  const std::size_t v = j["vertices"], t = j["triangles"];
+  EXPECT_EQ(ply.size() - header_end, 12 * v + 14 * t);  // x y z floats; count, 3 indices, group
+  // Group of each face, read back, matches the stats histogram; group 2 dominates the worst.
+  std::array<std::size_t, 8> histogram{};
+  for (std::size_t f = 0; f < t; ++f) ++histogram[std::uint8_t(ply[header_end + 12 * v + 14 * f + 13])];
+  for (int g = 0; g < 8; ++g) EXPECT_EQ(histogram[g], j["edge_groups"]["histogram"][g].get<std::size_t>());
+  EXPECT_GT(j["edge_groups"]["worst_1000"][2].get<int>(), 500);
+  EXPECT_EQ(read_mesh(tmp.file("g.ply")).triangle_count(), t);  // other readers skip the property
+}
+
 TEST(Cli, HelpAndVersion) {
   for (const char* cmd : {"--help", "extract --help", "quality --help", "groups --help"}) {
     const auto r = run_cli(cmd);

@@ -2,6 +2,8 @@
 // vertices), parallel throughout: a 10M-triangle mesh takes well under a second.
 #include "engine/quality.h"
 
+#include "engine/mesh_check.h"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -66,24 +68,6 @@ Shape shape(const Corners& c) {
   const double longest2 = std::max({a2, b2, c2});
   return {ratio_from_sides(std::sqrt(a2), std::sqrt(b2), std::sqrt(c2)),
           !(twice_area2 > 1e-24 * longest2 * longest2)};  // NaN coordinates: degenerate
-}
-
-void validate(const Mesh& mesh) {
-  if (mesh.positions.size() % 3 != 0 || mesh.triangles.size() % 3 != 0 ||
-      (!mesh.normals.empty() && mesh.normals.size() != mesh.positions.size()))
-    throw Error(ErrorCode::InvalidArgument, "measure_quality: mesh buffers are not whole x, y, z triples");
-  const std::uint32_t max_index = tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, mesh.triangles.size(), 1 << 16), std::uint32_t{0},
-      [&](const tbb::blocked_range<std::size_t>& r, std::uint32_t m) {
-        for (std::size_t i = r.begin(); i != r.end(); ++i) m = std::max(m, mesh.triangles[i]);
-        return m;
-      },
-      [](std::uint32_t a, std::uint32_t b) { return std::max(a, b); });
-  if (mesh.vertex_count() > UINT32_MAX)
-    throw Error(ErrorCode::InvalidArgument, "measure_quality: more than 2^32 - 1 vertices");
-  if (!mesh.triangles.empty() && max_index >= mesh.vertex_count())
-    throw Error(ErrorCode::InvalidArgument, "measure_quality: a triangle uses vertex " + std::to_string(max_index) +
-                                                " but the mesh has " + std::to_string(mesh.vertex_count()) + " vertices");
 }
 
 // ---- radius ratio statistics ------------------------------------------------------------
@@ -363,7 +347,7 @@ Buffer<std::uint32_t> first_at_same_position(const float* xyz, std::size_t count
 }
 
 std::vector<double> triangle_qualities(const Mesh& mesh) {
-  validate(mesh);
+  check_mesh(mesh, "measure_quality");
   std::vector<double> q(mesh.triangle_count());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, q.size(), 1 << 14), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t f = r.begin(); f != r.end(); ++f) {
@@ -375,7 +359,7 @@ std::vector<double> triangle_qualities(const Mesh& mesh) {
 }
 
 QualityReport measure_quality(const Mesh& mesh) {
-  validate(mesh);
+  check_mesh(mesh, "measure_quality");
   QualityReport report;
   report.triangles = mesh.triangle_count();
   report.vertices = mesh.vertex_count();

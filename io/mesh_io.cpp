@@ -20,6 +20,7 @@
 
 #include "edgegroups/edgegroups.h"
 #include "io/mesh_formats.h"
+#include "engine/mesh_check.h"
 
 namespace eg {
 
@@ -100,28 +101,6 @@ Format format_of(const std::string& path) {
               "unknown mesh format '" + path.substr(dot) + "' of " + path + " (use .ply, .obj or .stl)");
 }
 
-// Writers index positions by the triangles blindly; check once here.
-void validate(const Mesh& mesh, const std::string& path) {
-  auto bad = [&](const std::string& what) {
-    throw Error(ErrorCode::InvalidArgument, "cannot write " + path + ": " + what);
-  };
-  if (mesh.positions.size() % 3 != 0) bad("positions is not a multiple of 3 floats");
-  if (mesh.triangles.size() % 3 != 0) bad("triangles is not a multiple of 3 indices");
-  if (!mesh.normals.empty() && mesh.normals.size() != mesh.positions.size())
-    bad("normals must be empty or one per vertex");
-  const std::size_t vertices = mesh.vertex_count();
-  const std::uint32_t max_index = tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, mesh.triangles.size(), 1 << 16), std::uint32_t{0},
-      [&](const tbb::blocked_range<std::size_t>& r, std::uint32_t m) {
-        for (std::size_t i = r.begin(); i != r.end(); ++i) m = std::max(m, mesh.triangles[i]);
-        return m;
-      },
-      [](std::uint32_t a, std::uint32_t b) { return std::max(a, b); });
-  if (!mesh.triangles.empty() && max_index >= vertices)
-    bad("a triangle uses vertex " + std::to_string(max_index) + " but the mesh has " +
-        std::to_string(vertices) + " vertices");
-}
-
 // A whole file in memory. Regular files are mapped: no copy and, above all, no fresh
 // pages to fault in (first-touching a big buffer costs more than parsing it). Pipes and
 // devices are read into a buffer.
@@ -184,7 +163,7 @@ class FileBytes {
 
 void write_mesh(const std::string& path, const Mesh& mesh) {
   const Format format = format_of(path);
-  validate(mesh, path);
+  check_mesh(mesh, "cannot write " + path);
   io::AtomicFile file(path);
   switch (format) {
     case Format::Ply: io::write_ply(file, mesh); break;

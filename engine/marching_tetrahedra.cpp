@@ -1,0 +1,892 @@
+// Marching Tetrahedra: one kernel, the lattice (Kuhn or BCC) given as data.
+//
+// A lattice is described relative to a base grid index (x, y, z):
+// - points: (kind, offset) with kind 0 a grid point (x, y, z) + offset and kind 1 the
+//   centre of cell (x, y, z) + offset, at grid coordinates + 1/2;
+// - edge types: from the point (kind, base) to a point (kind', base + d), d >= 0;
+// - tetrahedra of the cell (x, y, z): four points each, numbered as the canonical
+//   tetrahedron of engine/tet_groups.h. A tetrahedron exists when its four points do.
+// Everything else (which lattice edge each tetrahedron edge is, which tetrahedra use a
+// lattice edge, the triangles of the 16 sign cases with their winding and edge groups) is
+// derived from that description when the lattice is first used.
+//
+// Passes, as in the cube kernel (rows are grid rows (y, z); the centres of cell row
+// (y, z) belong to grid row (y, z)):
+//   0. scan: per row and block of kBlock samples, whether some sample is below, some
+//      above, some NaN. Where all samples a block of work reads (x .. x + reach, the same
+//      in y and z) are below, or all are above, so are the cell centres (a mean lies
+//      between the smallest and the largest summand, in floating point too), no lattice
+//      edge is active and the block is skipped: the later passes visit only the other
+//      blocks, and the result is exactly that of visiting every cell;
+//   1. count: per row, the used active lattice edges of each type anchored in the row,
+//      and the triangles of the cell row;
+//   2. prefix sums: vertex and triangle offsets per row (serial, one addition per row);
+//   3. vertices: one per used active edge, placed by the cut policy;
+//   4. triangles: per cell row, the vertex id of every edge from the per-row offsets and
+//      a running count along x (rank arrays), then the tetrahedra's cases.
+// A lattice edge is "used" when some tetrahedron that exists and has no NaN point
+// contains it, so every vertex made is referenced: no compaction pass.
+#include "engine/marching_tetrahedra.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/info.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <mutex>
+#include <numeric>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "engine/progress.h"
+#include "engine/quality.h"
+
+namespace eg {
+namespace {
+
+// ---------------------------------------------------------------------------------------
+// Lattice description
+// ---------------------------------------------------------------------------------------
+using Offset = std::array<int, 3>;
+
+struct PointRef {
+  int kind = 0;  // 0 grid point, 1 cell centre
+  Offset d{0, 0, 0};
+  bool operator==(const PointRef& o) const { return kind == o.kind && d == o.d; }
+};
+
+struct EdgeType {
+  int from_kind = 0;  // the edge starts at (from_kind, base); its cut parameter runs from there
+  PointRef to;
+};
+
+struct TetEdgeRef {
+  int type = 0;     // lattice edge type
+  Offset anchor{};  // the lattice edge's base, relative to the cell
+  int rank_key = 0; // index into Lattice::rank_keys of (type, anchor y, anchor z)
+};
+
+struct TetTriangle {
+  std::array<std::int8_t, 3> edges{};  // local tetrahedron edges, wound along -grad f
+  std::uint8_t group = 0;              // edge group in tet::edge_groups(cell)
+};
+
+struct TetCase {
+  int count = 0;  // 0, 1 (a star) or 2 (a quad)
+  // tri[d][k]: triangle k of diagonal d. A star uses tri[0][0]; a quad has the two
+  // triangulations d = 0, 1 of its four cut points.
+  TetTriangle tri[2][2];
+};
+
+struct LatticeTet {
+  std::array<PointRef, 4> v;
+  std::array<TetEdgeRef, 6> edge;
+  Offset lim{};  // the tetrahedron of cell c exists iff c[a] + lim[a] < N[a] for every axis
+  std::array<TetCase, 16> cases;  // by sign mask: bit i set when vertex i is below
+};
+
+struct Occurrence {
+  int tet = 0;
+  Offset cell{};  // the lattice edge with base b is an edge of tetrahedron `tet` of cell b + cell
+};
+
+struct RankKey {
+  int type = 0, dy = 0, dz = 0;  // edges of `type` anchored in the grid row (y + dy, z + dz)
+};
+
+struct Lattice {
+  tet::Cell cell = tet::Cell::Kuhn;
+  bool centres = false;
+  std::vector<EdgeType> edges;
+  std::vector<std::vector<Occurrence>> occurrences;  // per edge type
+  std::vector<LatticeTet> tets;
+  std::vector<PointRef> cell_points;  // the distinct points of a cell's tetrahedra
+  std::vector<RankKey> rank_keys;
+  std::array<std::array<std::array<bool, 2>, 2>, 2> rows{};  // [kind][dy][dz]: state rows a cell row needs
+  // The samples a row's work at x reads lie in x .. x + reach (and likewise in y and z):
+  // 1 for Kuhn, 2 for BCC (the centre of the next cell).
+  int reach = 1;
+};
+
+using Vec = std::array<double, 3>;
+Vec position(const PointRef& p) {
+  return {p.d[0] + 0.5 * p.kind, p.d[1] + 0.5 * p.kind, p.d[2] + 0.5 * p.kind};
+}
+Vec sub(const Vec& a, const Vec& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+Vec cross(const Vec& a, const Vec& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+double dot(const Vec& a, const Vec& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+int group_of(tet::Cell cell, std::array<int, 3> edges) {
+  std::sort(edges.begin(), edges.end());
+  const auto& groups = tet::edge_groups(cell);
+  for (std::size_t g = 0; g < groups.size(); ++g)
+    for (const EdgeTriple& t : groups[g].triples)
+      if (t == edges) return int(g);
+  throw Error(ErrorCode::Internal, "a Marching Tetrahedra triangle in no edge group");
+}
+
+// The triangles of the 14 sign cases with a surface, wound so that their normal points
+// from the above vertices toward the below ones (the winding does not depend on where
+// the cut points lie inside their edges, so the edge midpoints decide it).
+void build_cases(tet::Cell cell, LatticeTet& t) {
+  Vec p[4];
+  for (int i = 0; i < 4; ++i) p[i] = position(t.v[i]);
+  const auto mid = [&](int e) {
+    const auto& ev = tet::kEdgeVertices[e];
+    return Vec{(p[ev[0]][0] + p[ev[1]][0]) / 2, (p[ev[0]][1] + p[ev[1]][1]) / 2, (p[ev[0]][2] + p[ev[1]][2]) / 2};
+  };
+  for (int mask = 0; mask < 16; ++mask) {
+    TetCase& c = t.cases[mask];
+    if (mask == 0 || mask == 15) continue;
+    Vec below{0, 0, 0}, above{0, 0, 0};
+    int nb = 0, na = 0;
+    for (int i = 0; i < 4; ++i) {
+      Vec& acc = (mask >> i & 1) ? below : above;
+      ((mask >> i & 1) ? nb : na) += 1;
+      for (int a = 0; a < 3; ++a) acc[a] += p[i][a];
+    }
+    Vec toward{};
+    for (int a = 0; a < 3; ++a) toward[a] = below[a] / nb - above[a] / na;
+    const auto oriented = [&](int e0, int e1, int e2) {
+      TetTriangle tri;
+      tri.edges = {std::int8_t(e0), std::int8_t(e1), std::int8_t(e2)};
+      const Vec n = cross(sub(mid(e1), mid(e0)), sub(mid(e2), mid(e0)));
+      const double s = dot(n, toward);
+      if (s == 0) throw Error(ErrorCode::Internal, "a flat Marching Tetrahedra triangle");
+      if (s < 0) std::swap(tri.edges[1], tri.edges[2]);
+      tri.group = std::uint8_t(group_of(cell, {e0, e1, e2}));
+      return tri;
+    };
+    std::vector<int> in, out;
+    for (int i = 0; i < 4; ++i) ((mask >> i & 1) ? in : out).push_back(i);
+    if (in.size() != 2) {  // a star: the lone vertex's three edges
+      const int lone = in.size() == 1 ? in[0] : out[0];
+      std::array<int, 3> e{};
+      int n = 0;
+      for (int j = 0; j < 4; ++j)
+        if (j != lone) e[n++] = tet::edge_between(lone, j);
+      c.count = 1;
+      c.tri[0][0] = oriented(e[0], e[1], e[2]);
+      continue;
+    }
+    // 2-2 split {a, b} | {c, d}: the quad of the cut points on a-c, c-b, b-d, d-a.
+    const int a = in[0], b = in[1], cc = out[0], d = out[1];
+    const int q[4] = {tet::edge_between(a, cc), tet::edge_between(cc, b), tet::edge_between(b, d),
+                      tet::edge_between(d, a)};
+    c.count = 2;
+    for (int diag = 0; diag < 2; ++diag) {  // the diagonal q[diag] - q[diag + 2]
+      const int p0 = q[diag], p1 = q[diag + 1], p2 = q[diag + 2], p3 = q[(diag + 3) % 4];
+      c.tri[diag][0] = oriented(p0, p1, p2);
+      c.tri[diag][1] = oriented(p2, p3, p0);
+    }
+  }
+}
+
+Lattice build_lattice(tet::Cell cell, std::vector<EdgeType> edges, std::vector<std::array<PointRef, 4>> tets,
+                      bool centres) {
+  Lattice l;
+  l.cell = cell;
+  l.centres = centres;
+  l.edges = std::move(edges);
+  l.occurrences.resize(l.edges.size());
+  const auto sub_offset = [](const Offset& a, const Offset& b) { return Offset{a[0] - b[0], a[1] - b[1], a[2] - b[2]}; };
+  for (const auto& points : tets) {
+    LatticeTet t;
+    t.v = points;
+    for (int a = 0; a < 3; ++a) {
+      t.lim[a] = 0;
+      for (const PointRef& p : points) t.lim[a] = std::max(t.lim[a], p.d[a] + p.kind);
+    }
+    const int index = int(l.tets.size());
+    for (int e = 0; e < 6; ++e) {
+      const PointRef& pi = points[tet::kEdgeVertices[e][0]];
+      const PointRef& pj = points[tet::kEdgeVertices[e][1]];
+      int found = -1;
+      Offset anchor{};
+      for (int k = 0; k < int(l.edges.size()); ++k) {
+        const EdgeType& et = l.edges[k];
+        for (int dir = 0; dir < 2; ++dir) {
+          const PointRef& from = dir ? pj : pi;
+          const PointRef& to = dir ? pi : pj;
+          if (et.from_kind == from.kind && et.to.kind == to.kind && et.to.d == sub_offset(to.d, from.d)) {
+            if (found >= 0) throw Error(ErrorCode::Internal, "a tetrahedron edge matches two lattice edges");
+            found = k;
+            anchor = from.d;
+          }
+        }
+      }
+      if (found < 0) throw Error(ErrorCode::Internal, "a tetrahedron edge is no lattice edge");
+      t.edge[e].type = found;
+      t.edge[e].anchor = anchor;
+      l.occurrences[found].push_back({index, Offset{-anchor[0], -anchor[1], -anchor[2]}});
+      // Rank arrays: the edges of this type anchored in row (dy, dz) of the cell row.
+      int key = -1;
+      for (int k = 0; k < int(l.rank_keys.size()); ++k)
+        if (l.rank_keys[k].type == found && l.rank_keys[k].dy == anchor[1] && l.rank_keys[k].dz == anchor[2]) key = k;
+      if (key < 0) {
+        key = int(l.rank_keys.size());
+        l.rank_keys.push_back({found, anchor[1], anchor[2]});
+      }
+      t.edge[e].rank_key = key;
+    }
+    for (const PointRef& p : points)
+      if (std::find(l.cell_points.begin(), l.cell_points.end(), p) == l.cell_points.end()) l.cell_points.push_back(p);
+    build_cases(cell, t);
+    l.tets.push_back(t);
+  }
+  // State rows needed by a row's work: tetrahedron points, the edges anchored in the row,
+  // and the edges the rank arrays count (anchored in rows dy, dz of the cell row).
+  const auto need = [&](int kind, int dy, int dz) {
+    if (dy > 1 || dz > 1 || dy < 0 || dz < 0) throw Error(ErrorCode::Internal, "a lattice reaching past the next row");
+    l.rows[kind][dy][dz] = true;
+  };
+  for (const PointRef& p : l.cell_points) need(p.kind, p.d[1], p.d[2]);
+  for (const EdgeType& e : l.edges) {
+    need(e.from_kind, 0, 0);
+    need(e.to.kind, e.to.d[1], e.to.d[2]);
+  }
+  for (const RankKey& k : l.rank_keys) {
+    const EdgeType& e = l.edges[k.type];
+    need(e.from_kind, k.dy, k.dz);
+    need(e.to.kind, k.dy + e.to.d[1], k.dz + e.to.d[2]);
+  }
+  for (const PointRef& p : l.cell_points)
+    for (int a = 0; a < 3; ++a) l.reach = std::max(l.reach, p.d[a] + p.kind);
+  for (const EdgeType& e : l.edges)
+    for (int a = 0; a < 3; ++a) l.reach = std::max({l.reach, e.from_kind, e.to.d[a] + e.to.kind});
+  return l;
+}
+
+PointRef grid(int x, int y, int z) { return {0, {x, y, z}}; }
+PointRef centre(int x, int y, int z) { return {1, {x, y, z}}; }
+
+const Lattice& kuhn_lattice() {
+  static const Lattice l = [] {
+    std::vector<EdgeType> edges;
+    for (const Offset& d : {Offset{1, 0, 0}, Offset{0, 1, 0}, Offset{0, 0, 1}, Offset{1, 1, 0}, Offset{1, 0, 1},
+                            Offset{0, 1, 1}, Offset{1, 1, 1}})
+      edges.push_back({0, {0, d}});
+    std::vector<std::array<PointRef, 4>> tets;
+    std::array<int, 3> axes = {0, 1, 2};
+    do {  // the path (0,0,0) -> +axes[0] -> +axes[1] -> +axes[2]
+      std::array<PointRef, 4> t;
+      Offset p{0, 0, 0};
+      t[0] = {0, p};
+      for (int k = 0; k < 3; ++k) {
+        p[axes[k]] = 1;
+        t[k + 1] = {0, p};
+      }
+      tets.push_back(t);
+    } while (std::next_permutation(axes.begin(), axes.end()));
+    return build_lattice(tet::Cell::Kuhn, edges, tets, false);
+  }();
+  return l;
+}
+
+const Lattice& bcc_lattice() {
+  static const Lattice l = [] {
+    std::vector<EdgeType> edges;
+    for (int a = 0; a < 3; ++a) {
+      Offset d{0, 0, 0};
+      d[a] = 1;
+      edges.push_back({0, {0, d}});
+    }
+    for (int o = 0; o < 8; ++o) edges.push_back({1, grid(o & 1, o >> 1 & 1, o >> 2 & 1)});
+    for (int a = 0; a < 3; ++a) {
+      Offset d{0, 0, 0};
+      d[a] = 1;
+      edges.push_back({1, {1, d}});
+    }
+    // The face between cell (0,0,0) and its +a neighbour: its 4 edges (u, the edge's axis;
+    // w, the third axis at 0 or 1), each with the two centres.
+    std::vector<std::array<PointRef, 4>> tets;
+    for (int a = 0; a < 3; ++a)
+      for (int u = 0; u < 3; ++u) {
+        if (u == a) continue;
+        const int w = 3 - a - u;
+        for (int s = 0; s < 2; ++s) {
+          Offset p0{0, 0, 0};
+          p0[a] = 1;
+          p0[w] = s;
+          Offset p1 = p0;
+          p1[u] = 1;
+          Offset c1{0, 0, 0};
+          c1[a] = 1;
+          tets.push_back({PointRef{0, p0}, PointRef{0, p1}, centre(0, 0, 0), PointRef{1, c1}});
+        }
+      }
+    return build_lattice(tet::Cell::Bcc, edges, tets, true);
+  }();
+  return l;
+}
+
+const Lattice& lattice(Cell cell) { return cell == Cell::Bcc ? bcc_lattice() : kuhn_lattice(); }
+
+// ---------------------------------------------------------------------------------------
+// The kernel
+// ---------------------------------------------------------------------------------------
+enum : std::uint8_t { kAbove = 0, kBelow = 1, kNaN = 2, kOutside = 4 };
+
+inline bool active(std::uint8_t a, std::uint8_t b) { return (a ^ b) == 1; }
+
+// Per-task scratch: the states of the (kind, dy, dz) rows around a row, and the rank
+// arrays of one cell row. (Per volume the kernel keeps only per-row counts and one flag
+// byte per kBlock samples.)
+struct Scratch {
+  Scratch(std::int64_t X, std::size_t keys) : states(8 * std::size_t(X)), ranks(keys * std::size_t(X + 1)) {}
+  Buffer<std::uint8_t> states;
+  Buffer<std::uint32_t> ranks;
+  std::vector<std::pair<std::int64_t, std::int64_t>> spans;  // x ranges of work, [first, last)
+  ExtractStats tally;
+  std::uint8_t* row(int kind, int dy, int dz, std::int64_t X) { return states.data() + std::size_t((kind * 4 + dy * 2 + dz) * X); }
+  std::uint32_t* rank(int key, std::int64_t X) { return ranks.data() + std::size_t(key) * std::size_t(X + 1); }
+};
+
+struct RowInfo {
+  std::uint32_t triangles = 0;  // of the cell row starting here
+};
+
+using Spans = std::vector<std::pair<std::int64_t, std::int64_t>>;
+
+constexpr std::int64_t kBlock = 16;  // samples per block of the scan
+enum : std::uint8_t { kSomeBelow = 1, kSomeAbove = 2, kSomeNaN = 4 };
+
+template <class T>
+class Kernel {
+ public:
+  Kernel(const VolumeView& v, const MarchingTetrahedraParams& p)
+      : lat_(lattice(p.cell)),
+        data_(static_cast<const T*>(v.data)),
+        X_(v.dims[0]), Y_(v.dims[1]), Z_(v.dims[2]),
+        spacing_(v.spacing), origin_(v.origin),
+        iso_(p.isovalue), gain_(p.cut.gain), normals_(p.normals), face_groups_(p.face_groups),
+        types_(lat_.edges.size()),
+        progress_(p.progress, 4.0 * double(v.dims[1] * v.dims[2])),
+        stats_(p.stats) {}
+
+  Mesh run() {
+    const std::int64_t rows = Y_ * Z_;
+    blocks_ = (X_ + kBlock - 1) / kBlock;
+    block_flags_.resize(std::size_t(rows * blocks_));
+    for_rows(rows, [&](std::int64_t r, Scratch&) { scan_row(r); });
+    rows_.resize(std::size_t(rows));
+    counts_.resize(std::size_t(rows) * types_);
+    for_rows(rows, [&](std::int64_t r, Scratch& s) { count_row(r, s); });
+    const auto [vertices, triangles] = prefix_sums();
+    Mesh mesh;
+    mesh.positions.resize(3 * vertices);
+    if (normals_) mesh.normals.resize(3 * vertices);
+    mesh.triangles.resize(3 * triangles);
+    if (face_groups_) mesh.face_groups.resize(triangles);
+    for_rows(rows, [&](std::int64_t r, Scratch& s) { place_vertices(r, s, mesh); });
+    for_rows(rows, [&](std::int64_t r, Scratch& s) { emit_triangles(r, s, mesh); });
+    progress_.finish();
+    if (stats_) *stats_ = tally_;
+    return mesh;
+  }
+
+ private:
+  template <class F>
+  void for_rows(std::int64_t rows, const F& body) {
+    const std::int64_t grain = std::max<std::int64_t>(1, 8192 / X_);
+    tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, rows, grain), [&](const tbb::blocked_range<std::int64_t>& range) {
+      if (progress_.cancelled()) return;
+      Scratch scratch(X_, lat_.rank_keys.size());
+      for (std::int64_t r = range.begin(); r != range.end(); ++r) body(r, scratch);
+      merge(scratch.tally);
+      progress_.advance(double(range.size()));
+    });
+    progress_.check();
+  }
+
+  void merge(const ExtractStats& t) {
+    if (t.vertices_moved == 0 && t.flat_gradients == 0) return;
+    std::lock_guard<std::mutex> lock(tally_mutex_);
+    tally_.vertices_moved += t.vertices_moved;
+    tally_.moves_shortened += t.moves_shortened;
+    tally_.flat_gradients += t.flat_gradients;
+    tally_.max_displacement = std::max(tally_.max_displacement, t.max_displacement);
+  }
+
+  // ---- values and states -------------------------------------------------------------
+  std::int64_t index(std::int64_t x, std::int64_t y, std::int64_t z) const { return x + X_ * (y + Y_ * z); }
+  double sample(std::int64_t x, std::int64_t y, std::int64_t z) const { return double(data_[index(x, y, z)]); }
+
+  // The trilinear interpolant at the centre of cell (x, y, z): the mean of its corners,
+  // always summed in this order so that every use of a centre sees the same value.
+  double centre_value(std::int64_t x, std::int64_t y, std::int64_t z) const {
+    const T* p = data_ + index(x, y, z);
+    const std::int64_t sy = X_, sz = X_ * Y_;
+    const double s = ((double(p[0]) + double(p[1])) + (double(p[sy]) + double(p[sy + 1]))) +
+                     ((double(p[sz]) + double(p[sz + 1])) + (double(p[sz + sy]) + double(p[sz + sy + 1])));
+    return s * 0.125;
+  }
+  double value(int kind, std::int64_t x, std::int64_t y, std::int64_t z) const {
+    return kind ? centre_value(x, y, z) : sample(x, y, z);
+  }
+  std::uint8_t state_of(double v) const {
+    return std::uint8_t((v < iso_) | ((v != v) << 1));  // value < isovalue; NaN apart
+  }
+  std::uint8_t state(int kind, std::int64_t x, std::int64_t y, std::int64_t z) const {
+    return state_of(value(kind, x, y, z));
+  }
+
+  // Extent of points of a kind along each axis: grid points N, centres N - 1.
+  bool in_range(int kind, std::int64_t x, std::int64_t y, std::int64_t z) const {
+    return x >= 0 && y >= 0 && z >= 0 && x < X_ - kind && y < Y_ - kind && z < Z_ - kind;
+  }
+
+  // Pass 0: the block flags of one row.
+  void scan_row(std::int64_t r) {
+    const T* v = data_ + r * X_;
+    std::uint8_t* flags = block_flags_.data() + r * blocks_;
+    std::uint8_t all = 0;
+    for (std::int64_t b = 0; b < blocks_; ++b) {
+      const std::int64_t end = std::min(X_, (b + 1) * kBlock);
+      std::uint8_t below = 0, above = 0, nan = 0;
+      for (std::int64_t x = b * kBlock; x < end; ++x) {
+        const double f = double(v[x]);
+        below |= f < iso_;
+        above |= f >= iso_;
+        nan |= f != f;
+      }
+      flags[b] = std::uint8_t(below * kSomeBelow | above * kSomeAbove | nan * kSomeNaN);
+      all |= flags[b];
+    }
+    if (all & kSomeNaN) has_nan_.store(true, std::memory_order_relaxed);
+  }
+
+  // The x ranges of row r's work (edges anchored in the row, cells of its cell row) that
+  // are not provably empty: unions of blocks whose samples, over the rows y .. y + reach,
+  // z .. z + reach and the next block (for x + reach), are not all on one side. With
+  // `extra` = 1, the rows up to y + reach + 1, z + reach + 1: a superset of the spans of
+  // the rows (y + 1, z), (y, z + 1), (y + 1, z + 1).
+  void spans(std::int64_t r, Spans& out, int extra = 0) const {
+    out.clear();
+    const std::int64_t y = r % Y_, z = r / Y_, reach = lat_.reach + extra;
+    const std::int64_t y_end = std::min(Y_, y + reach + 1), z_end = std::min(Z_, z + reach + 1);
+    for (std::int64_t b = 0; b < blocks_; ++b) {
+      std::uint8_t f = 0;
+      for (std::int64_t zz = z; zz < z_end; ++zz)
+        for (std::int64_t yy = y; yy < y_end; ++yy) {
+          const std::uint8_t* row = block_flags_.data() + (yy + Y_ * zz) * blocks_;
+          f |= row[b];
+          if (b + 1 < blocks_) f |= row[b + 1];
+        }
+      if (f == kSomeBelow || f == kSomeAbove) continue;
+      const std::int64_t first = b * kBlock, last = std::min(X_, (b + 1) * kBlock);
+      if (!out.empty() && out.back().second == first)
+        out.back().second = last;
+      else
+        out.push_back({first, last});
+    }
+  }
+
+  // States of the rows a row's work needs; rows (and the last centre of a centre row)
+  // outside the volume are kOutside, which only the all-equal cell test reads.
+  // Only the samples x .. x + reach of x in `work` are classified.
+  void load(std::int64_t r, Scratch& s, const Spans& work) const {
+    const std::int64_t y = r % Y_, z = r / Y_;
+    for (int kind = 0; kind < 2; ++kind)
+      for (int dy = 0; dy < 2; ++dy)
+        for (int dz = 0; dz < 2; ++dz) {
+          if (!lat_.rows[kind][dy][dz]) continue;
+          std::uint8_t* out = s.row(kind, dy, dz, X_);
+          const std::int64_t yy = y + dy, zz = z + dz;
+          if (!in_range(kind, 0, yy, zz)) {
+            std::memset(out, kOutside, std::size_t(X_));
+            continue;
+          }
+          for (const auto& [first, last] : work) {
+            const std::int64_t end = std::min(X_ - kind, last + lat_.reach);
+            if (kind == 0) {
+              const T* v = data_ + index(0, yy, zz);
+              for (std::int64_t x = first; x < end; ++x) out[x] = state_of(double(v[x]));
+            } else {
+              for (std::int64_t x = first; x < end; ++x) out[x] = state_of(centre_value(x, yy, zz));
+            }
+          }
+          if (kind == 1) out[X_ - 1] = kOutside;
+        }
+  }
+
+  // ---- lattice edges -----------------------------------------------------------------
+  bool tet_exists(const LatticeTet& t, std::int64_t x, std::int64_t y, std::int64_t z) const {
+    return x >= 0 && y >= 0 && z >= 0 && x + t.lim[0] < X_ && y + t.lim[1] < Y_ && z + t.lim[2] < Z_;
+  }
+  bool tet_has_nan(const LatticeTet& t, std::int64_t x, std::int64_t y, std::int64_t z) const {
+    for (const PointRef& p : t.v)
+      if (state(p.kind, x + p.d[0], y + p.d[1], z + p.d[2]) & kNaN) return true;
+    return false;
+  }
+  // Whether an active edge of type `type` at base (x, y, z) gets a vertex: some
+  // tetrahedron that exists and has no NaN point contains it.
+  bool used(int type, std::int64_t x, std::int64_t y, std::int64_t z) const {
+    const bool nan = has_nan_.load(std::memory_order_relaxed);
+    for (const Occurrence& o : lat_.occurrences[std::size_t(type)]) {
+      const LatticeTet& t = lat_.tets[std::size_t(o.tet)];
+      const std::int64_t cx = x + o.cell[0], cy = y + o.cell[1], cz = z + o.cell[2];
+      if (tet_exists(t, cx, cy, cz) && !(nan && tet_has_nan(t, cx, cy, cz))) return true;
+    }
+    return false;
+  }
+
+  // Calls f(x) for every used active edge of `type` anchored in the row (y + dy, z + dz),
+  // by increasing x; the states are those loaded for the row (y, z).
+  template <class F>
+  void for_each_edge(Scratch& s, const Spans& work, int type, int dy, int dz, std::int64_t y, std::int64_t z,
+                     const F& f) const {
+    const EdgeType& e = lat_.edges[std::size_t(type)];
+    const std::int64_t yy = y + dy, zz = z + dz;
+    if (!in_range(e.from_kind, 0, yy, zz) || !in_range(e.to.kind, 0, yy + e.to.d[1], zz + e.to.d[2])) return;
+    const std::int64_t end = std::min(X_ - e.from_kind, X_ - e.to.kind - e.to.d[0]);
+    const std::uint8_t* a = s.row(e.from_kind, dy, dz, X_);
+    const std::uint8_t* b = s.row(e.to.kind, dy + e.to.d[1], dz + e.to.d[2], X_) + e.to.d[0];
+    for (const auto& [first, last] : work)
+      for (std::int64_t x = first, stop = std::min(last, end); x < stop; ++x)
+        if (active(a[x], b[x]) && used(type, x, yy, zz)) f(x);
+  }
+
+  // Calls f(x, tet, mask) for every tetrahedron of the cell row (y, z) with a surface.
+  template <class F>
+  void for_each_tet(Scratch& s, const Spans& work, std::int64_t y, std::int64_t z, const F& f) const {
+    const std::size_t np = lat_.cell_points.size();
+    const std::uint8_t* prow[16];
+    for (std::size_t i = 0; i < np; ++i) {
+      const PointRef& p = lat_.cell_points[i];
+      prow[i] = s.row(p.kind, p.d[1], p.d[2], X_) + p.d[0];
+    }
+    const std::uint8_t* trow[64][4];
+    bool row_ok[64];
+    const std::size_t nt = lat_.tets.size();
+    for (std::size_t k = 0; k < nt; ++k) {
+      const LatticeTet& t = lat_.tets[k];
+      row_ok[k] = y + t.lim[1] < Y_ && z + t.lim[2] < Z_;
+      for (int i = 0; i < 4; ++i) trow[k][i] = s.row(t.v[i].kind, t.v[i].d[1], t.v[i].d[2], X_) + t.v[i].d[0];
+    }
+    for (const auto& [first, last] : work)
+    for (std::int64_t x = first, stop = std::min(last, X_ - 1); x < stop; ++x) {
+      std::uint8_t any = 0, all = 0xff;
+      for (std::size_t i = 0; i < np; ++i) {
+        any |= prow[i][x];
+        all &= prow[i][x];
+      }
+      if (any == all) continue;  // every point on one side (or all NaN): nothing here
+      for (std::size_t k = 0; k < nt; ++k) {
+        const LatticeTet& t = lat_.tets[k];
+        if (!row_ok[k] || x + t.lim[0] >= X_) continue;
+        const std::uint8_t s0 = trow[k][0][x], s1 = trow[k][1][x], s2 = trow[k][2][x], s3 = trow[k][3][x];
+        if ((s0 | s1 | s2 | s3) & kNaN) continue;
+        const int mask = s0 | (s1 << 1) | (s2 << 2) | (s3 << 3);
+        if (mask == 0 || mask == 15) continue;
+        f(x, k, mask);
+      }
+    }
+  }
+
+  // ---- passes ------------------------------------------------------------------------
+  void count_row(std::int64_t r, Scratch& s) {
+    std::uint32_t* counts = counts_.data() + std::size_t(r) * types_;
+    std::fill(counts, counts + types_, 0u);
+    rows_[std::size_t(r)].triangles = 0;
+    spans(r, s.spans);
+    if (s.spans.empty()) return;
+    load(r, s, s.spans);
+    const std::int64_t y = r % Y_, z = r / Y_;
+    for (std::size_t t = 0; t < types_; ++t) {
+      std::uint32_t n = 0;
+      for_each_edge(s, s.spans, int(t), 0, 0, y, z, [&](std::int64_t) { ++n; });
+      counts[t] = n;
+    }
+    std::uint32_t triangles = 0;
+    if (y + 1 < Y_ && z + 1 < Z_)
+      for_each_tet(s, s.spans, y, z,
+                   [&](std::int64_t, std::size_t k, int mask) { triangles += lat_.tets[k].cases[mask].count; });
+    rows_[std::size_t(r)].triangles = triangles;
+  }
+
+  std::pair<std::size_t, std::size_t> prefix_sums() {
+    const std::size_t rows = rows_.size();
+    vertex_base_.resize(rows);
+    triangle_base_.resize(rows);
+    std::uint64_t v = 0, t = 0;
+    for (std::size_t r = 0; r < rows; ++r) {
+      vertex_base_[r] = v;
+      triangle_base_[r] = t;
+      for (std::size_t k = 0; k < types_; ++k) v += counts_[r * types_ + k];
+      t += rows_[r].triangles;
+    }
+    if (v > std::numeric_limits<std::uint32_t>::max())
+      throw Error(ErrorCode::Unsupported, "the mesh would have " + std::to_string(v) +
+                                              " vertices, more than 32-bit indices allow; extract a sub-volume");
+    return {std::size_t(v), std::size_t(t)};
+  }
+
+  // The first vertex id of the edges of `type` anchored in row r.
+  std::uint64_t type_base(std::size_t r, int type) const {
+    std::uint64_t b = vertex_base_[r];
+    for (int k = 0; k < type; ++k) b += counts_[r * types_ + std::size_t(k)];
+    return b;
+  }
+
+  // Central differences in world units (one-sided at the volume boundary).
+  void grid_gradient(std::int64_t x, std::int64_t y, std::int64_t z, double g[3]) const {
+    const std::int64_t p[3] = {x, y, z}, n[3] = {X_, Y_, Z_}, stride[3] = {1, X_, X_ * Y_};
+    const std::int64_t i = index(x, y, z);
+    for (int a = 0; a < 3; ++a) {
+      const std::int64_t lo = p[a] > 0 ? i - stride[a] : i, hi = p[a] + 1 < n[a] ? i + stride[a] : i;
+      const double h = double((p[a] + 1 < n[a]) + (p[a] > 0)) * spacing_[a];
+      g[a] = h > 0 ? (double(data_[hi]) - double(data_[lo])) / h : 0.0;
+    }
+  }
+  // The gradient of the trilinear interpolant at a cell centre: the mean difference
+  // along the cell's four edges of each axis.
+  void centre_gradient(std::int64_t x, std::int64_t y, std::int64_t z, double g[3]) const {
+    const std::int64_t stride[3] = {1, X_, X_ * Y_};
+    const T* p = data_ + index(x, y, z);
+    for (int a = 0; a < 3; ++a) {
+      const std::int64_t s = stride[a], u = stride[(a + 1) % 3], w = stride[(a + 2) % 3];
+      double d = 0;
+      for (const std::int64_t o : {std::int64_t(0), u, w, u + w}) d += double(p[o + s]) - double(p[o]);
+      g[a] = d / (4.0 * spacing_[a]);
+    }
+  }
+
+  void write_vertex(Mesh& mesh, std::size_t id, int type, std::int64_t x, std::int64_t y, std::int64_t z,
+                    ExtractStats& tally) const {
+    const EdgeType& e = lat_.edges[std::size_t(type)];
+    const std::int64_t b[3] = {x + e.to.d[0], y + e.to.d[1], z + e.to.d[2]};
+    const double f0 = value(e.from_kind, x, y, z), f1 = value(e.to.kind, b[0], b[1], b[2]);
+    double t_plain = linear_cut(f0, f1, iso_);
+    if (!(t_plain == t_plain)) t_plain = 0.5;  // infinite samples: the edge midpoint
+    const double t = gain_ > 0 ? clamp_cut(perlin_gain(gain_, t_plain)) : t_plain;
+    const double ia[3] = {x + 0.5 * e.from_kind, y + 0.5 * e.from_kind, z + 0.5 * e.from_kind};
+    const double ib[3] = {b[0] + 0.5 * e.to.kind, b[1] + 0.5 * e.to.kind, b[2] + 0.5 * e.to.kind};
+    float* out = mesh.positions.data() + 3 * id;
+    double len2 = 0;
+    for (int a = 0; a < 3; ++a) {
+      out[a] = float(origin_[a] + (ia[a] + t * (ib[a] - ia[a])) * spacing_[a]);
+      len2 += (ib[a] - ia[a]) * (ib[a] - ia[a]);
+    }
+    if (t != t_plain) {
+      ++tally.vertices_moved;
+      tally.max_displacement = std::max(tally.max_displacement, std::abs(t - t_plain) * std::sqrt(len2));
+    }
+    if (!normals_) return;
+    double g0[3], g1[3], n[3];
+    if (e.from_kind) centre_gradient(x, y, z, g0); else grid_gradient(x, y, z, g0);
+    if (e.to.kind) centre_gradient(b[0], b[1], b[2], g1); else grid_gradient(b[0], b[1], b[2], g1);
+    double len = 0;
+    for (int a = 0; a < 3; ++a) {
+      n[a] = -((1 - t) * g0[a] + t * g1[a]);
+      len += n[a] * n[a];
+    }
+    len = std::sqrt(len);
+    if (!(len > 1e-12) || !std::isfinite(len)) {
+      // Flat field: along the edge, from the above end toward the below end.
+      ++tally.flat_gradients;
+      len = 0;
+      for (int a = 0; a < 3; ++a) {
+        n[a] = (ib[a] - ia[a]) * spacing_[a] * (f0 < f1 ? -1.0 : 1.0);
+        len += n[a] * n[a];
+      }
+      len = std::sqrt(len);
+    }
+    float* nout = mesh.normals.data() + 3 * id;
+    for (int a = 0; a < 3; ++a) nout[a] = float(n[a] / len);
+  }
+
+  void place_vertices(std::int64_t r, Scratch& s, Mesh& mesh) const {
+    const std::uint32_t* counts = counts_.data() + std::size_t(r) * types_;
+    if (std::all_of(counts, counts + types_, [](std::uint32_t c) { return c == 0; })) return;
+    spans(r, s.spans);
+    load(r, s, s.spans);
+    const std::int64_t y = r % Y_, z = r / Y_;
+    std::size_t id = vertex_base_[std::size_t(r)];
+    for (std::size_t t = 0; t < types_; ++t)
+      for_each_edge(s, s.spans, int(t), 0, 0, y, z,
+                    [&](std::int64_t x) { write_vertex(mesh, id++, int(t), x, y, z, s.tally); });
+  }
+
+  struct TriangleWriter {
+    std::uint32_t* vertices;
+    std::uint8_t* groups;  // null unless face groups were asked for
+    void put(std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint8_t group) {
+      vertices[0] = a, vertices[1] = b, vertices[2] = c;
+      vertices += 3;
+      if (groups) *groups++ = group;
+    }
+  };
+
+  Point3d vertex_position(const Mesh& mesh, std::uint32_t v) const {
+    const float* p = mesh.positions.data() + 3 * std::size_t(v);
+    return {p[0], p[1], p[2]};
+  }
+
+  void emit_triangles(std::int64_t r, Scratch& s, Mesh& mesh) const {
+    if (rows_[std::size_t(r)].triangles == 0) return;
+    spans(r, s.spans, 1);
+    load(r, s, s.spans);  // spans of the rows (y + dy, z + dz) too, for the rank arrays
+    const std::int64_t y = r % Y_, z = r / Y_;
+    // Rank arrays: rank[x] = the id of the first used active edge of the key's type and
+    // row at or after x, for x in the extended spans and one past each (what the
+    // tetrahedra of the row's own spans read). Outside those spans (so also one past
+    // each) no edge of the rows (y + dy, z + dz) is active: counting only inside them
+    // gives the ids.
+    for (std::size_t k = 0; k < lat_.rank_keys.size(); ++k) {
+      const RankKey& key = lat_.rank_keys[k];
+      const EdgeType& e = lat_.edges[std::size_t(key.type)];
+      std::uint32_t* rank = s.rank(int(k), X_);
+      const std::int64_t yy = y + key.dy, zz = z + key.dz;
+      const std::size_t row = std::size_t(r + key.dy + Y_ * key.dz);
+      std::uint32_t next = std::uint32_t(type_base(row, key.type));
+      const bool exists = in_range(e.from_kind, 0, yy, zz) && in_range(e.to.kind, 0, yy + e.to.d[1], zz + e.to.d[2]);
+      const std::int64_t end = exists ? std::min(X_ - e.from_kind, X_ - e.to.kind - e.to.d[0]) : 0;
+      const std::uint8_t* a = s.row(e.from_kind, key.dy, key.dz, X_);
+      const std::uint8_t* b = s.row(e.to.kind, key.dy + e.to.d[1], key.dz + e.to.d[2], X_) + e.to.d[0];
+      for (const auto& [first, last] : s.spans)
+        for (std::int64_t x = first; x <= last; ++x) {
+          rank[x] = next;
+          if (x < last && x < end && active(a[x], b[x]) && used(key.type, x, yy, zz)) ++next;
+        }
+    }
+    TriangleWriter out{mesh.triangles.data() + 3 * triangle_base_[std::size_t(r)],
+                       face_groups_ ? mesh.face_groups.data() + triangle_base_[std::size_t(r)] : nullptr};
+    spans(r, s.spans);
+    for_each_tet(s, s.spans, y, z, [&](std::int64_t x, std::size_t k, int mask) {
+      const LatticeTet& t = lat_.tets[k];
+      const TetCase& c = t.cases[mask];
+      std::uint32_t id[6];
+      for (int e = 0; e < 6; ++e) id[e] = s.rank(t.edge[e].rank_key, X_)[x + t.edge[e].anchor[0]];
+      int diag = 0;
+      if (c.count == 2) {
+        // The diagonal with the better worst radius ratio; the first on ties.
+        double worst[2];
+        for (int d = 0; d < 2; ++d) {
+          worst[d] = 2.0;
+          for (const TetTriangle& tri : c.tri[d])
+            worst[d] = std::min(worst[d], radius_ratio(vertex_position(mesh, id[tri.edges[0]]),
+                                                       vertex_position(mesh, id[tri.edges[1]]),
+                                                       vertex_position(mesh, id[tri.edges[2]])));
+        }
+        diag = worst[1] > worst[0] ? 1 : 0;
+      }
+      for (int i = 0; i < c.count; ++i) {
+        const TetTriangle& tri = c.tri[diag][i];
+        out.put(id[tri.edges[0]], id[tri.edges[1]], id[tri.edges[2]], tri.group);
+      }
+    });
+  }
+
+  const Lattice& lat_;
+  const T* data_;
+  const std::int64_t X_, Y_, Z_;
+  const Vec3 spacing_, origin_;
+  const double iso_, gain_;
+  const bool normals_, face_groups_;
+  const std::size_t types_;
+  ProgressReporter progress_;
+  ExtractStats* stats_;
+  std::mutex tally_mutex_;
+  ExtractStats tally_;
+  std::atomic<bool> has_nan_{false};
+  Buffer<RowInfo> rows_;
+  Buffer<std::uint32_t> counts_;  // per row and edge type: used active edges anchored there
+  std::int64_t blocks_ = 0;       // blocks per row
+  Buffer<std::uint8_t> block_flags_;  // per row and block: kSomeBelow | kSomeAbove | kSomeNaN
+  Buffer<std::uint64_t> vertex_base_, triangle_base_;
+};
+
+template <class T>
+Mesh run_kernel(const VolumeView& v, const MarchingTetrahedraParams& p) {
+  return Kernel<T>(v, p).run();
+}
+
+}  // namespace
+
+tet::Cell tet_cell(Cell cell) {
+  switch (cell) {
+    case Cell::Kuhn: return tet::Cell::Kuhn;
+    case Cell::Bcc: return tet::Cell::Bcc;
+    case Cell::Cube: break;
+  }
+  throw Error(ErrorCode::InvalidArgument, "the cube is not a tetrahedral cell");
+}
+
+const char* cell_name(Cell cell) noexcept {
+  switch (cell) {
+    case Cell::Cube: return "cube";
+    case Cell::Kuhn: return "kuhn";
+    case Cell::Bcc: return "bcc";
+  }
+  return "unknown";
+}
+
+int lattice_group_count(Cell cell) {
+  if (cell == Cell::Cube) return 8;
+  return int(tet::edge_groups(tet_cell(cell)).size());
+}
+
+FaceGroupCounts face_group_counts(const Mesh& mesh, int groups, std::size_t worst_count) {
+  const std::size_t n = mesh.triangle_count();
+  if (mesh.face_groups.size() != n) throw Error(ErrorCode::InvalidArgument, "the mesh has no face groups");
+  if (groups <= 0 || groups > 256) throw Error(ErrorCode::InvalidArgument, "the group count must be in 1..256");
+  FaceGroupCounts out;
+  out.all.assign(std::size_t(groups), 0);
+  out.worst.assign(std::size_t(groups), 0);
+  for (std::uint8_t g : mesh.face_groups) {
+    if (g >= groups) throw Error(ErrorCode::InvalidArgument, "face group " + std::to_string(g) + " is out of range");
+    ++out.all[g];
+  }
+  const std::vector<double> q = triangle_qualities(mesh);
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), std::size_t(0));
+  const std::size_t k = std::min(worst_count, n);
+  auto lower = [&](std::size_t a, std::size_t b) { return q[a] < q[b] || (q[a] == q[b] && a < b); };
+  std::nth_element(order.begin(), order.begin() + std::ptrdiff_t(k), order.end(), lower);
+  for (std::size_t i = 0; i < k; ++i) ++out.worst[mesh.face_groups[order[i]]];
+  return out;
+}
+
+Mesh marching_tetrahedra(const VolumeView& volume, const MarchingTetrahedraParams& params) {
+  volume.validate();
+  if (params.cell != Cell::Kuhn && params.cell != Cell::Bcc)
+    throw Error(ErrorCode::InvalidArgument, "Marching Tetrahedra needs the kuhn or the bcc cell");
+  if (!std::isfinite(params.isovalue)) throw Error(ErrorCode::InvalidArgument, "the isovalue must be a finite number");
+  if (params.cut.macet != Macet::None)
+    throw Error(ErrorCode::Unsupported, "Macet is implemented for cube cells only (use no Macet with kuhn or bcc)");
+  if (!(params.cut.gain >= 0 && params.cut.gain < 1))
+    throw Error(ErrorCode::InvalidArgument, "the displacement gain must be in [0, 1)");
+  if (params.threads < 0) throw Error(ErrorCode::InvalidArgument, "threads must be 0 (all) or positive");
+  if (volume.dims[0] < 2 || volume.dims[1] < 2 || volume.dims[2] < 2) return Mesh{};  // no cells
+  if (volume.dims[0] > std::numeric_limits<std::int32_t>::max())
+    throw Error(ErrorCode::Unsupported, "volumes wider than 2^31 samples in x are not supported");
+  lattice(params.cell);  // build the description outside the arena
+  const int threads = params.threads > 0 ? params.threads : tbb::info::default_concurrency();
+  tbb::task_arena arena(threads);
+  return arena.execute([&] {
+    switch (volume.type) {
+      case VoxelType::UInt8: return run_kernel<std::uint8_t>(volume, params);
+      case VoxelType::Int8: return run_kernel<std::int8_t>(volume, params);
+      case VoxelType::UInt16: return run_kernel<std::uint16_t>(volume, params);
+      case VoxelType::Int16: return run_kernel<std::int16_t>(volume, params);
+      case VoxelType::UInt32: return run_kernel<std::uint32_t>(volume, params);
+      case VoxelType::Int32: return run_kernel<std::int32_t>(volume, params);
+      case VoxelType::Float32: return run_kernel<float>(volume, params);
+      case VoxelType::Float64: return run_kernel<double>(volume, params);
+    }
+    throw Error(ErrorCode::InvalidArgument, "unknown voxel type");
+  });
+}
+
+}  // namespace eg

@@ -21,6 +21,7 @@
 #include "engine/edge_groups.h"
 #include "engine/quality.h"
 #include "engine/cut_policy.h"
+#include "engine/voxel_dispatch.h"
 #include "engine/progress.h"
 
 namespace eg {
@@ -568,17 +569,7 @@ Mesh marching_cubes(const VolumeView& volume, const MarchingCubesParams& params)
   const int threads = params.threads > 0 ? params.threads : tbb::info::default_concurrency();
   tbb::task_arena arena(threads);
   return arena.execute([&] {
-    switch (volume.type) {
-      case VoxelType::UInt8: return run_kernel<std::uint8_t>(volume, params);
-      case VoxelType::Int8: return run_kernel<std::int8_t>(volume, params);
-      case VoxelType::UInt16: return run_kernel<std::uint16_t>(volume, params);
-      case VoxelType::Int16: return run_kernel<std::int16_t>(volume, params);
-      case VoxelType::UInt32: return run_kernel<std::uint32_t>(volume, params);
-      case VoxelType::Int32: return run_kernel<std::int32_t>(volume, params);
-      case VoxelType::Float32: return run_kernel<float>(volume, params);
-      case VoxelType::Float64: return run_kernel<double>(volume, params);
-    }
-    throw Error(ErrorCode::InvalidArgument, "unknown voxel type");
+    return with_voxel_type(volume.type, [&](auto tag) { return run_kernel<voxel_of<decltype(tag)>>(volume, params); });
   });
 }
 

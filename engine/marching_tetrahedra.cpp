@@ -28,6 +28,8 @@
 // contains it, so every vertex made is referenced: no compaction pass.
 #include "engine/marching_tetrahedra.h"
 
+#include "engine/voxel_dispatch.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
@@ -837,27 +839,6 @@ int lattice_group_count(Cell cell) {
   return int(tet::edge_groups(tet_cell(cell)).size());
 }
 
-FaceGroupCounts face_group_counts(const Mesh& mesh, int groups, std::size_t worst_count) {
-  const std::size_t n = mesh.triangle_count();
-  if (mesh.face_groups.size() != n) throw Error(ErrorCode::InvalidArgument, "the mesh has no face groups");
-  if (groups <= 0 || groups > 256) throw Error(ErrorCode::InvalidArgument, "the group count must be in 1..256");
-  FaceGroupCounts out;
-  out.all.assign(std::size_t(groups), 0);
-  out.worst.assign(std::size_t(groups), 0);
-  for (std::uint8_t g : mesh.face_groups) {
-    if (g >= groups) throw Error(ErrorCode::InvalidArgument, "face group " + std::to_string(g) + " is out of range");
-    ++out.all[g];
-  }
-  const std::vector<double> q = triangle_qualities(mesh);
-  std::vector<std::size_t> order(n);
-  std::iota(order.begin(), order.end(), std::size_t(0));
-  const std::size_t k = std::min(worst_count, n);
-  auto lower = [&](std::size_t a, std::size_t b) { return q[a] < q[b] || (q[a] == q[b] && a < b); };
-  std::nth_element(order.begin(), order.begin() + std::ptrdiff_t(k), order.end(), lower);
-  for (std::size_t i = 0; i < k; ++i) ++out.worst[mesh.face_groups[order[i]]];
-  return out;
-}
-
 Mesh marching_tetrahedra(const VolumeView& volume, const MarchingTetrahedraParams& params) {
   volume.validate();
   if (params.cell != Cell::Kuhn && params.cell != Cell::Bcc)
@@ -875,17 +856,7 @@ Mesh marching_tetrahedra(const VolumeView& volume, const MarchingTetrahedraParam
   const int threads = params.threads > 0 ? params.threads : tbb::info::default_concurrency();
   tbb::task_arena arena(threads);
   return arena.execute([&] {
-    switch (volume.type) {
-      case VoxelType::UInt8: return run_kernel<std::uint8_t>(volume, params);
-      case VoxelType::Int8: return run_kernel<std::int8_t>(volume, params);
-      case VoxelType::UInt16: return run_kernel<std::uint16_t>(volume, params);
-      case VoxelType::Int16: return run_kernel<std::int16_t>(volume, params);
-      case VoxelType::UInt32: return run_kernel<std::uint32_t>(volume, params);
-      case VoxelType::Int32: return run_kernel<std::int32_t>(volume, params);
-      case VoxelType::Float32: return run_kernel<float>(volume, params);
-      case VoxelType::Float64: return run_kernel<double>(volume, params);
-    }
-    throw Error(ErrorCode::InvalidArgument, "unknown voxel type");
+    return with_voxel_type(volume.type, [&](auto tag) { return run_kernel<voxel_of<decltype(tag)>>(volume, params); });
   });
 }
 

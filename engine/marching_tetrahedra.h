@@ -68,12 +68,4 @@ const char* cell_name(Cell cell) noexcept;  // "cube", "kuhn", "bcc"
 // Number of edge groups of the lattice's cells: 8 (cube), 10 (Kuhn), 4 (BCC).
 int lattice_group_count(Cell cell);
 
-// Triangles per face group (0 .. groups-1), over all triangles and over the worst_count
-// lowest radius ratios (ties by triangle index): the tetrahedral version of
-// edge_group_histogram, for any number of groups. Needs mesh.face_groups.
-struct FaceGroupCounts {
-  std::vector<std::size_t> all, worst;
-};
-FaceGroupCounts face_group_counts(const Mesh& mesh, int groups, std::size_t worst_count = 1000);
-
 }  // namespace eg

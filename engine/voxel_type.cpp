@@ -11,6 +11,7 @@
 #include <type_traits>
 
 #include "edgegroups/edgegroups.h"
+#include "engine/voxel_dispatch.h"
 
 namespace eg {
 
@@ -157,17 +158,7 @@ std::array<double, 2> value_range(const VolumeView& volume) {
   volume.validate();
   const auto n = static_cast<std::size_t>(volume.voxel_count());
   const void* d = volume.data;
-  switch (volume.type) {
-    case VoxelType::UInt8: return range_of(static_cast<const std::uint8_t*>(d), n);
-    case VoxelType::Int8: return range_of(static_cast<const std::int8_t*>(d), n);
-    case VoxelType::UInt16: return range_of(static_cast<const std::uint16_t*>(d), n);
-    case VoxelType::Int16: return range_of(static_cast<const std::int16_t*>(d), n);
-    case VoxelType::UInt32: return range_of(static_cast<const std::uint32_t*>(d), n);
-    case VoxelType::Int32: return range_of(static_cast<const std::int32_t*>(d), n);
-    case VoxelType::Float32: return range_of(static_cast<const float*>(d), n);
-    case VoxelType::Float64: return range_of(static_cast<const double*>(d), n);
-  }
-  throw Error(ErrorCode::Internal, "value_range: invalid voxel type");
+  return with_voxel_type(volume.type, [&](auto tag) { return range_of(static_cast<decltype(tag)>(d), n); });
 }
 
 }  // namespace eg

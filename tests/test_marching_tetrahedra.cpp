@@ -17,6 +17,7 @@
 #include "edgegroups/edgegroups.h"
 #include "engine/cut_policy.h"
 #include "engine/marching_cubes.h"
+#include "engine/edge_group_stats.h"
 #include "engine/marching_tetrahedra.h"
 #include "engine/tet_groups.h"
 #include "support/test_support.h"
@@ -579,7 +580,7 @@ TEST(Tetrahedra, FaceGroupCountsCoverEveryTriangle) {
   const auto f = sphere_field(dims, {19.6, 20.2, 19.9}, 13.0);
   for (Cell cell : {Cell::Kuhn, Cell::Bcc}) {
     const Mesh m = marching_tetrahedra(view_of(f, dims), params(cell));
-    const FaceGroupCounts c = face_group_counts(m, lattice_group_count(cell), 100);
+    const EdgeGroupHistogram c = edge_group_histogram(m, lattice_group_count(cell), 100);
     std::size_t all = 0, worst = 0;
     for (std::size_t n : c.all) all += n;
     for (std::size_t n : c.worst) worst += n;

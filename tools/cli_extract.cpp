@@ -8,6 +8,7 @@
 
 #include "edgegroups/edgegroups.h"
 #include "engine/edge_group_stats.h"
+#include "engine/edge_groups.h"
 #include "engine/isovalue_error.h"
 #include "engine/marching_tetrahedra.h"
 #include "io/atomic_file.h"
@@ -71,7 +72,7 @@ ProgressCallback progress_bar(bool enabled) {
   };
 }
 
-std::string edge_group_text(const FaceGroupCounts& h, Cell cell) {
+std::string edge_group_text(const EdgeGroupHistogram& h, Cell cell) {
   const std::string name = cell == Cell::Cube ? std::string("edge groups (0-7)")
                                               : std::string("edge groups (") + cell_name(cell) + " 0-" +
                                                     std::to_string(h.all.size() - 1) + ")";
@@ -116,13 +117,8 @@ void run_extract(const ExtractArgs& a) {
   Mesh mesh = extract(view, options);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
-  FaceGroupCounts groups;  // the cube's 8 groups, or the tetrahedron's (engine/marching_tetrahedra.h)
-  if (options.cell == Cell::Cube) {
-    const EdgeGroupHistogram h = edge_group_histogram(mesh);
-    groups = {{h.all.begin(), h.all.end()}, {h.worst.begin(), h.worst.end()}};
-  } else {
-    groups = face_group_counts(mesh, lattice_group_count(options.cell));
-  }
+  const EdgeGroupHistogram groups = edge_group_histogram(
+      mesh, options.cell == Cell::Cube ? kEdgeGroupCount : lattice_group_count(options.cell));
   const IsovalueError iso_error = isovalue_error(mesh, view, a.iso);  // after the timing on purpose
   if (!a.face_groups) mesh.face_groups = {};
   write_mesh(a.output, mesh);

@@ -16,6 +16,8 @@
 #   NO_TIMING=1  skip the timed runs (the quality columns are deterministic)
 # Prints a Markdown table on stdout; progress goes to stderr.
 #
+# Every run is plain Marching Cubes with the given table (`extract --plain --table T`: linear
+# cut points, no displacement, no Macet), as in the paper's "MC" columns.
 # Each quality row comes from one `edgegroups extract ... --stats` run (all threads). Mvox/s
 # is the CLI's "timing.mvoxels_per_second": eg::extract alone (no file reading, no
 # statistics, no writing), voxels of the whole volume per second. Timed runs go round
@@ -69,7 +71,7 @@ cases=(
 extract() {
   local file=$1 iso=$2 spacing=$3 table=$4 threads=$5 json=$6
   # shellcheck disable=SC2086  # spacing is three words
-  "$cli" extract "$data/$file" --iso "$iso" --spacing $spacing --table "$table" --threads "$threads" -q \
+  "$cli" extract "$data/$file" --iso "$iso" --spacing $spacing --plain --table "$table" --threads "$threads" -q \
     -o "$tmp/mesh.ply" --stats "$json"
 }
 

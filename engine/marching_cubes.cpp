@@ -478,19 +478,27 @@ class Kernel {
     for (int i = 0; i < table_.polygon_count[c]; ++i) {
       const CaseTable::Polygon& poly = table_.polygons[c][i];
       std::uint32_t v[CaseTable::kMaxPolygonSize];
-      Point3d p[CaseTable::kMaxPolygonSize];
-      for (int k = 0; k < poly.size; ++k) {
-        v[k] = id[poly.edges[k]];
-        p[k] = position(mesh, v[k]);
-      }
+      for (int k = 0; k < poly.size; ++k) v[k] = id[poly.edges[k]];
       const auto& candidates = polygon_triangulations(poly.size);
       std::size_t best = 0;
-      double best_q = -1.0;
-      for (std::size_t k = 0; k < candidates.size(); ++k) {
-        if (!(poly.legal >> k & 1)) continue;
-        double worst = 2.0;
-        for (const LocalTriangle& t : candidates[k]) worst = std::min(worst, radius_ratio(p[t[0]], p[t[1]], p[t[2]]));
-        if (worst > best_q) best_q = worst, best = k;
+      if (poly.size > 3) {  // a triangle has no choice
+        // Every side and diagonal once: the candidates share them.
+        Point3d p[CaseTable::kMaxPolygonSize];
+        double d[CaseTable::kMaxPolygonSize][CaseTable::kMaxPolygonSize];
+        for (int k = 0; k < poly.size; ++k) p[k] = position(mesh, v[k]);
+        for (int i = 0; i < poly.size; ++i)
+          for (int j = i + 1; j < poly.size; ++j) {
+            const double dx = p[i][0] - p[j][0], dy = p[i][1] - p[j][1], dz = p[i][2] - p[j][2];
+            d[i][j] = d[j][i] = std::sqrt(dx * dx + dy * dy + dz * dz);
+          }
+        double best_q = -1.0;
+        for (std::size_t k = 0; k < candidates.size(); ++k) {
+          if (!(poly.legal >> k & 1)) continue;
+          double worst = 2.0;
+          for (const LocalTriangle& t : candidates[k])
+            worst = std::min(worst, radius_ratio_from_sides(d[t[1]][t[2]], d[t[2]][t[0]], d[t[0]][t[1]]));
+          if (worst > best_q) best_q = worst, best = k;
+        }
       }
       for (const LocalTriangle& t : candidates[best])
         out.put(v[t[0]], v[t[1]], v[t[2]],

@@ -42,12 +42,6 @@ Corners corners(const Mesh& mesh, std::size_t f) {
   return {point(mesh, t[0]), point(mesh, t[1]), point(mesh, t[2])};
 }
 
-double ratio_from_sides(double a, double b, double c) {
-  if (!(a > 0 && b > 0 && c > 0)) return 0.0;
-  const double ratio = (b + c - a) * (c + a - b) * (a + b - c) / (a * b * c);
-  return ratio > 0 ? std::min(ratio, 1.0) : 0.0;  // rounding can leave [0, 1]; NaN -> 0
-}
-
 struct Shape {
   double quality;
   bool degenerate;  // zero area up to rounding: 2 * area <= 1e-12 * (longest side)^2
@@ -66,7 +60,7 @@ Shape shape(const Corners& c) {
   const Point3d n{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
   const double twice_area2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
   const double longest2 = std::max({a2, b2, c2});
-  return {ratio_from_sides(std::sqrt(a2), std::sqrt(b2), std::sqrt(c2)),
+  return {radius_ratio_from_sides(std::sqrt(a2), std::sqrt(b2), std::sqrt(c2)),
           !(twice_area2 > 1e-24 * longest2 * longest2)};  // NaN coordinates: degenerate
 }
 
@@ -333,7 +327,7 @@ void count_duplicates(const Mesh& mesh, QualityReport& report) {
 }  // namespace
 
 double radius_ratio(const Point3d& p, const Point3d& q, const Point3d& r) noexcept {
-  return ratio_from_sides(distance(q, r), distance(r, p), distance(p, q));
+  return radius_ratio_from_sides(distance(q, r), distance(r, p), distance(p, q));
 }
 
 double radius_ratio(const float* a, const float* b, const float* c) noexcept {

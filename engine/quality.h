@@ -18,6 +18,14 @@ using Point3d = std::array<double, 3>;
 // [0, 1]; 0 for a triangle with a zero-length side.
 double radius_ratio(const Point3d& p, const Point3d& q, const Point3d& r) noexcept;
 
+// The same from the side lengths (callers that reuse sides, e.g. when comparing the
+// triangulations of one polygon, skip the square roots).
+inline double radius_ratio_from_sides(double a, double b, double c) noexcept {
+  if (!(a > 0 && b > 0 && c > 0)) return 0.0;
+  const double ratio = (b + c - a) * (c + a - b) * (a + b - c) / (a * b * c);
+  return ratio > 0 ? (ratio < 1.0 ? ratio : 1.0) : 0.0;  // rounding can leave [0, 1]; NaN -> 0
+}
+
 // Index of the 20-bin histogram over [0, 1] that holds q (q = 1 goes in the last bin).
 inline int histogram_bin(double q) noexcept {
   int b = static_cast<int>(q * 20.0);

@@ -2,6 +2,9 @@
 // barycentric lattice over every triangle. See engine/isovalue_error.h.
 #include "engine/isovalue_error.h"
 
+#include "engine/mesh_check.h"
+#include "engine/voxel_dispatch.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -123,20 +126,6 @@ Accumulator accumulate(const Mesh& mesh, const VolumeView& volume, double iso, i
       });
 }
 
-void validate_mesh(const Mesh& mesh) {
-  if (mesh.positions.size() % 3 != 0 || mesh.triangles.size() % 3 != 0)
-    throw Error(ErrorCode::InvalidArgument, "isovalue_error: mesh buffers are not whole triples");
-  const std::uint32_t max_index = tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, mesh.triangles.size(), 1 << 16), std::uint32_t{0},
-      [&](const tbb::blocked_range<std::size_t>& r, std::uint32_t m) {
-        for (std::size_t i = r.begin(); i != r.end(); ++i) m = std::max(m, mesh.triangles[i]);
-        return m;
-      },
-      [](std::uint32_t a, std::uint32_t b) { return std::max(a, b); });
-  if (!mesh.triangles.empty() && max_index >= mesh.vertex_count())
-    throw Error(ErrorCode::InvalidArgument, "isovalue_error: a triangle uses vertex " + std::to_string(max_index) +
-                                                " but the mesh has " + std::to_string(mesh.vertex_count()) + " vertices");
-}
 
 }  // namespace
 
@@ -144,19 +133,11 @@ IsovalueError isovalue_error(const Mesh& mesh, const VolumeView& volume, double 
   if (k < 1 || k > 64) throw Error(ErrorCode::InvalidArgument, "isovalue_error: k must be in [1, 64], got " + std::to_string(k));
   if (!std::isfinite(iso)) throw Error(ErrorCode::InvalidArgument, "isovalue_error: the isovalue must be finite");
   volume.validate();
-  validate_mesh(mesh);
+  check_mesh(mesh, "isovalue_error");
 
-  Accumulator acc;
-  switch (volume.type) {
-    case VoxelType::UInt8: acc = accumulate<std::uint8_t>(mesh, volume, iso, k); break;
-    case VoxelType::Int8: acc = accumulate<std::int8_t>(mesh, volume, iso, k); break;
-    case VoxelType::UInt16: acc = accumulate<std::uint16_t>(mesh, volume, iso, k); break;
-    case VoxelType::Int16: acc = accumulate<std::int16_t>(mesh, volume, iso, k); break;
-    case VoxelType::UInt32: acc = accumulate<std::uint32_t>(mesh, volume, iso, k); break;
-    case VoxelType::Int32: acc = accumulate<std::int32_t>(mesh, volume, iso, k); break;
-    case VoxelType::Float32: acc = accumulate<float>(mesh, volume, iso, k); break;
-    case VoxelType::Float64: acc = accumulate<double>(mesh, volume, iso, k); break;
-  }
+  const Accumulator acc = with_voxel_type(volume.type, [&](auto tag) {
+    return accumulate<voxel_of<decltype(tag)>>(mesh, volume, iso, k);
+  });
 
   if (acc.outside != std::numeric_limits<std::size_t>::max()) {
     const float* p = mesh.positions.data() + 3 * acc.outside;

@@ -356,10 +356,7 @@ TEST_P(EveryLattice, RandomFieldIsCrackFreeAndConsistentlyWound) {
 
 TEST_P(EveryLattice, SameArraysForAnyThreadCount) {
   const Dims dims{61, 47, 53};
-  const auto f = test::sample_field(dims, [](double x, double y, double z) {
-    return float(std::sin(0.3 * x) * std::cos(0.27 * y) + std::sin(0.31 * y) * std::cos(0.22 * z) +
-                 std::sin(0.25 * z) * std::cos(0.33 * x));
-  });
+  const auto f = test::wavy_field(dims);
   std::vector<Mesh> meshes;
   for (int threads : {1, 2, 8}) {
     MarchingTetrahedraParams p = params();
@@ -368,27 +365,13 @@ TEST_P(EveryLattice, SameArraysForAnyThreadCount) {
     meshes.push_back(marching_tetrahedra(view_of(f, dims), p));
   }
   ASSERT_GT(meshes[0].triangle_count(), 1000u);
-  for (std::size_t i = 1; i < meshes.size(); ++i) {
-    EXPECT_TRUE(meshes[i].positions == meshes[0].positions);
-    EXPECT_TRUE(meshes[i].triangles == meshes[0].triangles);
-    EXPECT_TRUE(meshes[i].normals == meshes[0].normals);
-    EXPECT_TRUE(meshes[i].face_groups == meshes[0].face_groups);
-  }
+  for (std::size_t i = 1; i < meshes.size(); ++i) EXPECT_TRUE(test::identical(meshes[i], meshes[0])) << i;
 }
 
 TEST_P(EveryLattice, SamplesOnTheIsovalueMakeNoHolesNorDuplicates) {
   const Dims dims{30, 30, 30};
-  std::vector<std::uint8_t> f(std::size_t(dims[0] * dims[1] * dims[2]));
-  std::size_t hits = 0, i = 0;
-  for (int z = 0; z < 30; ++z)
-    for (int y = 0; y < 30; ++y)
-      for (int x = 0; x < 30; ++x) {
-        const double d = std::sqrt((x - 14.5) * (x - 14.5) + (y - 15.0) * (y - 15.0) + (z - 14.0) * (z - 14.0));
-        f[i] = std::uint8_t(std::lround(d));
-        hits += f[i] == 10;
-        ++i;
-      }
-  ASSERT_GT(hits, 100u);
+  const auto f = test::rounded_distance_field(dims, {14.5, 15.0, 14.0});
+  ASSERT_GT(std::count(f.begin(), f.end(), std::uint8_t(10)), 100);
   const Mesh m = marching_tetrahedra(VolumeView{f.data(), dims, VoxelType::UInt8}, params(10.0));
   const QualityReport q = measure_quality(m);
   EXPECT_GT(m.triangle_count(), 500u);

@@ -48,6 +48,24 @@ std::vector<float> torus_field(const Dims& dims, const Vec3& c, double major, do
   });
 }
 
+std::vector<float> wavy_field(const Dims& dims) {
+  return sample_field(dims, [](double x, double y, double z) {
+    return float(std::sin(0.3 * x) * std::cos(0.27 * y) + std::sin(0.31 * y) * std::cos(0.22 * z) +
+                 std::sin(0.25 * z) * std::cos(0.33 * x));
+  });
+}
+
+std::vector<std::uint8_t> rounded_distance_field(const Dims& dims, const Vec3& c) {
+  const auto d = sample_field(dims, [&](double x, double y, double z) {
+    return float(std::lround(std::sqrt((x - c[0]) * (x - c[0]) + (y - c[1]) * (y - c[1]) + (z - c[2]) * (z - c[2]))));
+  });
+  return std::vector<std::uint8_t>(d.begin(), d.end());
+}
+
+bool identical(const Mesh& a, const Mesh& b) {
+  return a.positions == b.positions && a.triangles == b.triangles && a.normals == b.normals && a.face_groups == b.face_groups;
+}
+
 VolumeView view_of(const std::vector<float>& field, const Dims& dims, Vec3 spacing, Vec3 origin) {
   return VolumeView{field.data(), dims, VoxelType::Float32, spacing, origin};
 }

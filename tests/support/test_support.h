@@ -30,6 +30,13 @@ std::vector<float> sphere_field(const Dims& dims, const Vec3& center, double rad
 // Signed distance to a torus around the z axis: negative inside. Isovalue 0.
 std::vector<float> torus_field(const Dims& dims, const Vec3& center, double major, double minor);
 
+// A smooth field with surface everywhere: sums of sin x cos y terms at odd frequencies.
+std::vector<float> wavy_field(const Dims& dims);
+// round(distance to centre) as uint8: many samples equal any small integer isovalue.
+std::vector<std::uint8_t> rounded_distance_field(const Dims& dims, const Vec3& centre);
+// True when every array of the two meshes is identical.
+bool identical(const Mesh& a, const Mesh& b);
+
 VolumeView view_of(const std::vector<float>& field, const Dims& dims, Vec3 spacing = {1, 1, 1},
                    Vec3 origin = {0, 0, 0});
 

@@ -23,6 +23,7 @@
 #include "engine/cut_policy.h"
 #include "engine/voxel_dispatch.h"
 #include "engine/progress.h"
+#include "engine/row_passes.h"
 
 namespace eg {
 namespace {
@@ -107,7 +108,7 @@ class Kernel {
     for_rows(rows, [&](std::int64_t r, Scratch& s) { emit_triangles(r, s, mesh); });
     if (has_nan_) drop_unreferenced_vertices(mesh);
     progress_.finish();
-    if (stats_) *stats_ = tally_;
+    if (stats_) *stats_ = tally_.total();
     return mesh;
   }
 
@@ -115,27 +116,10 @@ class Kernel {
   template <class F>
   void for_rows(std::int64_t rows, const F& body) {
     // Enough samples per task to amortise scheduling, few enough to balance.
-    const std::int64_t grain = std::max<std::int64_t>(1, 16384 / X_);
-    tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, rows, grain), [&](const tbb::blocked_range<std::int64_t>& range) {
-      if (progress_.cancelled()) return;
-      Scratch scratch(X_);
-      for (std::int64_t r = range.begin(); r != range.end(); ++r) body(r, scratch);
-      merge(scratch.tally);
-      progress_.advance(double(range.size()));
-    });
-    progress_.check();
+    for_each_row(rows, 16384 / X_, progress_, [&] { return Scratch(X_); }, body, [&](Scratch& s) { tally_.add(s.tally); });
   }
 
   const T* values(std::int64_t row) const { return data_ + row * X_; }
-
-  void merge(const ExtractStats& t) {
-    if (t.vertices_moved == 0 && t.flat_gradients == 0) return;
-    std::lock_guard<std::mutex> lock(tally_mutex_);
-    tally_.vertices_moved += t.vertices_moved;
-    tally_.moves_shortened += t.moves_shortened;
-    tally_.flat_gradients += t.flat_gradients;
-    tally_.max_displacement = std::max(tally_.max_displacement, t.max_displacement);
-  }
 
   // States of the samples [first, last] of a row (vectorizes: one compare per sample).
   void classify(std::int64_t row, std::int64_t first, std::int64_t last, std::uint8_t* out) const {
@@ -551,8 +535,7 @@ class Kernel {
   const bool normals_;
   const bool face_groups_;
   const CutPolicy cut_;
-  std::mutex tally_mutex_;
-  ExtractStats tally_;
+  StatsTally tally_;
   const CaseTable& table_;
   ProgressReporter progress_;
   ExtractStats* stats_;

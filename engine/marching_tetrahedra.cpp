@@ -28,6 +28,7 @@
 // contains it, so every vertex made is referenced: no compaction pass.
 #include "engine/marching_tetrahedra.h"
 
+#include "engine/row_passes.h"
 #include "engine/voxel_dispatch.h"
 
 #include <tbb/blocked_range.h>
@@ -393,32 +394,17 @@ class Kernel {
     for_rows(rows, [&](std::int64_t r, Scratch& s) { place_vertices(r, s, mesh); });
     for_rows(rows, [&](std::int64_t r, Scratch& s) { emit_triangles(r, s, mesh); });
     progress_.finish();
-    if (stats_) *stats_ = tally_;
+    if (stats_) *stats_ = tally_.total();
     return mesh;
   }
 
  private:
   template <class F>
   void for_rows(std::int64_t rows, const F& body) {
-    const std::int64_t grain = std::max<std::int64_t>(1, 8192 / X_);
-    tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, rows, grain), [&](const tbb::blocked_range<std::int64_t>& range) {
-      if (progress_.cancelled()) return;
-      Scratch scratch(X_, lat_.rank_keys.size());
-      for (std::int64_t r = range.begin(); r != range.end(); ++r) body(r, scratch);
-      merge(scratch.tally);
-      progress_.advance(double(range.size()));
-    });
-    progress_.check();
+    for_each_row(rows, 8192 / X_, progress_, [&] { return Scratch(X_, lat_.rank_keys.size()); }, body, [&](Scratch& s) { tally_.add(s.tally); });
   }
 
-  void merge(const ExtractStats& t) {
-    if (t.vertices_moved == 0 && t.flat_gradients == 0) return;
-    std::lock_guard<std::mutex> lock(tally_mutex_);
-    tally_.vertices_moved += t.vertices_moved;
-    tally_.moves_shortened += t.moves_shortened;
-    tally_.flat_gradients += t.flat_gradients;
-    tally_.max_displacement = std::max(tally_.max_displacement, t.max_displacement);
-  }
+
 
   // ---- values and states -------------------------------------------------------------
   std::int64_t index(std::int64_t x, std::int64_t y, std::int64_t z) const { return x + X_ * (y + Y_ * z); }
@@ -799,8 +785,7 @@ class Kernel {
   const std::size_t types_;
   ProgressReporter progress_;
   ExtractStats* stats_;
-  std::mutex tally_mutex_;
-  ExtractStats tally_;
+  StatsTally tally_;
   std::atomic<bool> has_nan_{false};
   Buffer<RowInfo> rows_;
   Buffer<std::uint32_t> counts_;  // per row and edge type: used active edges anchored there

@@ -1,0 +1,54 @@
+// The parallel driver shared by the grid kernels (engine/marching_cubes.cpp,
+// engine/marching_tetrahedra.cpp): a pass over the x-rows of a volume in oneTBB chunks,
+// with per-chunk scratch, progress, cancellation and the guard statistics.
+#pragma once
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <mutex>
+
+#include "edgegroups/edgegroups.h"
+#include "engine/progress.h"
+
+namespace eg {
+
+// Sums what the cut policies' guards did, chunk by chunk (order-independent, so the
+// totals are the same for any thread count).
+class StatsTally {
+ public:
+  void add(const ExtractStats& t) {
+    if (t.vertices_moved == 0 && t.flat_gradients == 0) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    total_.vertices_moved += t.vertices_moved;
+    total_.moves_shortened += t.moves_shortened;
+    total_.flat_gradients += t.flat_gradients;
+    total_.max_displacement = std::max(total_.max_displacement, t.max_displacement);
+  }
+  const ExtractStats& total() const { return total_; }
+
+ private:
+  std::mutex mutex_;
+  ExtractStats total_;
+};
+
+// Runs body(row, scratch) for rows [0, rows): chunks of about grain rows in parallel,
+// each with scratch = make_scratch(), then done(scratch). Throws Error(Cancelled) when
+// the progress callback asked to stop.
+template <class MakeScratch, class Body, class Done>
+void for_each_row(std::int64_t rows, std::int64_t grain, ProgressReporter& progress, const MakeScratch& make_scratch,
+                  const Body& body, const Done& done) {
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, rows, std::max<std::int64_t>(1, grain)),
+                    [&](const tbb::blocked_range<std::int64_t>& range) {
+                      if (progress.cancelled()) return;
+                      auto scratch = make_scratch();
+                      for (std::int64_t r = range.begin(); r != range.end(); ++r) body(r, scratch);
+                      done(scratch);
+                      progress.advance(double(range.size()));
+                    });
+  progress.check();
+}
+
+}  // namespace eg

@@ -90,6 +90,7 @@ class Kernel {
         X_(v.dims[0]), Y_(v.dims[1]), Z_(v.dims[2]),
         spacing_(v.spacing), origin_(v.origin),
         iso_(p.isovalue), below_(p.isovalue), normals_(p.normals), face_groups_(p.face_groups), cut_(p.cut),
+        moves_(p.cut.gain > 0 || p.cut.macet != Macet::None),
         table_(p.table ? *p.table : classic_case_table()),
         progress_(p.progress, 4.0 * double(v.dims[1] * v.dims[2])), stats_(p.stats) {}
 
@@ -99,11 +100,7 @@ class Kernel {
     for_rows(rows, [&](std::int64_t r, Scratch& s) { classify_row(r, s); });
     for_rows(rows, [&](std::int64_t r, Scratch& s) { count_row(r, s); });
     const auto [vertices, triangles] = prefix_sums();
-    Mesh mesh;
-    mesh.positions.resize(3 * vertices);
-    if (normals_) mesh.normals.resize(3 * vertices);
-    mesh.triangles.resize(3 * triangles);
-    if (face_groups_) mesh.face_groups.resize(triangles);
+    Mesh mesh = allocate_mesh(vertices, triangles, normals_, face_groups_);
     for_rows(rows, [&](std::int64_t r, Scratch& s) { place_vertices(r, s, mesh); });
     for_rows(rows, [&](std::int64_t r, Scratch& s) { emit_triangles(r, s, mesh); });
     if (has_nan_) drop_unreferenced_vertices(mesh);
@@ -347,9 +344,9 @@ class Kernel {
         v[a] = std::clamp(v[a], origin_[a] + lo * spacing_[a], origin_[a] + hi * spacing_[a]);
       }
     }
-    // Displacement from the plain cut point, in cells.
+    // Displacement from the plain cut point, in cells (plain MC has none: skip the work).
     double d2 = 0;
-    for (int a = 0; a < 3; ++a) {
+    for (int a = 0; a < 3 && moves_; ++a) {
       const double plain = origin_[a] + (index[a] + (a == axis ? t_plain : 0.0)) * spacing_[a];
       d2 += ((v[a] - plain) / spacing_[a]) * ((v[a] - plain) / spacing_[a]);
     }
@@ -535,6 +532,7 @@ class Kernel {
   const bool normals_;
   const bool face_groups_;
   const CutPolicy cut_;
+  const bool moves_;  // the cut policy can move vertices off the plain cut point
   StatsTally tally_;
   const CaseTable& table_;
   ProgressReporter progress_;

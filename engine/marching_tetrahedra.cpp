@@ -386,11 +386,7 @@ class Kernel {
     counts_.resize(std::size_t(rows) * types_);
     for_rows(rows, [&](std::int64_t r, Scratch& s) { count_row(r, s); });
     const auto [vertices, triangles] = prefix_sums();
-    Mesh mesh;
-    mesh.positions.resize(3 * vertices);
-    if (normals_) mesh.normals.resize(3 * vertices);
-    mesh.triangles.resize(3 * triangles);
-    if (face_groups_) mesh.face_groups.resize(triangles);
+    Mesh mesh = allocate_mesh(vertices, triangles, normals_, face_groups_);
     for_rows(rows, [&](std::int64_t r, Scratch& s) { place_vertices(r, s, mesh); });
     for_rows(rows, [&](std::int64_t r, Scratch& s) { emit_triangles(r, s, mesh); });
     progress_.finish();

@@ -34,6 +34,17 @@ class StatsTally {
   ExtractStats total_;
 };
 
+// The output at its exact final size, allocated once and not zero-filled: the workers
+// that fill it touch its pages first.
+inline Mesh allocate_mesh(std::size_t vertices, std::size_t triangles, bool normals, bool face_groups) {
+  Mesh mesh;
+  mesh.positions.resize(3 * vertices);
+  if (normals) mesh.normals.resize(3 * vertices);
+  mesh.triangles.resize(3 * triangles);
+  if (face_groups) mesh.face_groups.resize(triangles);
+  return mesh;
+}
+
 // Runs body(row, scratch) for rows [0, rows): chunks of about grain rows in parallel,
 // each with scratch = make_scratch(), then done(scratch). Throws Error(Cancelled) when
 // the progress callback asked to stop.

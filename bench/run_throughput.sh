@@ -66,13 +66,8 @@ if [ ! -x /usr/bin/time ]; then
   fi
 fi
 
-data=""
-for d in "${EG_DATA_DIR:-}" "$repo/../shared/data" /work/shared/data; do
-  if [ -n "$d" ] && [ -d "$d" ]; then
-    data=$(cd "$d" && pwd)
-    break
-  fi
-done
+. "$here/lib.sh"
+data=$(bench_data_dir "$repo")
 
 # name|arguments (word-split on purpose: no spaces in paths are expected here)
 cases=()

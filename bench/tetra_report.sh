@@ -31,20 +31,10 @@ if [ $# -ne 1 ]; then
   exit 2
 fi
 build=$(cd "$1" && pwd)
-cli=$build/edgegroups
-if [ ! -x "$cli" ]; then
-  echo "error: $cli not found (build it: cmake --build $build --target edgegroups_cli)" >&2
-  exit 1
-fi
-command -v jq >/dev/null || { echo "error: jq is required" >&2; exit 1; }
-
-data=${EG_DATA_DIR:-}
+. "$here/lib.sh"
+bench_require_cli "$build"
+data=$(bench_data_dir "$repo")
 if [ -z "$data" ]; then
-  for d in "$repo/../shared/data" /work/shared/data; do
-    if [ -d "$d" ]; then data=$(cd "$d" && pwd); break; fi
-  done
-fi
-if [ -z "$data" ] || [ ! -d "$data" ]; then
   echo "error: no data folder (set EG_DATA_DIR)" >&2
   exit 1
 fi

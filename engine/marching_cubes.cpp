@@ -24,6 +24,7 @@
 #include "engine/voxel_dispatch.h"
 #include "engine/progress.h"
 #include "engine/row_passes.h"
+#include "engine/vertex_placement.h"
 
 namespace eg {
 namespace {
@@ -82,17 +83,36 @@ struct Scratch {
   std::uint8_t* row(int k, std::int64_t X) { return states.data() + k * X; }
 };
 
+// The samples of the view, addressed by global grid index (the Field of
+// engine/vertex_placement.h).
+template <class T>
+struct ViewField {
+  const T* data;
+  Dims local, offset, grid;
+  Vec3 spacing_, origin_;
+  double value(std::int64_t x, std::int64_t y, std::int64_t z) const {
+    return double(data[(x - offset[0]) + local[0] * ((y - offset[1]) + local[1] * (z - offset[2]))]);
+  }
+  Dims dims() const { return grid; }
+  Vec3 spacing() const { return spacing_; }
+  Vec3 origin() const { return origin_; }
+};
+
+// The kernel over the cells of one box of samples (the whole view, or a brick of it).
 template <class T>
 class Kernel {
  public:
   Kernel(const VolumeView& v, const MarchingCubesParams& p)
-      : data_(static_cast<const T*>(v.data)),
-        X_(v.dims[0]), Y_(v.dims[1]), Z_(v.dims[2]),
-        spacing_(v.spacing), origin_(v.origin),
+      : data_(static_cast<const T*>(v.data) + (p.box_lo[0] - p.offset[0]) +
+              v.dims[0] * ((p.box_lo[1] - p.offset[1]) + v.dims[1] * (p.box_lo[2] - p.offset[2]))),
+        X_(p.box_hi[0] - p.box_lo[0] + 1), Y_(p.box_hi[1] - p.box_lo[1] + 1), Z_(p.box_hi[2] - p.box_lo[2] + 1),
+        row_stride_(v.dims[0]), plane_stride_(v.dims[0] * v.dims[1]),
+        field_{static_cast<const T*>(v.data), v.dims, p.offset, p.grid, v.spacing, v.origin},
+        box_lo_(p.box_lo), vertex_edges_(p.vertex_edges), triangle_cells_(p.triangle_cells),
         iso_(p.isovalue), below_(p.isovalue), normals_(p.normals), face_groups_(p.face_groups), cut_(p.cut),
         moves_(p.cut.gain > 0 || p.cut.macet != Macet::None),
         table_(p.table ? *p.table : classic_case_table()),
-        progress_(p.progress, 4.0 * double(v.dims[1] * v.dims[2])), stats_(p.stats) {}
+        progress_(p.progress, 4.0 * double(Y_ * Z_)), stats_(p.stats) {}
 
   Mesh run() {
     const std::int64_t rows = Y_ * Z_;
@@ -101,9 +121,11 @@ class Kernel {
     for_rows(rows, [&](std::int64_t r, Scratch& s) { count_row(r, s); });
     const auto [vertices, triangles] = prefix_sums();
     Mesh mesh = allocate_mesh(vertices, triangles, normals_, face_groups_);
+    if (vertex_edges_) vertex_edges_->resize(vertices);
+    if (triangle_cells_) triangle_cells_->resize(triangles);
     for_rows(rows, [&](std::int64_t r, Scratch& s) { place_vertices(r, s, mesh); });
     for_rows(rows, [&](std::int64_t r, Scratch& s) { emit_triangles(r, s, mesh); });
-    if (has_nan_) drop_unreferenced_vertices(mesh);
+    if (has_nan_) drop_unreferenced_vertices(mesh, vertex_edges_);
     progress_.finish();
     if (stats_) *stats_ = tally_.total();
     return mesh;
@@ -116,7 +138,10 @@ class Kernel {
     for_each_row(rows, 16384 / X_, progress_, [&] { return Scratch(X_); }, body, [&](Scratch& s) { tally_.add(s.tally); });
   }
 
-  const T* values(std::int64_t row) const { return data_ + row * X_; }
+  const T* values(std::int64_t row) const {
+    if (contiguous_) return data_ + row * X_;  // the whole view: no division per row
+    return data_ + (row % Y_) * row_stride_ + (row / Y_) * plane_stride_;
+  }
 
   // States of the samples [first, last] of a row (vectorizes: one compare per sample).
   void classify(std::int64_t row, std::int64_t first, std::int64_t last, std::uint8_t* out) const {
@@ -281,84 +306,17 @@ class Kernel {
     return {std::size_t(v), std::size_t(t)};
   }
 
-  double value(std::int64_t index) const { return double(data_[index]); }
-
-  // Central differences in world units (one-sided at the volume boundary).
-  void gradient(std::int64_t x, std::int64_t y, std::int64_t z, double g[3]) const {
-    const std::int64_t p[3] = {x, y, z}, n[3] = {X_, Y_, Z_}, stride[3] = {1, X_, X_ * Y_};
-    const std::int64_t i = x + X_ * (y + Y_ * z);
-    for (int a = 0; a < 3; ++a) {
-      const std::int64_t lo = p[a] > 0 ? i - stride[a] : i, hi = p[a] + 1 < n[a] ? i + stride[a] : i;
-      const double h = double((p[a] + 1 < n[a]) + (p[a] > 0)) * spacing_[a];
-      g[a] = h > 0 ? (value(hi) - value(lo)) / h : 0.0;
-    }
-  }
-
-  // -grad f at the cut parameter t of the edge from sample (x,y,z) along axis, made a
-  // unit vector; false when the gradient vanishes or is not finite there.
-  bool unit_normal(std::int64_t x, std::int64_t y, std::int64_t z, int axis, double t, double n[3]) const {
-    double g0[3], g1[3];
-    std::int64_t q[3] = {x, y, z};
-    gradient(q[0], q[1], q[2], g0);
-    q[axis] += 1;
-    gradient(q[0], q[1], q[2], g1);
-    double len = 0;
-    for (int a = 0; a < 3; ++a) {
-      n[a] = -((1 - t) * g0[a] + t * g1[a]);
-      len += n[a] * n[a];
-    }
-    len = std::sqrt(len);
-    if (!(len > 1e-12) || !std::isfinite(len)) return false;
-    for (int a = 0; a < 3; ++a) n[a] /= len;
-    return true;
-  }
-
-  // The vertex of one active edge: the cut point, moved by the cut policy.
+  // The vertex of one active edge (engine/vertex_placement.h), in box coordinates.
   void write_vertex(Mesh& mesh, std::size_t id, std::int64_t x, std::int64_t y, std::int64_t z, int axis,
                     ExtractStats& tally) const {
-    const std::int64_t stride[3] = {1, X_, X_ * Y_};
-    const std::int64_t i0 = x + X_ * (y + Y_ * z), i1 = i0 + stride[axis];
-    const double f0 = value(i0), f1 = value(i1);
-    const double t_plain = linear_cut(f0, f1, iso_);
-    const double t = cut_.gain > 0 ? clamp_cut(perlin_gain(cut_.gain, t_plain)) : t_plain;
-    const double index[3] = {double(x), double(y), double(z)};
-    double c[3], m[3];  // cut point and edge midpoint, world units
-    for (int a = 0; a < 3; ++a) c[a] = m[a] = origin_[a] + index[a] * spacing_[a];
-    c[axis] += t * spacing_[axis];
-    m[axis] += 0.5 * spacing_[axis];
-    double n[3] = {0, 0, 0}, v[3] = {c[0], c[1], c[2]};
-    const bool need_normal = normals_ || cut_.macet != Macet::None;
-    const bool has_normal = need_normal && unit_normal(x, y, z, axis, t, n);
-    if (need_normal && !has_normal) {
-      ++tally.flat_gradients;
-      n[0] = n[1] = n[2] = 0.0;
-      n[axis] = f0 < f1 ? -1.0 : 1.0;  // flat field: point from the above end to the below end
-    }
-    if (cut_.macet == Macet::Projection && has_normal) {
-      tally.moves_shortened += project_midpoint(m, c, n, cut_.max_move * spacing_[axis], cut_.strength, v);
-      // Keep the vertex in the cells around its edge (and so inside the volume).
-      const std::int64_t dims[3] = {X_, Y_, Z_};
-      for (int a = 0; a < 3; ++a) {
-        const double lo = a == axis ? index[a] : std::max(0.0, index[a] - 1);
-        const double hi = a == axis ? index[a] + 1 : std::min(double(dims[a] - 1), index[a] + 1);
-        v[a] = std::clamp(v[a], origin_[a] + lo * spacing_[a], origin_[a] + hi * spacing_[a]);
-      }
-    }
-    // Displacement from the plain cut point, in cells (plain MC has none: skip the work).
-    double d2 = 0;
-    for (int a = 0; a < 3 && moves_; ++a) {
-      const double plain = origin_[a] + (index[a] + (a == axis ? t_plain : 0.0)) * spacing_[a];
-      d2 += ((v[a] - plain) / spacing_[a]) * ((v[a] - plain) / spacing_[a]);
-    }
-    if (d2 > 0) {
-      ++tally.vertices_moved;
-      tally.max_displacement = std::max(tally.max_displacement, std::sqrt(d2));
-    }
+    const std::int64_t p[3] = {box_lo_[0] + x, box_lo_[1] + y, box_lo_[2] + z};
+    const PlacedVertex v = place_vertex(field_, p, axis, iso_, cut_, normals_, moves_, tally);
     float* out = mesh.positions.data() + 3 * id;
-    for (int a = 0; a < 3; ++a) out[a] = float(v[a]);
+    for (int a = 0; a < 3; ++a) out[a] = float(v.position[a]);
+    if (vertex_edges_) (*vertex_edges_)[id] = edge_key(field_.grid, p[0], p[1], p[2], axis);
     if (!normals_) return;
     float* nout = mesh.normals.data() + 3 * id;
-    for (int a = 0; a < 3; ++a) nout[a] = float(n[a]);
+    for (int a = 0; a < 3; ++a) nout[a] = float(v.normal[a]);
   }
 
   // Pass 4: one vertex per active edge whose lower end is in row r.
@@ -397,8 +355,11 @@ class Kernel {
     std::uint32_t ex0 = x_base(cr[0]), ex1 = x_base(cr[1]), ex2 = x_base(cr[2]), ex3 = x_base(cr[3]);
     std::uint32_t ey0 = y_base(cr[0]), ey2 = y_base(cr[2]);
     std::uint32_t ez0 = z_base(cr[0]), ez1 = z_base(cr[1]);
-    TriangleWriter out{mesh.triangles.data() + 3 * triangle_base_[std::size_t(r)],
-                       face_groups_ ? mesh.face_groups.data() + triangle_base_[std::size_t(r)] : nullptr};
+    const std::size_t first = triangle_base_[std::size_t(r)];
+    TriangleWriter out{mesh.triangles.data() + 3 * first, face_groups_ ? mesh.face_groups.data() + first : nullptr,
+                       triangle_cells_ ? triangle_cells_->data() + first : nullptr};
+    const std::uint64_t cell_row = std::uint64_t(
+        box_lo_[0] + field_.grid[0] * ((box_lo_[1] + r % Y_) + field_.grid[1] * (box_lo_[2] + r / Y_)));
     const bool nan_rows = any_nan(n);
     for (std::int64_t x = n.first; x < n.last; ++x) {
       const int c = scratch.cases[x];
@@ -410,6 +371,7 @@ class Kernel {
         edges = kActiveEdges[c];
       }
       if (c != 0) {
+        out.cell = cell_row + std::uint64_t(x);
         std::uint32_t id[12];
         id[0] = ex0, id[2] = ex1, id[4] = ex2, id[6] = ex3;
         id[3] = ey0, id[7] = ey2, id[8] = ez0, id[11] = ez1;
@@ -435,11 +397,14 @@ class Kernel {
 
   struct TriangleWriter {
     std::uint32_t* vertices;
-    std::uint8_t* groups;  // null unless face groups were asked for
+    std::uint8_t* groups;   // null unless face groups were asked for
+    std::uint64_t* cells;   // null unless triangle cells were asked for
+    std::uint64_t cell = 0;  // global index of the current cell
     void put(std::uint32_t a, std::uint32_t b, std::uint32_t c, int group) {
       vertices[0] = a, vertices[1] = b, vertices[2] = c;
       vertices += 3;
       if (groups) *groups++ = std::uint8_t(group);
+      if (cells) *cells++ = cell;
     }
   };
 
@@ -489,7 +454,7 @@ class Kernel {
 
   // An active edge all of whose cells touch a NaN got a vertex that no triangle uses.
   // Rare (NaN volumes only), so a serial compaction that keeps the order is enough.
-  static void drop_unreferenced_vertices(Mesh& mesh) {
+  static void drop_unreferenced_vertices(Mesh& mesh, Buffer<std::uint64_t>* edges) {
     const std::size_t n = mesh.vertex_count();
     std::vector<std::uint32_t> remap(n, 0);
     for (std::uint32_t v : mesh.triangles) remap[v] = 1;
@@ -500,11 +465,13 @@ class Kernel {
       for (int a = 0; a < 3; ++a) mesh.positions[3 * next + a] = mesh.positions[3 * v + a];
       if (!mesh.normals.empty())
         for (int a = 0; a < 3; ++a) mesh.normals[3 * next + a] = mesh.normals[3 * v + a];
+      if (edges) (*edges)[next] = (*edges)[v];
       ++next;
     }
     for (std::uint32_t& v : mesh.triangles) v = remap[v];
     mesh.positions.resize(3 * std::size_t(next));
     if (!mesh.normals.empty()) mesh.normals.resize(3 * std::size_t(next));
+    if (edges) edges->resize(next);
   }
 
   // Active edges of a cell with a NaN corner: an edge with a NaN end is never active.
@@ -524,9 +491,14 @@ class Kernel {
   }
   static constexpr std::array<std::uint16_t, 256> kActiveEdges = make_active_edges();
 
-  const T* data_;
-  const std::int64_t X_, Y_, Z_;
-  const Vec3 spacing_, origin_;
+  const T* data_;  // the box's sample (0, 0, 0)
+  const std::int64_t X_, Y_, Z_;  // the box's size in samples
+  const std::int64_t row_stride_, plane_stride_;  // of the view
+  const bool contiguous_ = row_stride_ == X_ && plane_stride_ == X_ * Y_;  // the box's rows are the view's
+  const ViewField<T> field_;
+  const Dims box_lo_;  // global index of the box's sample (0, 0, 0)
+  Buffer<std::uint64_t>* const vertex_edges_;
+  Buffer<std::uint64_t>* const triangle_cells_;
   const double iso_;
   const BelowTest<T> below_;
   const bool normals_;
@@ -549,11 +521,44 @@ Mesh run_kernel(const VolumeView& v, const MarchingCubesParams& p) {
 
 }  // namespace
 
-Mesh marching_cubes(const VolumeView& volume, const MarchingCubesParams& params) {
+namespace {
+
+// Fills in the whole-grid defaults and checks that a brick's view holds what its box needs.
+MarchingCubesParams resolve_box(const VolumeView& volume, const MarchingCubesParams& in) {
+  MarchingCubesParams p = in;
+  if (p.grid == Dims{0, 0, 0}) {
+    p.grid = volume.dims;
+    p.offset = {0, 0, 0};
+    p.box_lo = {0, 0, 0};
+    p.box_hi = {volume.dims[0] - 1, volume.dims[1] - 1, volume.dims[2] - 1};
+    return p;
+  }
+  const bool stencil = p.normals || p.cut.macet != Macet::None;
+  for (int a = 0; a < 3; ++a) {
+    const std::int64_t need_lo = stencil ? std::max<std::int64_t>(0, p.box_lo[a] - 1) : p.box_lo[a];
+    const std::int64_t need_hi = stencil ? std::min(p.grid[a] - 1, p.box_hi[a] + 1) : p.box_hi[a];
+    if (p.box_lo[a] < 0 || p.box_hi[a] >= p.grid[a] || p.box_lo[a] > p.box_hi[a])
+      throw Error(ErrorCode::InvalidArgument, "the brick's box lies outside its grid");
+    if (need_lo < p.offset[a] || need_hi >= p.offset[a] + volume.dims[a])
+      throw Error(ErrorCode::InvalidArgument, "the brick's samples do not cover its box and halo");
+  }
+  return p;
+}
+
+}  // namespace
+
+Mesh marching_cubes(const VolumeView& volume, const MarchingCubesParams& in) {
   volume.validate();
-  if (!std::isfinite(params.isovalue)) throw Error(ErrorCode::InvalidArgument, "the isovalue must be a finite number");
-  if (volume.dims[0] < 2 || volume.dims[1] < 2 || volume.dims[2] < 2) return Mesh{};  // no cells
-  if (volume.dims[0] > std::numeric_limits<std::int32_t>::max())
+  if (!std::isfinite(in.isovalue)) throw Error(ErrorCode::InvalidArgument, "the isovalue must be a finite number");
+  const MarchingCubesParams params = resolve_box(volume, in);
+  for (int a = 0; a < 3; ++a)
+    if (params.box_hi[a] - params.box_lo[a] < 1) {  // no cells
+      if (params.vertex_edges) params.vertex_edges->clear();
+      if (params.triangle_cells) params.triangle_cells->clear();
+      if (params.stats) *params.stats = ExtractStats{};
+      return Mesh{};
+    }
+  if (params.box_hi[0] - params.box_lo[0] >= std::numeric_limits<std::int32_t>::max())
     throw Error(ErrorCode::Unsupported, "volumes wider than 2^31 samples in x are not supported");
   const int threads = params.threads > 0 ? params.threads : tbb::info::default_concurrency();
   tbb::task_arena arena(threads);

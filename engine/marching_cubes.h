@@ -25,7 +25,31 @@ struct MarchingCubesParams {
   CutPolicy cut;    // where each active edge's vertex goes
   ProgressCallback progress;
   ExtractStats* stats = nullptr;  // optional: what the cut policy's guards did
+
+  // A brick of a larger grid (out-of-core; accel/). The view then holds the samples
+  // from `offset` (global index of its sample (0,0,0)) on, the whole grid has `grid`
+  // samples, and only the cells whose corners lie in the global sample box
+  // [box_lo, box_hi] (inclusive) are extracted, with the vertices of all their edges.
+  // Positions, gradients and the boundary rules use global indices, so a brick gives
+  // its edges' vertices bit for bit as the whole grid would. Normals and Macet read
+  // one sample beyond the box: the view must hold it where the grid does.
+  // Default (grid all zero): the view is the whole grid.
+  Dims offset{0, 0, 0};
+  Dims grid{0, 0, 0};
+  Dims box_lo{0, 0, 0}, box_hi{0, 0, 0};
+
+  // Optional outputs, one entry per vertex / triangle of the returned mesh:
+  // the global key of the vertex's grid edge, 3 * (x + X * (y + Y * z)) + axis for its
+  // lower sample (x, y, z) in a grid of X x Y x Z samples, and the global linear index
+  // x + X * (y + Y * z) of each triangle's cell (its corner 0).
+  Buffer<std::uint64_t>* vertex_edges = nullptr;
+  Buffer<std::uint64_t>* triangle_cells = nullptr;
 };
+
+// The key of the grid edge from sample (x, y, z) along axis in a grid of dims samples.
+inline std::uint64_t edge_key(const Dims& grid, std::int64_t x, std::int64_t y, std::int64_t z, int axis) {
+  return 3 * std::uint64_t(x + grid[0] * (y + grid[1] * z)) + std::uint64_t(axis);
+}
 
 // Throws eg::Error(Unsupported) when the mesh would need more than 2^32 - 1 vertices
 // and eg::Error(Cancelled) when progress returns false.

@@ -154,9 +154,15 @@ struct Mesh {
   std::size_t triangle_count() const noexcept { return triangles.size() / 3; }
 };
 
+// How write_mesh / mesh_file_sink write what the format allows.
+struct MeshWriteOptions {
+  int draco_bits = 16;  // .drc: position quantization bits (normals use 10)
+};
+
 // Mesh files: .ply (binary little-endian), .obj, .stl (binary). The format follows the
 // extension. Writers go through a temporary file in the target directory and rename it,
 // so a failed write leaves no file behind.
+void write_mesh(const std::string& path, const Mesh& mesh, const MeshWriteOptions& options);
 void write_mesh(const std::string& path, const Mesh& mesh);
 // Reads PLY (ascii or binary), OBJ and STL (ascii or binary). STL has no shared
 // vertices: its corners are welded by exact position.
@@ -221,6 +227,107 @@ struct ExtractOptions {
 
 // Marching Cubes on the whole volume. The view is validated first.
 Mesh extract(const VolumeView& volume, const ExtractOptions& options);
+
+// ---------------------------------------------------------------------------------------
+// Out-of-core: volumes read box by box, meshes received piece by piece (accel/)
+// ---------------------------------------------------------------------------------------
+// What a volume source holds: the whole grid's size, voxel type and placement.
+struct VolumeInfo {
+  Dims dims{0, 0, 0};
+  VoxelType type = VoxelType::Float32;
+  Vec3 spacing{1.0, 1.0, 1.0};
+  Vec3 origin{0.0, 0.0, 0.0};
+};
+
+// The [min, max] of the finite samples of every brick (NaN, NaN when a brick has none).
+// Brick (i, j, k) of size B holds the samples [i*B, min((i+1)*B, X-1)] in x (likewise
+// y, z): its cells and the samples on its far faces, so that a grid edge is active only
+// in bricks whose range straddles the isovalue. Bricks are numbered x fastest.
+struct BrickRanges {
+  std::int64_t brick = 0;  // B, samples per brick edge (cells: B)
+  Dims counts{0, 0, 0};    // bricks per axis: ceil((dims - 1) / B), at least 1
+  std::vector<double> min, max;  // one per brick
+};
+
+// A volume that hands out boxes of samples: an OpenVDB file written by
+// `edgegroups brick`, a raw or uncompressed NRRD/MetaImage file read in place, or caller
+// memory. Implementations are safe to call from several threads at once.
+class VolumeSource {
+ public:
+  virtual ~VolumeSource() = default;
+  virtual const VolumeInfo& info() const = 0;
+  // The samples of the global box [lo, hi] (inclusive, inside the grid), x fastest, in
+  // info().type, into out (resized to fit). Throws Error (IoError, InvalidInput).
+  virtual void read_box(const Dims& lo, const Dims& hi, Buffer<unsigned char>& out) const = 0;
+  // Ranges stored with the volume for this brick size, if any (a bricked .vdb).
+  virtual std::optional<BrickRanges> stored_ranges(std::int64_t brick) const { return std::nullopt; }
+};
+
+// Opens .vdb (OpenVDB; any scalar grid, metadata from `edgegroups brick` when present),
+// .raw (needs dims and type, from options or the file name), and .nrrd/.nhdr/.mhd/.mha
+// with an uncompressed payload, reading boxes straight from the file. Compressed inputs
+// throw Error(Unsupported) naming `edgegroups brick` as the way to convert them.
+std::unique_ptr<VolumeSource> open_volume_source(const std::string& path, const ReadOptions& options = {});
+// A source over caller memory (no copy; the view must outlive the source).
+std::unique_ptr<VolumeSource> view_source(const VolumeView& view);
+
+// A part of a welded mesh delivered as its bricks finish, in a deterministic order.
+// Vertex ids are global and stable: this piece adds vertices [first_vertex,
+// first_vertex + vertex_count), and its triangles use only ids below that end, so a
+// consumer appends pieces without re-welding.
+struct MeshPiece {
+  std::uint64_t first_vertex = 0;
+  std::size_t vertex_count = 0;
+  const float* positions = nullptr;  // 3 per new vertex
+  const float* normals = nullptr;    // null, or 3 per new vertex
+  std::size_t triangle_count = 0;
+  const std::uint32_t* triangles = nullptr;   // 3 global vertex ids per triangle
+  const std::uint8_t* face_groups = nullptr;  // null, or 1 per triangle
+};
+
+// Receives the pieces of one mesh in order, then finish() once. A sink destroyed
+// without finish() (an error or a cancel half way) leaves no output behind.
+class MeshSink {
+ public:
+  virtual ~MeshSink() = default;
+  virtual void append(const MeshPiece& piece) = 0;
+  virtual void finish() = 0;
+};
+
+// A sink that writes a mesh file by extension (.ply, .obj, .stl stream to disk as
+// pieces arrive: a mesh larger than memory can be written; .drc collects the mesh and
+// encodes it at finish()). Temporary file + rename, as write_mesh.
+std::unique_ptr<MeshSink> mesh_file_sink(const std::string& path, const MeshWriteOptions& options = {});
+// A sink that appends the pieces to a Mesh (which must outlive the sink).
+std::unique_ptr<MeshSink> mesh_memory_sink(Mesh& mesh);
+
+// How an out-of-core extraction cuts and schedules the work.
+struct BrickOptions {
+  std::int64_t brick = 64;  // cells per brick edge
+  // Bricks and mesh pieces in flight are kept under this many bytes (0: no limit). A
+  // limit below what one brick needs throws Error(InvalidArgument).
+  std::size_t memory_limit = 0;
+};
+
+// What an out-of-core extraction did (filled when asked for).
+struct BrickStats {
+  std::size_t bricks = 0;         // bricks in the grid
+  std::size_t active_bricks = 0;  // bricks read and extracted
+  std::size_t bytes_read = 0;     // voxel bytes read from the source, halos included
+  double seconds = 0.0;
+};
+
+// Marching Cubes brick by brick: only bricks active at the isovalue are read (from the
+// stored ranges, or a first pass over the source that computes them), extracted in
+// parallel with the same kernels and options as extract(), and welded into one mesh
+// delivered to `sink` in brick order. The result equals extract() on the whole volume
+// up to vertex and triangle order, and is the same for any thread count. Cell must be
+// Cube. Progress and cancellation as for extract().
+void extract_bricked(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,
+                     MeshSink& sink, BrickStats* stats = nullptr);
+// The same, collected into one Mesh.
+Mesh extract_bricked(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks = {},
+                     BrickStats* stats = nullptr);
 
 // ---------------------------------------------------------------------------------------
 // Quality

@@ -26,6 +26,16 @@ find_package(TBB 2021 CONFIG REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 CONFIG REQUIRED)
+find_package(draco CONFIG REQUIRED)  # .drc mesh files (io/mesh_draco.cpp)
+# OpenVDB (io/vdb_*.cpp) ships no config file on Debian, only a FindOpenVDB.cmake, which
+# also sets BUILD_SHARED_LIBS=ON in our scope: restore it (notes/dependencies.md).
+find_path(EG_OPENVDB_MODULE_DIR FindOpenVDB.cmake
+  PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB /usr/local/lib/cmake/OpenVDB /usr/lib/cmake/OpenVDB
+  NO_DEFAULT_PATH REQUIRED)
+list(APPEND CMAKE_MODULE_PATH ${EG_OPENVDB_MODULE_DIR})
+set(EG_SAVED_BUILD_SHARED_LIBS ${BUILD_SHARED_LIBS})
+find_package(OpenVDB REQUIRED)
+set(BUILD_SHARED_LIBS ${EG_SAVED_BUILD_SHARED_LIBS})
 
 # ---- the library: engine/ (algorithms), io/ (files), accel/ (scheduling) -------------
 file(GLOB EG_LIB_SOURCES CONFIGURE_DEPENDS
@@ -37,13 +47,13 @@ add_library(edgegroups::edgegroups ALIAS edgegroups)
 target_include_directories(edgegroups
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(edgegroups PRIVATE TBB::tbb ZLIB::ZLIB)
+target_link_libraries(edgegroups PRIVATE TBB::tbb ZLIB::ZLIB draco::draco OpenVDB::openvdb)
 target_compile_definitions(edgegroups PRIVATE EG_VERSION="${PROJECT_VERSION}")
 
 # Internal headers (engine/, io/, accel/) for the CLI, tests and benchmarks.
 add_library(edgegroups_internal INTERFACE)
 target_include_directories(edgegroups_internal INTERFACE ${PROJECT_SOURCE_DIR})
-target_link_libraries(edgegroups_internal INTERFACE edgegroups TBB::tbb ZLIB::ZLIB)
+target_link_libraries(edgegroups_internal INTERFACE edgegroups TBB::tbb ZLIB::ZLIB OpenVDB::openvdb)
 
 # ---- the CLI -----------------------------------------------------------------------
 file(GLOB EG_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tools/cli_*.cpp)

@@ -32,3 +32,11 @@ if(EG_BENCH_VTK)
     message(STATUS "bench: VTK not found; skipping vtk_throughput")
   endif()
 endif()
+
+# The out-of-core benchmarks' synthetic volumes (bench/out_of_core.sh).
+add_executable(gen_gaussian_volume ${CMAKE_CURRENT_SOURCE_DIR}/gen_gaussian_volume.cpp)
+target_link_libraries(gen_gaussian_volume PRIVATE edgegroups_internal)
+
+# Draco against binary PLY: size and write time of one mesh (bench/draco_report.sh).
+add_executable(draco_size ${CMAKE_CURRENT_SOURCE_DIR}/draco_size.cpp)
+target_link_libraries(draco_size PRIVATE edgegroups::edgegroups)

@@ -21,7 +21,7 @@ namespace {
       "usage: %s (--file PATH | --synthetic sphere|gyroid [--size N|XxYxZ])\n"
       "          [--iso V] [--spacing sx,sy,sz] [--threads T] [--repeat N] [--min-time S]\n"
       "          [--name NAME]"
-      " [--table classic|edgegroup|dynamic] [--complement]\n"
+      " [--table classic|edgegroup|dynamic] [--mode plain|quality|repair] [--complement]\n"
       "Extracts the isosurface N times (default 5) and prints one JSON line.\n"
       "  --file PATH       volume read with eg::read_volume (.raw[.gz] named NAME_XxYxZ_TYPE, .nrrd, ...)\n"
       "  --synthetic F     float32 field generated in memory (bench/synthetic_fields.h)\n"
@@ -32,6 +32,8 @@ namespace {
       "  --repeat N        extractions (default 5); run 1 is cold, best/median over the rest\n"
       "  --min-time S      repeat past N until S seconds of extraction (at most 1000 runs)\n"
       "  --table T         our case table (eg_throughput only; default classic, as VTK)\n"
+      "  --mode M          plain (default), quality or repair: the CLI's quality mode without\n"
+      "                    or with the repair pass (eg_throughput only)\n"
       "  --complement      (check) extract from the complemented volume, see bench_common.h\n",
       program);
   std::exit(status);
@@ -137,6 +139,9 @@ Options parse_options(int argc, char** argv, const char* program) {
       o.min_time = v;
     } else if (arg == "--table") {
       o.table = value;
+    } else if (arg == "--mode") {
+      if (value != "plain" && value != "quality" && value != "repair") fail(program, "bad --mode '" + value + "'");
+      o.mode = value;
     } else if (arg == "--name") {
       o.name = value;
     } else {

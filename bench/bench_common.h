@@ -26,6 +26,10 @@ struct Options {
                                      // of extraction (at most kMaxRepeat runs)
   std::string name;                  // --name NAME (default: from file or field)
   std::string table = "classic";     // --table classic|edgegroup|dynamic (ours only)
+  // --mode plain|quality|repair (ours only): plain MC (with --table), the CLI's default
+  // quality mode without the repair pass (dynamic table, gain 0.3, Macet projection
+  // 0.5), or with it (engine/repair.h).
+  std::string mode = "plain";
   bool complement = false;           // --complement (a check, see complement_in_place)
 };
 

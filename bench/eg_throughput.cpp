@@ -26,6 +26,13 @@ int main(int argc, char** argv) {
     const std::optional<eg::Table> table = eg::parse_table(options.table);
     if (!table) throw std::runtime_error("unknown --table '" + options.table + "'");
     eo.table = *table;
+    if (options.mode != "plain") {  // the CLI's default quality mode (tools/cli_extract.cpp)
+      eo.table = eg::Table::Dynamic;
+      eo.displace = 0.3;
+      eo.macet = eg::Macet::Projection;
+      eo.macet_strength = 0.5;
+      eo.repair = options.mode == "repair";
+    }
 
     egbench::Runs runs;
     std::int64_t triangles = -1, vertices = -1;
@@ -51,7 +58,7 @@ int main(int argc, char** argv) {
     egbench::JsonLine json = egbench::result_json(
         "edgegroups", input, egbench::resolved_threads(options.threads), triangles, vertices,
         runs);
-    json.add("table", eg::table_name(eo.table)).add("version", eg::version()).add("consistent", consistent);
+    json.add("table", eg::table_name(eo.table)).add("mode", options.mode).add("version", eg::version()).add("consistent", consistent);
     std::printf("%s\n", json.str().c_str());
     return consistent ? 0 : 3;
   } catch (const std::exception& e) {

@@ -31,12 +31,30 @@ inline double perlin_gain(double g, double t) noexcept {
   return t < 0.5 ? 0.5 * std::pow(2.0 * t, exponent) : 1.0 - 0.5 * std::pow(2.0 - 2.0 * t, exponent);
 }
 
+// How the isosurface normal at a cut point is estimated (engine/vertex_placement.h).
+enum class NormalEstimate {
+  // Central-difference gradients at the edge's two samples, interpolated to the cut point
+  // (the kernel's, and the normals written with --normals).
+  CentralDifferences,
+  // The same, with the component along the edge replaced by the exact derivative of the
+  // linear interpolant along it, (f1 - f0) / h: the gradient of the trilinear
+  // interpolant at the cut point, averaged over the cells around the edge. A second,
+  // independent estimate: one of the repair pass's candidates (engine/repair.h).
+  EdgeDerivative,
+};
+
 // The cut-point rule of one extraction (the kernel's parameter; see ExtractOptions).
 struct CutPolicy {
   double gain = 0.0;  // 0: none; else Perlin gain on t
   Macet macet = Macet::None;
   double max_move = 0.5;  // projection guard: the largest move, in cells (see project_midpoint)
   double strength = 1.0;  // fraction of the projection's move that is made (1: the paper's)
+  NormalEstimate normal = NormalEstimate::CentralDifferences;  // the normal Macet projects along
+  // The point of the edge that Macet projects, as an edge parameter: 0.5 is the paper's
+  // midpoint. Other points give the repair pass (engine/repair.h) tangential moves where
+  // the midpoint projection cannot move: an edge cut at its middle (common on integer
+  // data at an isovalue of k + 0.5) has its midpoint on the tangent plane already.
+  double target = 0.5;
 };
 
 // Macet as a projection (the paper's Section 4.2): the edge midpoint m projected onto

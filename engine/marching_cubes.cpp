@@ -18,6 +18,7 @@
 
 #include "engine/case_polygons.h"
 #include "engine/cube.h"
+#include "engine/dynamic_triangulation.h"
 #include "engine/edge_groups.h"
 #include "engine/quality.h"
 #include "engine/cut_policy.h"
@@ -310,7 +311,12 @@ class Kernel {
   void write_vertex(Mesh& mesh, std::size_t id, std::int64_t x, std::int64_t y, std::int64_t z, int axis,
                     ExtractStats& tally) const {
     const std::int64_t p[3] = {box_lo_[0] + x, box_lo_[1] + y, box_lo_[2] + z};
-    const PlacedVertex v = place_vertex(field_, p, axis, iso_, cut_, normals_, moves_, tally);
+    // An edge on the box's lower faces belongs to an earlier brick too: only the first
+    // brick that has it counts it, so bricked statistics equal the whole grid's.
+    ExtractStats shared;
+    const bool counted = (axis == 1 || y > 0 || box_lo_[1] == 0) && (axis == 2 || z > 0 || box_lo_[2] == 0) &&
+                         (axis == 0 || x > 0 || box_lo_[0] == 0);
+    const PlacedVertex v = place_vertex(field_, p, axis, iso_, cut_, normals_, moves_, counted ? tally : shared);
     float* out = mesh.positions.data() + 3 * id;
     for (int a = 0; a < 3; ++a) out[a] = float(v.position[a]);
     if (vertex_edges_) (*vertex_edges_)[id] = edge_key(field_.grid, p[0], p[1], p[2], axis);
@@ -419,34 +425,19 @@ class Kernel {
   }
 
   // Each polygon of four or more corners gets its legal triangulation with the best
-  // worst radius ratio on the final vertex positions; the first such wins ties.
+  // worst radius ratio on the final vertex positions (engine/dynamic_triangulation.h).
   void emit_dynamic(int c, const std::uint32_t (&id)[12], const Mesh& mesh, TriangleWriter& out) const {
     for (int i = 0; i < table_.polygon_count[c]; ++i) {
       const CaseTable::Polygon& poly = table_.polygons[c][i];
       std::uint32_t v[CaseTable::kMaxPolygonSize];
       for (int k = 0; k < poly.size; ++k) v[k] = id[poly.edges[k]];
-      const auto& candidates = polygon_triangulations(poly.size);
       std::size_t best = 0;
       if (poly.size > 3) {  // a triangle has no choice
-        // Every side and diagonal once: the candidates share them.
         Point3d p[CaseTable::kMaxPolygonSize];
-        double d[CaseTable::kMaxPolygonSize][CaseTable::kMaxPolygonSize];
         for (int k = 0; k < poly.size; ++k) p[k] = position(mesh, v[k]);
-        for (int i = 0; i < poly.size; ++i)
-          for (int j = i + 1; j < poly.size; ++j) {
-            const double dx = p[i][0] - p[j][0], dy = p[i][1] - p[j][1], dz = p[i][2] - p[j][2];
-            d[i][j] = d[j][i] = std::sqrt(dx * dx + dy * dy + dz * dz);
-          }
-        double best_q = -1.0;
-        for (std::size_t k = 0; k < candidates.size(); ++k) {
-          if (!(poly.legal >> k & 1)) continue;
-          double worst = 2.0;
-          for (const LocalTriangle& t : candidates[k])
-            worst = std::min(worst, radius_ratio_from_sides(d[t[1]][t[2]], d[t[2]][t[0]], d[t[0]][t[1]]));
-          if (worst > best_q) best_q = worst, best = k;
-        }
+        best = best_triangulation(poly, p).index;
       }
-      for (const LocalTriangle& t : candidates[best])
+      for (const LocalTriangle& t : polygon_triangulations(poly.size)[best])
         out.put(v[t[0]], v[t[1]], v[t[2]],
                 face_groups_ ? edge_group(poly.edges[t[0]], poly.edges[t[1]], poly.edges[t[2]]) : 0);
     }
@@ -560,11 +551,12 @@ Mesh marching_cubes(const VolumeView& volume, const MarchingCubesParams& in) {
     }
   if (params.box_hi[0] - params.box_lo[0] >= std::numeric_limits<std::int32_t>::max())
     throw Error(ErrorCode::Unsupported, "volumes wider than 2^31 samples in x are not supported");
-  const int threads = params.threads > 0 ? params.threads : tbb::info::default_concurrency();
-  tbb::task_arena arena(threads);
-  return arena.execute([&] {
+  auto run = [&] {
     return with_voxel_type(volume.type, [&](auto tag) { return run_kernel<voxel_of<decltype(tag)>>(volume, params); });
-  });
+  };
+  if (!params.own_arena) return run();
+  tbb::task_arena arena(params.threads > 0 ? params.threads : tbb::info::default_concurrency());
+  return arena.execute(run);
 }
 
 }  // namespace eg

@@ -22,6 +22,7 @@ struct MarchingCubesParams {
   bool normals = false;
   bool face_groups = false;  // fill Mesh::face_groups
   int threads = 0;  // 0: all hardware threads
+  bool own_arena = true;  // false: run in the caller's oneTBB arena (bricks of a pipeline)
   CutPolicy cut;    // where each active edge's vertex goes
   ProgressCallback progress;
   ExtractStats* stats = nullptr;  // optional: what the cut policy's guards did

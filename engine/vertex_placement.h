@@ -18,6 +18,7 @@
 
 #include "edgegroups/edgegroups.h"
 #include "engine/cut_policy.h"
+#include "engine/macet_transform.h"
 
 namespace eg {
 
@@ -36,19 +37,21 @@ void field_gradient(const Field& f, const std::int64_t p[3], double g[3]) {
 }
 
 // -grad f at the cut parameter t of the edge from sample p along axis, as a unit
-// vector; false when the gradient vanishes or is not finite there.
+// vector, by the given estimate (engine/cut_policy.h); false when the gradient vanishes
+// or is not finite there.
 template <class Field>
-bool edge_unit_normal(const Field& f, const std::int64_t p[3], int axis, double t, double n[3]) {
+bool edge_unit_normal(const Field& f, const std::int64_t p[3], int axis, double t, double n[3],
+                      NormalEstimate estimate = NormalEstimate::CentralDifferences) {
   double g0[3], g1[3];
   std::int64_t q[3] = {p[0], p[1], p[2]};
   field_gradient(f, q, g0);
   q[axis] += 1;
   field_gradient(f, q, g1);
+  for (int a = 0; a < 3; ++a) n[a] = -((1 - t) * g0[a] + t * g1[a]);
+  if (estimate == NormalEstimate::EdgeDerivative)
+    n[axis] = -(f.value(q[0], q[1], q[2]) - f.value(p[0], p[1], p[2])) / f.spacing()[axis];
   double len = 0;
-  for (int a = 0; a < 3; ++a) {
-    n[a] = -((1 - t) * g0[a] + t * g1[a]);
-    len += n[a] * n[a];
-  }
+  for (int a = 0; a < 3; ++a) len += n[a] * n[a];
   len = std::sqrt(len);
   if (!(len > 1e-12) || !std::isfinite(len)) return false;
   for (int a = 0; a < 3; ++a) n[a] /= len;
@@ -62,22 +65,33 @@ struct PlacedVertex {
 
 // The part of place_vertex that needs the normal: Macet's projection.
 template <class Field>
-void place_by_normal(const Field& f, const std::int64_t p[3], int axis, double t, bool rising, const CutPolicy& cut,
+void place_by_normal(const Field& f, const std::int64_t p[3], int axis, double iso, double t, bool rising, const CutPolicy& cut,
                      PlacedVertex& out, ExtractStats& tally) {
   const Vec3 spacing = f.spacing(), origin = f.origin();
   double* n = out.normal;
   double* v = out.position;  // the cut point on entry
-  const bool has_normal = edge_unit_normal(f, p, axis, t, n);
+  const bool has_normal = edge_unit_normal(f, p, axis, t, n, cut.normal);
   if (!has_normal) {
     ++tally.flat_gradients;
     n[0] = n[1] = n[2] = 0.0;
     n[axis] = rising ? -1.0 : 1.0;  // flat field: point from the above end to the below end
   }
+  if (cut.macet == Macet::Transform && has_normal) {
+    MacetTransformInput in{p, axis, iso, f.value(p[0], p[1], p[2]), 0.0, {}, {}, cut.strength, cut.max_move, cut.gain};
+    std::int64_t q[3] = {p[0], p[1], p[2]};
+    ++q[axis];
+    in.f1 = f.value(q[0], q[1], q[2]);
+    field_gradient(f, p, in.g0);
+    field_gradient(f, q, in.g1);
+    double moved[3];
+    if (macet_transform(f, in, moved, tally.moves_shortened))
+      for (int a = 0; a < 3; ++a) v[a] = moved[a];
+  }
   if (cut.macet == Macet::Projection && has_normal) {
     const double c[3] = {v[0], v[1], v[2]};
-    double m[3];  // the edge midpoint
+    double m[3];  // the edge's target point (its midpoint unless the policy says otherwise)
     for (int a = 0; a < 3; ++a) m[a] = origin[a] + double(p[a]) * spacing[a];
-    m[axis] += 0.5 * spacing[axis];
+    m[axis] += cut.target * spacing[axis];
     tally.moves_shortened += project_midpoint(m, c, n, cut.max_move * spacing[axis], cut.strength, v);
     // Keep the vertex in the cells around its edge (and so inside the grid).
     const Dims dims = f.dims();
@@ -106,7 +120,7 @@ PlacedVertex place_vertex(const Field& f, const std::int64_t p[3], int axis, dou
   double* v = out.position;  // starts at the cut point, world units
   for (int a = 0; a < 3; ++a) v[a] = origin[a] + double(p[a]) * spacing[a];
   v[axis] += t * spacing[axis];
-  if (want_normal || cut.macet != Macet::None) place_by_normal(f, p, axis, t, f0 < f1, cut, out, tally);
+  if (want_normal || cut.macet != Macet::None) place_by_normal(f, p, axis, iso, t, f0 < f1, cut, out, tally);
   if (!track_moves) return out;
   // Displacement from the plain cut point, in cells.
   double d2 = 0;

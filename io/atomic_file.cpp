@@ -4,9 +4,11 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
+#include <memory>
 #include <utility>
 
 #include "edgegroups/edgegroups.h"
@@ -45,6 +47,34 @@ std::string describe(int err, const std::string& dir) {
   }
 }
 
+// Writes all bytes (retrying short writes); returns 0 or the errno of the failure.
+int write_all(int fd, const void* data, std::size_t size) {
+  const char* p = static_cast<const char*>(data);
+  while (size > 0) {
+    const ssize_t n = ::write(fd, p, size);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return errno;
+    if (n == 0) return ENOSPC;  // no progress: the device took nothing
+    p += n;
+    size -= static_cast<std::size_t>(n);
+  }
+  return 0;
+}
+
+int pwrite_all(int fd, const void* data, std::size_t size, std::uint64_t offset) {
+  const char* p = static_cast<const char*>(data);
+  while (size > 0) {
+    const ssize_t n = ::pwrite(fd, p, size, static_cast<off_t>(offset));
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return errno;
+    if (n == 0) return ENOSPC;
+    p += n;
+    offset += static_cast<std::uint64_t>(n);
+    size -= static_cast<std::size_t>(n);
+  }
+  return 0;
+}
+
 // Distinguishes temporaries of concurrent writers in one process (the pid separates
 // processes; O_EXCL catches anything else).
 std::atomic<unsigned> temp_counter{0};
@@ -74,16 +104,36 @@ AtomicFile::~AtomicFile() { discard(); }
 
 void AtomicFile::write(const void* data, std::size_t size) {
   if (fd_ < 0) throw Error(ErrorCode::Internal, "write to " + path_ + " after commit");
-  const char* p = static_cast<const char*>(data);
-  while (size > 0) {
-    const ssize_t n = ::write(fd_, p, size);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      fail(errno);
-    }
-    if (n == 0) fail(ENOSPC);  // no progress: the device took nothing
-    p += n;
-    size -= static_cast<std::size_t>(n);
+  if (const int err = write_all(fd_, data, size)) fail(err);
+}
+
+void AtomicFile::write_at(std::uint64_t offset, std::string_view bytes) {
+  if (fd_ < 0) throw Error(ErrorCode::Internal, "write to " + path_ + " after commit");
+  if (const int err = pwrite_all(fd_, bytes.data(), bytes.size(), offset)) fail(err);
+}
+
+void AtomicFile::append(const ScratchFile& scratch) {
+  if (fd_ < 0) throw Error(ErrorCode::Internal, "write to " + path_ + " after commit");
+  // In-kernel copy first (no round trip through user memory; a reflink on some file
+  // systems), then read/write where copy_file_range is not supported.
+  loff_t from = 0;
+  const auto total = static_cast<loff_t>(scratch.size());
+  while (from < total) {
+    const ssize_t n = ::copy_file_range(scratch.fd_, &from, fd_, nullptr, static_cast<std::size_t>(total - from), 0);
+    if (n > 0) continue;
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0 && errno != EXDEV && errno != EINVAL && errno != ENOSYS && errno != EOPNOTSUPP) fail(errno);
+    break;
+  }
+  constexpr std::size_t kChunk = std::size_t{1} << 20;
+  std::unique_ptr<char[]> buffer;
+  while (from < total) {
+    if (!buffer) buffer.reset(new char[kChunk]);
+    const ssize_t n = ::pread(scratch.fd_, buffer.get(), std::min<std::size_t>(kChunk, static_cast<std::size_t>(total - from)), from);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) scratch.fail(n < 0 ? errno : EIO);
+    write(buffer.get(), static_cast<std::size_t>(n));
+    from += n;
   }
 }
 
@@ -104,6 +154,38 @@ void AtomicFile::fail(int err) const {
 void AtomicFile::discard() noexcept {
   if (fd_ >= 0) ::close(std::exchange(fd_, -1));
   if (!committed_ && !temp_path_.empty()) ::unlink(temp_path_.c_str());
+}
+
+ScratchFile::ScratchFile(std::string path) : path_(std::move(path)) {
+  const std::string dir = directory_of(path_);
+  fd_ = ::open(dir.c_str(), O_RDWR | O_TMPFILE | O_CLOEXEC, 0600);
+  if (fd_ >= 0) return;
+  // File systems without O_TMPFILE: a fresh name, unlinked at once.
+  const std::string base = path_.substr(path_.find_last_of('/') + 1);
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    const std::string name = (dir == "/" ? "" : dir) + "/." + base + ".scratch-" + std::to_string(::getpid()) + "-" +
+                             std::to_string(temp_counter.fetch_add(1));
+    fd_ = ::open(name.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+    if (fd_ >= 0) {
+      ::unlink(name.c_str());
+      return;
+    }
+    if (errno != EEXIST) break;
+  }
+  fail(errno);
+}
+
+ScratchFile::~ScratchFile() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void ScratchFile::write(const void* data, std::size_t size) {
+  if (const int err = write_all(fd_, data, size)) fail(err);
+  size_ += size;
+}
+
+void ScratchFile::fail(int err) const {
+  throw Error(ErrorCode::IoError, "cannot write " + path_ + ": " + describe(err, directory_of(path_)));
 }
 
 }  // namespace eg::io

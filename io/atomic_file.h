@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 
@@ -24,6 +25,10 @@ class AtomicFile {
   // Writes all bytes (retrying short writes). Throws Error(IoError), e.g. "disk full".
   void write(const void* data, std::size_t size);
   void write(std::string_view bytes) { write(bytes.data(), bytes.size()); }
+  // Overwrites bytes already written (a header patched once its counts are known).
+  void write_at(std::uint64_t offset, std::string_view bytes);
+  // Appends everything written to `scratch` so far.
+  void append(const class ScratchFile& scratch);
 
   // Flushes to disk (fsync), closes and renames the temporary file over the target.
   void commit();
@@ -38,6 +43,30 @@ class AtomicFile {
   std::string temp_path_;
   int fd_ = -1;
   bool committed_ = false;
+};
+
+// A nameless temporary file in the directory of `path` (the file system the target is
+// on, which may have more room than /tmp): bytes a streaming writer must hold back until
+// it has written what comes before them in the target. The file has no name from the
+// start (O_TMPFILE, or unlinked right after creation), so no exit, crash or error leaves
+// it behind. Errors name `path`, the file the scratch is for.
+class ScratchFile {
+ public:
+  explicit ScratchFile(std::string path);
+  ~ScratchFile();
+  ScratchFile(const ScratchFile&) = delete;
+  ScratchFile& operator=(const ScratchFile&) = delete;
+
+  void write(const void* data, std::size_t size);
+  std::uint64_t size() const noexcept { return size_; }
+
+ private:
+  friend class AtomicFile;
+  [[noreturn]] void fail(int err) const;
+
+  std::string path_;
+  int fd_ = -1;
+  std::uint64_t size_ = 0;
 };
 
 }  // namespace eg::io

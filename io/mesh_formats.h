@@ -15,14 +15,27 @@
 
 namespace eg::io {
 
+enum class MeshFormat { Ply, Obj, Stl, Drc };
+// The format of a mesh file name's extension (any case). Throws Error(InvalidArgument)
+// for a missing or unknown extension.
+MeshFormat mesh_format_of(const std::string& path);
+
 // ---- the one buffered writer shared by all formats ------------------------------------
 // Formats items [begin, end) into out (at most max_item_bytes each) and returns the end
 // of what it wrote.
 using FormatItems = std::function<char*(std::size_t begin, std::size_t end, char* out)>;
+// Where formatted bytes go: the target file, or a scratch file of a streaming writer.
+using WriteBytes = std::function<void(const char* data, std::size_t size)>;
 
 // Writes `count` items in order. Blocks of items are formatted in parallel into
 // multi-megabyte buffers, and written while the next blocks are being formatted.
-void write_items(AtomicFile& file, std::size_t count, std::size_t max_item_bytes, const FormatItems& format);
+void write_items(const WriteBytes& write, std::size_t count, std::size_t max_item_bytes, const FormatItems& format);
+inline WriteBytes bytes_to(AtomicFile& file) {
+  return [&file](const char* data, std::size_t size) { file.write(data, size); };
+}
+inline WriteBytes bytes_to(ScratchFile& file) {
+  return [&file](const char* data, std::size_t size) { file.write(data, size); };
+}
 
 // Little-endian loads and stores (the byte order of binary PLY and STL) for any host.
 inline std::uint32_t get_le32(const char* in) {
@@ -43,15 +56,48 @@ inline char* put_le32(char* out, float f) {
 }
 
 // ---- writers (mesh already validated) ---------------------------------------------------
+// Whole meshes (write_mesh) and streamed pieces (mesh_file_sink, io/mesh_sink.cpp) are
+// written by the same record formatters below, so both give byte-identical files.
+
+// What every record of a file carries: fixed by the mesh, or by the first piece with
+// vertices (normals) and the first with triangles (face groups).
+struct RecordLayout {
+  bool normals = false;
+  bool face_groups = false;
+};
+RecordLayout layout_of(const Mesh& mesh);
+// The whole mesh as one piece.
+MeshPiece whole_piece(const Mesh& mesh);
+
+// PLY: the header, then a vertex record per vertex, then a face record per triangle.
+// The header has the same length for any counts and layout (io/mesh_ply.cpp says why).
+std::string ply_header(std::uint64_t vertices, std::uint64_t triangles, RecordLayout layout);
+void write_ply_vertices(const WriteBytes& write, const MeshPiece& piece, RecordLayout layout);
+void write_ply_faces(const WriteBytes& write, const MeshPiece& piece, RecordLayout layout);
+
+// OBJ: the header line, then per vertex a "v" line (and its "vn" line), then "f" lines.
+extern const std::string_view kObjHeader;
+void write_obj_vertices(const WriteBytes& write, const MeshPiece& piece, RecordLayout layout);
+void write_obj_faces(const WriteBytes& write, const MeshPiece& piece, RecordLayout layout);
+
+// Binary STL: an 84-byte header with the facet count, then a facet per triangle; facets
+// take their corners from `positions` (3 floats per global vertex id).
+std::string stl_header(std::uint64_t triangles, const std::string& path);
+void write_stl_facets(const WriteBytes& write, const MeshPiece& piece, const float* positions);
+
 void write_ply(AtomicFile& file, const Mesh& mesh);
 void write_obj(AtomicFile& file, const Mesh& mesh);
 void write_stl(AtomicFile& file, const Mesh& mesh);
+// Draco (io/mesh_draco.cpp). Throws Error(InvalidArgument) for draco_bits outside 1..30.
+void check_draco_options(const MeshWriteOptions& options, const std::string& path);
+void write_drc(AtomicFile& file, const Mesh& mesh, const MeshWriteOptions& options);
 
 // ---- readers ------------------------------------------------------------------------------
 // Throw Error(InvalidInput) "PATH: problem" on malformed or truncated data.
 Mesh read_ply(const std::string& path, std::string_view bytes);
 Mesh read_obj(const std::string& path, std::string_view bytes);
 Mesh read_stl(const std::string& path, std::string_view bytes);
+Mesh read_drc(const std::string& path, std::string_view bytes);
 
 // The message prefix readers use: "PATH: ".
 [[noreturn]] void throw_invalid(const std::string& path, const std::string& problem);

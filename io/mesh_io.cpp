@@ -30,7 +30,23 @@ void throw_invalid(const std::string& path, const std::string& problem) {
   throw Error(ErrorCode::InvalidInput, path + ": " + problem);
 }
 
-void write_items(AtomicFile& file, std::size_t count, std::size_t max_item_bytes, const FormatItems& format) {
+RecordLayout layout_of(const Mesh& mesh) {
+  return {!mesh.normals.empty(), !mesh.face_groups.empty() && mesh.face_groups.size() == mesh.triangle_count()};
+}
+
+MeshPiece whole_piece(const Mesh& mesh) {
+  const RecordLayout layout = layout_of(mesh);
+  MeshPiece piece;
+  piece.vertex_count = mesh.vertex_count();
+  piece.positions = mesh.positions.data();
+  piece.normals = layout.normals ? mesh.normals.data() : nullptr;
+  piece.triangle_count = mesh.triangle_count();
+  piece.triangles = mesh.triangles.data();
+  piece.face_groups = layout.face_groups ? mesh.face_groups.data() : nullptr;
+  return piece;
+}
+
+void write_items(const WriteBytes& write, std::size_t count, std::size_t max_item_bytes, const FormatItems& format) {
   if (count == 0) return;
   // 4 MB blocks: large enough that each write() streams at disk speed, small enough that
   // a few in flight per thread stay cheap.
@@ -69,7 +85,7 @@ void write_items(AtomicFile& file, std::size_t count, std::size_t max_item_bytes
     return b;
   };
   auto write_block = [&](Block* b) {
-    file.write(b->bytes.data(), b->size);
+    write(b->bytes.data(), b->size);
     std::lock_guard<std::mutex> lock(pool_mutex);
     free.push_back(b);
   };
@@ -80,26 +96,25 @@ void write_items(AtomicFile& file, std::size_t count, std::size_t max_item_bytes
                              tbb::make_filter<Block*, void>(tbb::filter_mode::serial_in_order, write_block));
 }
 
-}  // namespace io
-
-namespace {
-
-enum class Format { Ply, Obj, Stl };
-
-Format format_of(const std::string& path) {
+MeshFormat mesh_format_of(const std::string& path) {
   const std::size_t slash = path.find_last_of('/');
   const std::size_t dot = path.find_last_of('.');
   if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
     throw Error(ErrorCode::InvalidArgument,
-                "mesh file " + path + " has no extension (use .ply, .obj or .stl)");
+                "mesh file " + path + " has no extension (use .ply, .obj, .stl or .drc)");
   std::string ext = path.substr(dot);
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (ext == ".ply") return Format::Ply;
-  if (ext == ".obj") return Format::Obj;
-  if (ext == ".stl") return Format::Stl;
+  if (ext == ".ply") return MeshFormat::Ply;
+  if (ext == ".obj") return MeshFormat::Obj;
+  if (ext == ".stl") return MeshFormat::Stl;
+  if (ext == ".drc") return MeshFormat::Drc;
   throw Error(ErrorCode::InvalidArgument,
-              "unknown mesh format '" + path.substr(dot) + "' of " + path + " (use .ply, .obj or .stl)");
+              "unknown mesh format '" + path.substr(dot) + "' of " + path + " (use .ply, .obj, .stl or .drc)");
 }
+
+}  // namespace io
+
+namespace {
 
 // A whole file in memory. Regular files are mapped: no copy and, above all, no fresh
 // pages to fault in (first-touching a big buffer costs more than parsing it). Pipes and
@@ -161,26 +176,31 @@ class FileBytes {
 
 }  // namespace
 
-void write_mesh(const std::string& path, const Mesh& mesh) {
-  const Format format = format_of(path);
+void write_mesh(const std::string& path, const Mesh& mesh, const MeshWriteOptions& options) {
+  const io::MeshFormat format = io::mesh_format_of(path);
+  if (format == io::MeshFormat::Drc) io::check_draco_options(options, path);
   check_mesh(mesh, "cannot write " + path);
   io::AtomicFile file(path);
   switch (format) {
-    case Format::Ply: io::write_ply(file, mesh); break;
-    case Format::Obj: io::write_obj(file, mesh); break;
-    case Format::Stl: io::write_stl(file, mesh); break;
+    case io::MeshFormat::Ply: io::write_ply(file, mesh); break;
+    case io::MeshFormat::Obj: io::write_obj(file, mesh); break;
+    case io::MeshFormat::Stl: io::write_stl(file, mesh); break;
+    case io::MeshFormat::Drc: io::write_drc(file, mesh, options); break;
   }
   file.commit();
 }
 
+void write_mesh(const std::string& path, const Mesh& mesh) { write_mesh(path, mesh, MeshWriteOptions{}); }
+
 Mesh read_mesh(const std::string& path) {
-  const Format format = format_of(path);
+  const io::MeshFormat format = io::mesh_format_of(path);
   const FileBytes file(path);
   const std::string_view bytes = file.bytes();
   switch (format) {
-    case Format::Ply: return io::read_ply(path, bytes);
-    case Format::Obj: return io::read_obj(path, bytes);
-    case Format::Stl: return io::read_stl(path, bytes);
+    case io::MeshFormat::Ply: return io::read_ply(path, bytes);
+    case io::MeshFormat::Obj: return io::read_obj(path, bytes);
+    case io::MeshFormat::Stl: return io::read_stl(path, bytes);
+    case io::MeshFormat::Drc: return io::read_drc(path, bytes);
   }
   throw Error(ErrorCode::Internal, "unhandled mesh format");
 }

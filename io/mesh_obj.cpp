@@ -30,31 +30,39 @@ char* put_vector_line(char* out, const char* keyword, const float* v) {
   return out;
 }
 
-void write_vectors(AtomicFile& file, const Buffer<float>& values, const char* keyword) {
-  const float* v = values.data();
-  write_items(file, values.size() / 3, 4 + 3 * (kFloatChars + 1), [&](std::size_t begin, std::size_t end, char* out) {
-    for (std::size_t i = begin; i != end; ++i) out = put_vector_line(out, keyword, v + 3 * i);
+constexpr std::size_t kVectorLineChars = 4 + 3 * (kFloatChars + 1);
+constexpr std::size_t kFaceLineChars = 3 + 3 * (2 * kIndexChars + 3);
+
+}  // namespace
+
+const std::string_view kObjHeader = "# written by edgegroups\n";
+
+// Each "v" line is followed by its vertex's "vn" line, so that a streaming writer can
+// write vertices as they come.
+void write_obj_vertices(const WriteBytes& write, const MeshPiece& piece, RecordLayout layout) {
+  const float* p = piece.positions;
+  const float* n = piece.normals;
+  const std::size_t chars = (layout.normals ? 2 : 1) * kVectorLineChars;
+  write_items(write, piece.vertex_count, chars, [&](std::size_t begin, std::size_t end, char* out) {
+    for (std::size_t i = begin; i != end; ++i) {
+      out = put_vector_line(out, "v", p + 3 * i);
+      if (layout.normals) out = put_vector_line(out, "vn", n + 3 * i);
+    }
     return out;
   });
 }
 
-}  // namespace
-
-void write_obj(AtomicFile& file, const Mesh& mesh) {
-  file.write("# written by edgegroups\n");
-  write_vectors(file, mesh.positions, "v");
-  const bool normals = !mesh.normals.empty();
-  if (normals) write_vectors(file, mesh.normals, "vn");
-  // With normals each corner names its vertex's normal: "f a//a b//b c//c".
-  const std::uint32_t* t = mesh.triangles.data();
-  write_items(file, mesh.triangle_count(), 3 + 3 * (2 * kIndexChars + 3), [&](std::size_t begin, std::size_t end, char* out) {
+// With normals each corner names its vertex's normal: "f a//a b//b c//c".
+void write_obj_faces(const WriteBytes& write, const MeshPiece& piece, RecordLayout layout) {
+  const std::uint32_t* t = piece.triangles;
+  write_items(write, piece.triangle_count, kFaceLineChars, [&](std::size_t begin, std::size_t end, char* out) {
     for (std::size_t f = begin; f != end; ++f) {
       *out++ = 'f';
       for (int k = 0; k < 3; ++k) {
         const std::uint32_t index = t[3 * f + k] + 1;  // OBJ counts from 1
         *out++ = ' ';
         out = std::to_chars(out, out + kIndexChars, index).ptr;
-        if (normals) {
+        if (layout.normals) {
           *out++ = '/';
           *out++ = '/';
           out = std::to_chars(out, out + kIndexChars, index).ptr;
@@ -64,6 +72,14 @@ void write_obj(AtomicFile& file, const Mesh& mesh) {
     }
     return out;
   });
+}
+
+void write_obj(AtomicFile& file, const Mesh& mesh) {
+  const RecordLayout layout = layout_of(mesh);
+  const MeshPiece piece = whole_piece(mesh);
+  file.write(kObjHeader);
+  write_obj_vertices(bytes_to(file), piece, layout);
+  write_obj_faces(bytes_to(file), piece, layout);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -16,39 +16,70 @@ namespace eg::io {
 // ---------------------------------------------------------------------------------------
 // Writing
 // ---------------------------------------------------------------------------------------
-void write_ply(AtomicFile& file, const Mesh& mesh) {
-  const bool normals = !mesh.normals.empty();
-  std::string header = "ply\nformat binary_little_endian 1.0\ncomment written by edgegroups\n";
-  header += "element vertex " + std::to_string(mesh.vertex_count()) + "\n";
-  header += "property float x\nproperty float y\nproperty float z\n";
-  if (normals) header += "property float nx\nproperty float ny\nproperty float nz\n";
-  header += "element face " + std::to_string(mesh.triangle_count()) + "\n";
-  header += "property list uchar uint vertex_indices\n";
-  const bool groups = mesh.face_groups.size() == mesh.triangle_count() && !mesh.face_groups.empty();
-  if (groups) header += "property uchar edge_group\n";  // the triangle's edge group (0-7)
-  header += "end_header\n";
-  file.write(header);
+namespace {
 
-  const float* p = mesh.positions.data();
-  const float* n = mesh.normals.data();
-  write_items(file, mesh.vertex_count(), normals ? 24 : 12, [&](std::size_t begin, std::size_t end, char* out) {
+// The header is padded to the length of the longest one (normals, face groups and
+// 20-digit counts), with spaces at the end of its comment line: a streaming writer
+// (io/mesh_sink.cpp) reserves it before the counts are known and overwrites it in place
+// at the end, and a whole-mesh write gives the same bytes.
+std::string ply_header_with_padding(std::uint64_t vertices, std::uint64_t triangles, RecordLayout layout,
+                                std::size_t padding) {
+  std::string header = "ply\nformat binary_little_endian 1.0\ncomment written by edgegroups";
+  header.append(padding, ' ');
+  header += "\nelement vertex " + std::to_string(vertices) + "\n";
+  header += "property float x\nproperty float y\nproperty float z\n";
+  if (layout.normals) header += "property float nx\nproperty float ny\nproperty float nz\n";
+  header += "element face " + std::to_string(triangles) + "\n";
+  header += "property list uchar uint vertex_indices\n";
+  if (layout.face_groups) header += "property uchar edge_group\n";  // the triangle's edge group (0-7)
+  header += "end_header\n";
+  return header;
+}
+
+constexpr std::size_t kVertexBytes = 12, kNormalBytes = 12, kFaceBytes = 13, kGroupBytes = 1;
+
+}  // namespace
+
+std::string ply_header(std::uint64_t vertices, std::uint64_t triangles, RecordLayout layout) {
+  static const std::size_t longest = ply_header_with_padding(UINT64_MAX, UINT64_MAX, {true, true}, 0).size();
+  const std::size_t length = ply_header_with_padding(vertices, triangles, layout, 0).size();
+  return ply_header_with_padding(vertices, triangles, layout, longest - length);
+}
+
+void write_ply_vertices(const WriteBytes& write, const MeshPiece& piece, RecordLayout layout) {
+  const float* p = piece.positions;
+  const float* n = piece.normals;
+  const std::size_t bytes = kVertexBytes + (layout.normals ? kNormalBytes : 0);
+  write_items(write, piece.vertex_count, bytes, [&](std::size_t begin, std::size_t end, char* out) {
     for (std::size_t v = begin; v != end; ++v) {
       for (int k = 0; k < 3; ++k) out = put_le32(out, p[3 * v + k]);
-      if (normals)
+      if (layout.normals)
         for (int k = 0; k < 3; ++k) out = put_le32(out, n[3 * v + k]);
     }
     return out;
   });
-  const std::uint32_t* t = mesh.triangles.data();
-  const std::uint8_t* g = mesh.face_groups.data();
-  write_items(file, mesh.triangle_count(), 14, [&](std::size_t begin, std::size_t end, char* out) {
+}
+
+void write_ply_faces(const WriteBytes& write, const MeshPiece& piece, RecordLayout layout) {
+  const std::uint32_t* t = piece.triangles;
+  const std::uint8_t* g = piece.face_groups;
+  const std::size_t bytes = kFaceBytes + (layout.face_groups ? kGroupBytes : 0);
+  write_items(write, piece.triangle_count, bytes, [&](std::size_t begin, std::size_t end, char* out) {
     for (std::size_t f = begin; f != end; ++f) {
       *out++ = 3;
       for (int k = 0; k < 3; ++k) out = put_le32(out, t[3 * f + k]);
-      if (groups) *out++ = char(g[f]);
+      if (layout.face_groups) *out++ = char(g[f]);
     }
     return out;
   });
+}
+
+void write_ply(AtomicFile& file, const Mesh& mesh) {
+  const RecordLayout layout = layout_of(mesh);
+  const MeshPiece piece = whole_piece(mesh);
+  file.write(ply_header(mesh.vertex_count(), mesh.triangle_count(), layout));
+  write_ply_vertices(bytes_to(file), piece, layout);
+  write_ply_faces(bytes_to(file), piece, layout);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -26,16 +26,18 @@ constexpr std::size_t kFacetBytes = 50;  // normal, 3 corners (12 floats), attri
 // ---------------------------------------------------------------------------------------
 // Writing
 // ---------------------------------------------------------------------------------------
-void write_stl(AtomicFile& file, const Mesh& mesh) {
-  if (mesh.triangle_count() > UINT32_MAX)
-    throw Error(ErrorCode::Unsupported, "cannot write " + file.path() + ": binary STL holds at most 2^32 - 1 triangles");
+std::string stl_header(std::uint64_t triangles, const std::string& path) {
+  if (triangles > UINT32_MAX)
+    throw Error(ErrorCode::Unsupported, "cannot write " + path + ": binary STL holds at most 2^32 - 1 triangles");
   char header[kHeaderBytes + 4] = "binary STL written by edgegroups";
-  put_le32(header + kHeaderBytes, static_cast<std::uint32_t>(mesh.triangle_count()));
-  file.write(header, sizeof header);
+  put_le32(header + kHeaderBytes, static_cast<std::uint32_t>(triangles));
+  return std::string(header, sizeof header);
+}
 
-  const float* p = mesh.positions.data();
-  const std::uint32_t* t = mesh.triangles.data();
-  write_items(file, mesh.triangle_count(), kFacetBytes, [&](std::size_t begin, std::size_t end, char* out) {
+void write_stl_facets(const WriteBytes& write, const MeshPiece& piece, const float* positions) {
+  const float* p = positions;
+  const std::uint32_t* t = piece.triangles;
+  write_items(write, piece.triangle_count, kFacetBytes, [&](std::size_t begin, std::size_t end, char* out) {
     for (std::size_t f = begin; f != end; ++f) {
       const float* c[3] = {p + 3 * t[3 * f], p + 3 * t[3 * f + 1], p + 3 * t[3 * f + 2]};
       // The facet normal from the winding (readers mostly ignore it, some check it).
@@ -52,6 +54,11 @@ void write_stl(AtomicFile& file, const Mesh& mesh) {
     }
     return out;
   });
+}
+
+void write_stl(AtomicFile& file, const Mesh& mesh) {
+  file.write(stl_header(mesh.triangle_count(), file.path()));
+  write_stl_facets(bytes_to(file), whole_piece(mesh), mesh.positions.data());
 }
 
 // ---------------------------------------------------------------------------------------

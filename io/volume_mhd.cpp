@@ -126,7 +126,7 @@ void check_supported(const std::string& path, const MhdHeader& h) {
   }
 }
 
-void parse_geometry(const std::string& path, const MhdHeader& h, Volume& v) {
+void parse_geometry(const std::string& path, const MhdHeader& h, VolumeInfo& v) {
   if (const std::string* s = find_any(h, {"elementspacing", "elementsize"})) {
     const auto x = numbers(path, *s, "ElementSpacing", 3);
     v.spacing = {x[0], x[1], x[2]};
@@ -165,21 +165,20 @@ Payload parse_payload(const std::string& path, const MhdHeader& h) {
 
 }  // namespace
 
-Volume read_mhd_volume(const std::string& path) {
+VolumeFile describe_mhd_volume(const std::string& path) {
   const MhdHeader h = read_header(path);
   check_supported(path, h);
   const std::string* dim_size = find(h, "dimsize");
   if (!dim_size) fail(ErrorCode::InvalidInput, path, "missing required field 'DimSize'");
   const std::string* type_name = find(h, "elementtype");
   if (!type_name) fail(ErrorCode::InvalidInput, path, "missing required field 'ElementType'");
-  Volume volume;
-  volume.dims = parse_dims(path, *dim_size);
-  volume.type = element_type(path, *type_name);
-  parse_geometry(path, h, volume);
-  const Payload payload = parse_payload(path, h);
-  volume_bytes(path, volume.dims, volume.type);  // bad sizes are the header's fault, not the data file's
-  read_payload(payload, volume);
-  return volume;
+  VolumeFile file;
+  file.info.dims = parse_dims(path, *dim_size);
+  file.info.type = element_type(path, *type_name);
+  parse_geometry(path, h, file.info);
+  file.payload = parse_payload(path, h);
+  volume_bytes(path, file.info.dims, file.info.type);  // bad sizes are the header's fault, not the data file's
+  return file;
 }
 
 }  // namespace eg::io

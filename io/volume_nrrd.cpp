@@ -153,7 +153,7 @@ Axes parse_axes(const std::string& path, const NrrdHeader& h) {
 }
 
 // Spacing from "space directions" or else "spacings"; origin from "space origin".
-void parse_geometry(const std::string& path, const NrrdHeader& h, const Axes& axes, Volume& v) {
+void parse_geometry(const std::string& path, const NrrdHeader& h, const Axes& axes, VolumeInfo& v) {
   if (const std::string* s = find(h, "space directions")) {
     const auto dirs = parse_vectors(path, *s, "space directions");
     if (static_cast<std::int64_t>(dirs.size()) != axes.dimension)
@@ -217,17 +217,16 @@ Payload parse_payload(const std::string& path, const NrrdHeader& h) {
 
 }  // namespace
 
-Volume read_nrrd_volume(const std::string& path) {
+VolumeFile describe_nrrd_volume(const std::string& path) {
   const NrrdHeader h = read_header(path);
   const Axes axes = parse_axes(path, h);
-  Volume volume;
-  volume.dims = axes.dims;
-  volume.type = voxel_type_or_fail(path, require(path, h, "type"));
-  parse_geometry(path, h, axes, volume);
-  const Payload payload = parse_payload(path, h);
-  volume_bytes(path, volume.dims, volume.type);  // bad sizes are the header's fault, not the data file's
-  read_payload(payload, volume);
-  return volume;
+  VolumeFile file;
+  file.info.dims = axes.dims;
+  file.info.type = voxel_type_or_fail(path, require(path, h, "type"));
+  parse_geometry(path, h, axes, file.info);
+  file.payload = parse_payload(path, h);
+  volume_bytes(path, file.info.dims, file.info.type);  // bad sizes are the header's fault, not the data file's
+  return file;
 }
 
 }  // namespace eg::io

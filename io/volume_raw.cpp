@@ -46,7 +46,7 @@ NameHints parse_name(const std::string& path) {
 
 }  // namespace
 
-Volume read_raw_volume(const std::string& path, const ReadOptions& options, Compression compression) {
+VolumeFile describe_raw_volume(const std::string& path, const ReadOptions& options, Compression compression) {
   if (options.dims && ((*options.dims)[0] <= 0 || (*options.dims)[1] <= 0 || (*options.dims)[2] <= 0))
     throw Error(ErrorCode::InvalidArgument,
                 "dims must be positive, got " + std::to_string((*options.dims)[0]) + " x " +
@@ -56,17 +56,13 @@ Volume read_raw_volume(const std::string& path, const ReadOptions& options, Comp
   if (!dims || (!options.type && !hints.type))
     fail(ErrorCode::InvalidInput, path,
          "raw file without dims and type: pass --dims X Y Z and --type T, or name it NAME_XxYxZ_TYPE.raw");
-  const VoxelType type = options.type ? *options.type : voxel_type_or_fail(path, *hints.type);
-
-  Payload payload;
-  payload.path = path;
-  payload.compression = compression;
-  payload.exact = true;  // a size mismatch means the dims or type are wrong
-  Volume volume;
-  volume.dims = *dims;
-  volume.type = type;
-  read_payload(payload, volume);
-  return volume;
+  VolumeFile file;
+  file.info.dims = *dims;
+  file.info.type = options.type ? *options.type : voxel_type_or_fail(path, *hints.type);
+  file.payload.path = path;
+  file.payload.compression = compression;
+  file.payload.exact = true;  // a size mismatch means the dims or type are wrong
+  return file;
 }
 
 }  // namespace eg::io

@@ -1,5 +1,5 @@
-// eg::read_volume: picks the reader by file extension, then applies the caller's spacing
-// and origin overrides and checks the geometry the file gave.
+// eg::read_volume and io::describe_volume: pick the format by file extension, then apply
+// the caller's spacing and origin overrides and check the geometry the file gave.
 #include <sys/stat.h>
 
 #include <cerrno>
@@ -29,19 +29,21 @@ std::string vec_text(const Vec3& v) {
   return std::to_string(v[0]) + " " + std::to_string(v[1]) + " " + std::to_string(v[2]);
 }
 
-Volume read_by_extension(const std::string& path, const ReadOptions& options) {
+io::VolumeFile describe_by_extension(const std::string& path, const ReadOptions& options) {
   using io::ends_with_nocase;
-  if (ends_with_nocase(path, ".raw.gz")) return io::read_raw_volume(path, options, io::Compression::Deflate);
-  if (ends_with_nocase(path, ".raw")) return io::read_raw_volume(path, options, io::Compression::None);
-  if (ends_with_nocase(path, ".nrrd") || ends_with_nocase(path, ".nhdr")) return io::read_nrrd_volume(path);
-  if (ends_with_nocase(path, ".mhd") || ends_with_nocase(path, ".mha")) return io::read_mhd_volume(path);
+  if (ends_with_nocase(path, ".raw.gz")) return io::describe_raw_volume(path, options, io::Compression::Deflate);
+  if (ends_with_nocase(path, ".raw")) return io::describe_raw_volume(path, options, io::Compression::None);
+  if (ends_with_nocase(path, ".nrrd") || ends_with_nocase(path, ".nhdr")) return io::describe_nrrd_volume(path);
+  if (ends_with_nocase(path, ".mhd") || ends_with_nocase(path, ".mha")) return io::describe_mhd_volume(path);
   io::fail(ErrorCode::Unsupported, path,
            "unknown volume format (expected .raw, .raw.gz, .nrrd, .nhdr, .mhd or .mha)");
 }
 
 }  // namespace
 
-Volume read_volume(const std::string& path, const ReadOptions& options) {
+namespace io {
+
+VolumeFile describe_volume(const std::string& path, const ReadOptions& options) {
   if (options.spacing && !valid_spacing(*options.spacing))
     throw Error(ErrorCode::InvalidArgument,
                 "spacing must be finite and positive, got " + vec_text(*options.spacing));
@@ -49,18 +51,29 @@ Volume read_volume(const std::string& path, const ReadOptions& options) {
     throw Error(ErrorCode::InvalidArgument, "origin must be finite, got " + vec_text(*options.origin));
   // A missing file is reported as such, whatever its extension.
   struct stat st {};
-  if (::stat(path.c_str(), &st) != 0)
-    io::fail(ErrorCode::IoError, path, "cannot open: " + io::errno_text(errno));
-  if (S_ISDIR(st.st_mode)) io::fail(ErrorCode::IoError, path, "cannot read: is a directory");
+  if (::stat(path.c_str(), &st) != 0) fail(ErrorCode::IoError, path, "cannot open: " + errno_text(errno));
+  if (S_ISDIR(st.st_mode)) fail(ErrorCode::IoError, path, "cannot read: is a directory");
 
-  Volume volume = read_by_extension(path, options);
-  if (options.spacing) volume.spacing = *options.spacing;
-  if (options.origin) volume.origin = *options.origin;
-  if (!valid_spacing(volume.spacing))
-    io::fail(ErrorCode::InvalidInput, path,
-             "spacing must be finite and positive, got " + vec_text(volume.spacing));
-  if (!valid_origin(volume.origin))
-    io::fail(ErrorCode::InvalidInput, path, "origin must be finite, got " + vec_text(volume.origin));
+  VolumeFile file = describe_by_extension(path, options);
+  VolumeInfo& info = file.info;
+  if (options.spacing) info.spacing = *options.spacing;
+  if (options.origin) info.origin = *options.origin;
+  if (!valid_spacing(info.spacing))
+    fail(ErrorCode::InvalidInput, path, "spacing must be finite and positive, got " + vec_text(info.spacing));
+  if (!valid_origin(info.origin)) fail(ErrorCode::InvalidInput, path, "origin must be finite, got " + vec_text(info.origin));
+  return file;
+}
+
+}  // namespace io
+
+Volume read_volume(const std::string& path, const ReadOptions& options) {
+  const io::VolumeFile file = io::describe_volume(path, options);
+  Volume volume;
+  volume.dims = file.info.dims;
+  volume.type = file.info.type;
+  volume.spacing = file.info.spacing;
+  volume.origin = file.info.origin;
+  io::read_payload(file.payload, volume);
   return volume;
 }
 

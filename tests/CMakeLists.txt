@@ -26,3 +26,6 @@ foreach(src ${EG_TEST_SOURCES})
   add_dependencies(${name} edgegroups_cli)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
+
+# test_draco decodes our .drc files with the Draco library itself.
+target_link_libraries(test_draco PRIVATE draco::draco)

@@ -7,6 +7,7 @@
 
 #include "edgegroups/edgegroups.h"
 #include "engine/cut_policy.h"
+#include "engine/macet_transform.h"
 #include "support/test_support.h"
 
 namespace eg {
@@ -46,7 +47,9 @@ struct Policy {
 const Policy kPolicies[] = {{"linear", 0.0, Macet::None},
                             {"displace", 0.3, Macet::None},
                             {"projection", 0.0, Macet::Projection},
-                            {"projection_displace", 0.3, Macet::Projection}};
+                            {"projection_displace", 0.3, Macet::Projection},
+                            {"transform", 0.0, Macet::Transform},
+                            {"transform_displace", 0.3, Macet::Transform}};
 
 class EveryPolicyAndTable : public ::testing::TestWithParam<std::tuple<Policy, Table>> {
  protected:
@@ -128,6 +131,46 @@ TEST(MacetProjection, ImprovesTheWorstTriangleAndStaysNearTheSurface) {
     const double d = std::hypot(p.positions[3 * i] - c[0], p.positions[3 * i + 1] - c[1], p.positions[3 * i + 2] - c[2]);
     ASSERT_NEAR(d, 17.0, 0.05);
   }
+}
+
+TEST(MacetTransform, MovesVerticesAlongTheSurfaceAndKeepsThemOnIt) {
+  const Dims dims{48, 48, 48};
+  const Vec3 c{23.3, 24.1, 23.7};
+  const auto f = test::sphere_field(dims, c, 17.0);
+  ExtractOptions plain, transform;
+  transform.macet = Macet::Transform;
+  transform.table = Table::Dynamic;
+  ExtractStats stats;
+  transform.stats = &stats;
+  const Mesh a = extract(test::view_of(f, dims), plain), b = extract(test::view_of(f, dims), transform);
+  ASSERT_EQ(a.vertex_count(), b.vertex_count());
+  EXPECT_GT(measure_quality(b).min, 5 * measure_quality(a).min);
+  EXPECT_GT(stats.vertices_moved, b.vertex_count() / 2);
+  // Every vertex is a root of the trilinear interpolant of a distance field inside the
+  // cells around its edge: within the interpolant's error of the sphere, and within one
+  // cell of its plain cut point.
+  EXPECT_LE(stats.max_displacement, std::sqrt(3.0));
+  for (std::size_t i = 0; i < b.vertex_count(); ++i) {
+    const double d = std::hypot(b.positions[3 * i] - c[0], b.positions[3 * i + 1] - c[1], b.positions[3 * i + 2] - c[2]);
+    ASSERT_NEAR(d, 17.0, 0.05);
+  }
+}
+
+TEST(MacetTransform, TrilinearInterpolantReproducesSamplesAndLinearFields) {
+  const Dims dims{5, 4, 3};
+  const auto lin = test::sample_field(dims, [](double x, double y, double z) { return float(2 * x - 3 * y + 0.5 * z + 1); });
+  struct Field {
+    const std::vector<float>& v;
+    Dims d;
+    double value(std::int64_t x, std::int64_t y, std::int64_t z) const { return v[std::size_t(x + d[0] * (y + d[1] * z))]; }
+    Dims dims() const { return d; }
+    Vec3 spacing() const { return {1, 1, 1}; }
+    Vec3 origin() const { return {0, 0, 0}; }
+  } field{lin, dims};
+  const double q[3] = {1.25, 2.5, 0.75};
+  EXPECT_NEAR(trilinear(field, q), 2 * 1.25 - 3 * 2.5 + 0.5 * 0.75 + 1, 1e-12);
+  const double corner[3] = {4, 3, 2};
+  EXPECT_DOUBLE_EQ(trilinear(field, corner), double(lin.back()));
 }
 
 }  // namespace

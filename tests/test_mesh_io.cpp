@@ -103,7 +103,13 @@ TEST(MeshIo, PlyRoundTripIsExact) {
 TEST(MeshIo, PlyHeaderIsStandard) {
   test::TempDir dir;
   write_mesh(dir.file("m.ply"), grid_mesh(2, true));
-  const std::string bytes = test::read_file(dir.file("m.ply"));
+  std::string bytes = test::read_file(dir.file("m.ply"));
+  // The comment is padded with spaces, so that every header has one length (a streaming
+  // writer patches the counts in place).
+  const std::size_t padding = bytes.find(" \nelement vertex");
+  ASSERT_NE(padding, std::string::npos);
+  const std::size_t comment_end = bytes.find("edgegroups") + 10;
+  bytes.erase(comment_end, padding + 1 - comment_end);
   EXPECT_EQ(bytes.substr(0, bytes.find("end_header\n") + 11),
             "ply\nformat binary_little_endian 1.0\ncomment written by edgegroups\nelement vertex 9\n"
             "property float x\nproperty float y\nproperty float z\n"

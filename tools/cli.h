@@ -15,6 +15,7 @@ inline constexpr int kExitUsage = 2;    // usage and input errors (bad flags, ba
 void add_extract_command(CLI::App& app);  // tools/cli_extract.cpp
 void add_quality_command(CLI::App& app);  // tools/cli_quality.cpp
 void add_groups_command(CLI::App& app);   // tools/cli_groups.cpp
+void add_brick_command(CLI::App& app);    // tools/cli_brick.cpp
 
 // True when progress should be drawn: stderr is a terminal and --quiet was not given.
 bool progress_enabled(bool quiet);

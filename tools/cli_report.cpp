@@ -67,6 +67,21 @@ std::string quality_text(const QualityReport& r) {
   return s;
 }
 
+nlohmann::json repair_json(bool enabled, double threshold, const ExtractStats::Repair& r) {
+  return {{"enabled", enabled},
+          {"threshold", threshold},
+          {"vertices_changed", r.vertices_changed},
+          {"passes", r.passes},
+          {"seconds", r.seconds},
+          {"foldovers", r.foldovers}};
+}
+
+std::string repair_text(bool enabled, const ExtractStats::Repair& r) {
+  if (!enabled) return "";
+  return "repair: " + std::to_string(r.vertices_changed) + " vertices changed in " + std::to_string(r.passes) +
+         " passes" + format(" (%.3f s)", r.seconds) + ", fold-overs left " + std::to_string(r.foldovers) + "\n";
+}
+
 void write_json_file(const std::string& path, const nlohmann::json& json) {
   io::AtomicFile file(path);
   file.write(json.dump(2) + "\n");

@@ -20,6 +20,12 @@ nlohmann::json quality_json(const QualityReport& report);
 // whether the mesh is watertight (no boundary and no non-manifold edges).
 std::string quality_text(const QualityReport& report);
 
+// The repair pass's block: {"enabled", "threshold", "vertices_changed", "passes",
+// "seconds", "foldovers"} (all counts 0 when it did not run).
+nlohmann::json repair_json(bool enabled, double threshold, const ExtractStats::Repair& repair);
+// One line for people; empty when the pass did not run.
+std::string repair_text(bool enabled, const ExtractStats::Repair& repair);
+
 // Writes json (2-space indent, trailing newline) through io::AtomicFile: all or nothing.
 void write_json_file(const std::string& path, const nlohmann::json& json);
 

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   add_extract_command(app);
   add_quality_command(app);
   add_groups_command(app);
+  add_brick_command(app);
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     std::string names;

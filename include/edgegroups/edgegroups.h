@@ -159,12 +159,14 @@ struct MeshWriteOptions {
   int draco_bits = 16;  // .drc: position quantization bits (normals use 10)
 };
 
-// Mesh files: .ply (binary little-endian), .obj, .stl (binary). The format follows the
-// extension. Writers go through a temporary file in the target directory and rename it,
-// so a failed write leaves no file behind.
+// Mesh files: .ply (binary little-endian), .obj, .stl (binary), .drc (Draco: positions
+// quantized to options.draco_bits, 1..30, else Error(InvalidArgument); vertices and
+// triangles renumbered by its Edgebreaker coding). The format follows the extension.
+// Writers go through a temporary file in the target directory and rename it, so a
+// failed write leaves no file behind.
 void write_mesh(const std::string& path, const Mesh& mesh, const MeshWriteOptions& options);
 void write_mesh(const std::string& path, const Mesh& mesh);
-// Reads PLY (ascii or binary), OBJ and STL (ascii or binary). STL has no shared
+// Reads PLY (ascii or binary), OBJ, STL (ascii or binary) and Draco. STL has no shared
 // vertices: its corners are welded by exact position.
 Mesh read_mesh(const std::string& path);
 
@@ -188,6 +190,11 @@ std::optional<Table> parse_table(std::string_view name) noexcept;
 enum class Macet {
   None,
   Projection,  // the paper's Section 4.2: the edge midpoint projected onto the tangent plane at the cut point
+  // Our reconstruction of the original Macet edge transformations (engine/macet_transform.h):
+  // the edge's near end pushed off the surface along the gradient, its tangential part
+  // reduced, and the moved segment cut on the trilinear interpolant. macet_strength scales
+  // both moves; macet_max_move limits the push.
+  Transform,
 };
 
 // What the guards of the cut-point rules did (filled when ExtractOptions::stats is set).
@@ -196,6 +203,13 @@ struct ExtractStats {
   std::size_t moves_shortened = 0;     // projections longer than max_move, shortened to it
   std::size_t flat_gradients = 0;      // no usable gradient: the vertex stays at its cut point
   double max_displacement = 0.0;       // largest move from the plain MC cut point, in cells
+  // What the repair pass did (ExtractOptions::repair; all 0 when it did not run).
+  struct Repair {
+    std::size_t vertices_changed = 0;  // vertices that ended at another candidate position
+    int passes = 0;                    // sweeps over the bad neighbourhoods made
+    double seconds = 0.0;              // the pass's own time (included in the extraction's)
+    std::size_t foldovers = 0;         // visited triangles left facing along +grad f
+  } repair;
 };
 
 // The cells the volume is cut into (issue 5). Cube: Marching Cubes with `table`.
@@ -223,6 +237,15 @@ struct ExtractOptions {
   double macet_strength = 1.0;  // fraction of the projection's move made (1: the paper's full projection)
   ExtractStats* stats = nullptr;  // optional out-parameter
   Cell cell = Cell::Cube;
+  // The repair pass (engine/repair.h): every vertex next to a triangle with radius ratio
+  // below repair_threshold moves to whichever of a few per-edge candidate positions
+  // (plain, displaced, projected, ...) gives its worst triangle the best quality, with
+  // the dynamic table's triangulations re-chosen, for up to repair_passes sweeps. Still
+  // welded, same topology, same output for any thread count. Cube cells only: for Kuhn
+  // and Bcc it throws Error(Unsupported).
+  bool repair = false;
+  double repair_threshold = 0.35;  // in (0, 1]
+  int repair_passes = 8;           // at least 1
 };
 
 // Marching Cubes on the whole volume. The view is validated first.
@@ -298,7 +321,11 @@ class MeshSink {
 // pieces arrive: a mesh larger than memory can be written; .drc collects the mesh and
 // encodes it at finish()). Temporary file + rename, as write_mesh.
 std::unique_ptr<MeshSink> mesh_file_sink(const std::string& path, const MeshWriteOptions& options = {});
-// A sink that appends the pieces to a Mesh (which must outlive the sink).
+// A sink that assembles the pieces into a Mesh (which must outlive the sink): the mesh
+// is emptied first, and emptied again if the sink is destroyed before finish().
+// Pieces that break the MeshPiece contract (a gap in the vertex ids, a triangle using a
+// later vertex, normals or face groups on some pieces only) throw
+// Error(InvalidArgument), in every sink.
 std::unique_ptr<MeshSink> mesh_memory_sink(Mesh& mesh);
 
 // How an out-of-core extraction cuts and schedules the work.

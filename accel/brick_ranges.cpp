@@ -1,0 +1,81 @@
+#include "accel/brick_ranges.h"
+
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <limits>
+
+#include "engine/progress.h"
+#include "engine/voxel_dispatch.h"
+
+namespace eg {
+namespace {
+
+// Finite min and max of n samples of type T; NaN, NaN when there is none.
+template <class T>
+ValueSpan span_of(const T* v, std::size_t n) {
+  if constexpr (std::is_integral_v<T>) {
+    T lo = v[0], hi = v[0];
+    for (std::size_t i = 1; i < n; ++i) lo = std::min(lo, v[i]), hi = std::max(hi, v[i]);
+    return {double(lo), double(hi)};
+  } else {
+    T lo = std::numeric_limits<T>::infinity(), hi = -lo;
+    bool any = false;
+    for (std::size_t i = 0; i < n; ++i)
+      if (v[i] == v[i]) lo = std::min(lo, v[i]), hi = std::max(hi, v[i]), any = true;
+    if (!any) return {std::nan(""), std::nan("")};
+    return {double(lo), double(hi)};
+  }
+}
+
+}  // namespace
+
+BrickRanges compute_brick_ranges(const VolumeSource& source, std::int64_t brick, const ProgressCallback& progress) {
+  const VolumeInfo& info = source.info();
+  const BrickGrid grid(info.dims, brick);
+  BrickRanges out;
+  out.brick = brick;
+  out.counts = grid.counts();
+  out.min.assign(std::size_t(grid.size()), 0.0);
+  out.max.assign(std::size_t(grid.size()), 0.0);
+  const std::int64_t rows = grid.counts()[1] * grid.counts()[2];
+  ProgressReporter reporter(progress, double(rows));
+  tbb::parallel_for(std::int64_t(0), rows, [&](std::int64_t row) {
+    if (reporter.cancelled()) return;
+    const std::int64_t first = row * grid.counts()[0];
+    BrickBox box = grid.box(first);
+    box.hi[0] = info.dims[0] - 1;  // the whole row of bricks in one read
+    Buffer<unsigned char> bytes;
+    source.read_box(box.lo, box.hi, bytes);
+    const Dims n{box.hi[0] - box.lo[0] + 1, box.hi[1] - box.lo[1] + 1, box.hi[2] - box.lo[2] + 1};
+    with_voxel_type(info.type, [&](auto tag) {
+      using T = voxel_of<decltype(tag)>;
+      const T* v = reinterpret_cast<const T*>(bytes.data());
+      for (std::int64_t i = 0; i < grid.counts()[0]; ++i) {
+        const BrickBox b = grid.box(first + i);
+        ValueSpan s{std::nan(""), std::nan("")};
+        for (std::int64_t z = 0; z < n[2]; ++z)
+          for (std::int64_t y = 0; y < n[1]; ++y) {
+            const ValueSpan r = span_of(v + b.lo[0] + n[0] * (y + n[1] * z), std::size_t(b.hi[0] - b.lo[0] + 1));
+            if (r.lo != r.lo) continue;
+            if (s.lo != s.lo) s = r;
+            s.lo = std::min(s.lo, r.lo), s.hi = std::max(s.hi, r.hi);
+          }
+        out.min[std::size_t(first + i)] = s.lo;
+        out.max[std::size_t(first + i)] = s.hi;
+      }
+    });
+    reporter.advance(1.0);
+  });
+  reporter.check();
+  reporter.finish();
+  return out;
+}
+
+std::vector<ValueSpan> value_spans(const BrickRanges& ranges) {
+  std::vector<ValueSpan> spans(ranges.min.size());
+  for (std::size_t i = 0; i < spans.size(); ++i) spans[i] = {ranges.min[i], ranges.max[i]};
+  return spans;
+}
+
+}  // namespace eg

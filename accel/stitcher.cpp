@@ -1,0 +1,64 @@
+#include "accel/stitcher.h"
+
+#include <limits>
+#include <string>
+
+namespace eg {
+
+std::uint32_t Stitcher::sharers(std::uint64_t key) const {
+  const int axis = int(key % 3);
+  std::uint64_t i = key / 3;
+  const Dims& d = grid_.dims();
+  const std::int64_t p[3] = {std::int64_t(i % std::uint64_t(d[0])), std::int64_t((i / std::uint64_t(d[0])) % std::uint64_t(d[1])),
+                             std::int64_t(i / (std::uint64_t(d[0]) * std::uint64_t(d[1])))};
+  std::uint32_t n = 1;
+  for (int a = 0; a < 3; ++a)
+    if (a != axis && p[a] % grid_.brick() == 0 && p[a] > 0 && p[a] < d[a] - 1) n *= 2;  // on a seam across a
+  return n;
+}
+
+void Stitcher::add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint64_t>& vertex_edges) {
+  if (brick <= last_brick_) throw Error(ErrorCode::Internal, "bricks reached the stitcher out of order");
+  last_brick_ = brick;
+  const std::size_t n = mesh.vertex_count();
+  const bool with_normals = !mesh.normals.empty();
+  global_.resize(n);
+  positions_.clear();
+  normals_.clear();
+  const std::uint64_t first = next_id_;
+  for (std::size_t v = 0; v < n; ++v) {
+    const std::uint64_t key = vertex_edges[v];
+    const std::uint32_t shared = sharers(key);
+    if (shared > 1) {
+      const auto it = seams_.find(key);
+      if (it != seams_.end()) {  // an earlier brick has it
+        global_[v] = it->second.id;
+        if (--it->second.sharers_left == 0) seams_.erase(it);
+        continue;
+      }
+    }
+    if (next_id_ >= std::numeric_limits<std::uint32_t>::max())
+      throw Error(ErrorCode::Unsupported, "the mesh would have more than 2^32 - 1 vertices");
+    global_[v] = std::uint32_t(next_id_++);
+    // A later brick sharing the edge looks it up. (When a brick drops a vertex that only
+    // NaN cells use, a sharer may never come: the entry then stays, which costs memory
+    // only.)
+    if (shared > 1) seams_.emplace(key, SeamVertex{global_[v], shared - 1});
+    positions_.insert(positions_.end(), &mesh.positions[3 * v], &mesh.positions[3 * v] + 3);
+    if (with_normals) normals_.insert(normals_.end(), &mesh.normals[3 * v], &mesh.normals[3 * v] + 3);
+  }
+  triangles_out_.resize(mesh.triangles.size());
+  for (std::size_t i = 0; i < mesh.triangles.size(); ++i) triangles_out_[i] = global_[mesh.triangles[i]];
+  MeshPiece piece;
+  piece.first_vertex = first;
+  piece.vertex_count = std::size_t(next_id_ - first);
+  piece.positions = positions_.data();
+  piece.normals = with_normals ? normals_.data() : nullptr;
+  piece.triangle_count = mesh.triangle_count();
+  piece.triangles = triangles_out_.data();
+  piece.face_groups = mesh.face_groups.empty() ? nullptr : mesh.face_groups.data();
+  triangles_ += piece.triangle_count;
+  sink_.append(piece);
+}
+
+}  // namespace eg

@@ -1,0 +1,49 @@
+// Welds brick meshes into one mesh: exactly one output vertex per active grid edge.
+// Bricks share the grid edges on their common faces; both compute the same vertex
+// (engine/vertex_placement.h), and the first brick in brick order that has it gives it
+// its global id. Only edges on brick seams are remembered, and each is forgotten once
+// every brick sharing it has been stitched, so memory follows the seams in flight, not
+// the mesh.
+#pragma once
+
+#include <cstdint>
+#include <unordered_map>
+
+#include "accel/brick_grid.h"
+#include "edgegroups/edgegroups.h"
+
+namespace eg {
+
+class Stitcher {
+ public:
+  Stitcher(const BrickGrid& grid, MeshSink& sink) : grid_(grid), sink_(sink) {}
+
+  // Adds the mesh of one brick, whose vertex i lies on grid edge vertex_edges[i]
+  // (engine/marching_cubes.h, edge_key). Bricks must come in increasing brick order.
+  // Passes the brick's new vertices and its triangles, in global ids, to the sink.
+  void add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint64_t>& vertex_edges);
+
+  std::uint64_t vertex_count() const { return next_id_; }
+  std::uint64_t triangle_count() const { return triangles_; }
+  std::size_t seam_edges_held() const { return seams_.size(); }
+
+ private:
+  struct SeamVertex {
+    std::uint32_t id;
+    std::uint32_t sharers_left;  // bricks still to stitch that contain the edge
+  };
+  // How many bricks contain the grid edge `key` (1, 2 or 4).
+  std::uint32_t sharers(std::uint64_t key) const;
+
+  BrickGrid grid_;
+  MeshSink& sink_;
+  std::unordered_map<std::uint64_t, SeamVertex> seams_;
+  std::uint64_t next_id_ = 0;
+  std::uint64_t triangles_ = 0;
+  std::int64_t last_brick_ = -1;
+  // Scratch reused across bricks.
+  Buffer<std::uint32_t> global_, triangles_out_;
+  Buffer<float> positions_, normals_;
+};
+
+}  // namespace eg

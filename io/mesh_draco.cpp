@@ -1,0 +1,151 @@
+// Draco (.drc): Google's compressed mesh format, through the Draco library.
+//
+// Writing: positions quantized to MeshWriteOptions::draco_bits, normals to 10 bits
+// (octahedral), face groups as a generic per-face uint8 attribute named "edge_group" in
+// its metadata. Edgebreaker connectivity coding: on the paper's meshes it is about half
+// the size of sequential coding at the same bits (bench/results/draco.md), and vertex
+// and triangle order carry no meaning for a welded isosurface. It renumbers vertices and
+// triangles; the geometry is the same up to quantization.
+//
+// Reading: any Draco mesh or point cloud with positions; vertices are the position
+// attribute's values (so points that differ only in another attribute, e.g. the two
+// sides of a face-group seam, stay one vertex).
+#include <draco/compression/decode.h>
+#include <draco/compression/encode.h>
+#include <draco/mesh/mesh.h>
+#include <draco/metadata/geometry_metadata.h>
+
+#include <cstdint>
+#include <cstring>
+#include <memory>
+#include <string>
+
+#include "edgegroups/edgegroups.h"
+#include "io/mesh_formats.h"
+
+namespace eg::io {
+
+namespace {
+
+constexpr int kNormalBits = 10;
+constexpr const char* kGroupName = "edge_group";  // as the PLY face property
+
+// An attribute with one value per point (identity mapping), copied from `values`.
+template <class T>
+std::unique_ptr<draco::PointAttribute> attribute(draco::GeometryAttribute::Type type, draco::DataType data_type,
+                                                 int components, const T* values, std::size_t count) {
+  auto att = std::make_unique<draco::PointAttribute>();
+  att->Init(type, static_cast<std::int8_t>(components), data_type, false, count);
+  if (count > 0) att->buffer()->Write(0, values, count * components * sizeof(T));
+  return att;
+}
+
+std::unique_ptr<draco::Mesh> to_draco(const Mesh& mesh) {
+  auto out = std::make_unique<draco::Mesh>();
+  const std::size_t vertices = mesh.vertex_count(), triangles = mesh.triangle_count();
+  out->set_num_points(static_cast<std::uint32_t>(vertices));
+  out->SetNumFaces(triangles);
+  const std::uint32_t* t = mesh.triangles.data();
+  for (std::size_t f = 0; f < triangles; ++f)
+    out->SetFace(draco::FaceIndex(static_cast<std::uint32_t>(f)),
+                 {draco::PointIndex(t[3 * f]), draco::PointIndex(t[3 * f + 1]), draco::PointIndex(t[3 * f + 2])});
+  out->AddAttribute(attribute(draco::GeometryAttribute::POSITION, draco::DT_FLOAT32, 3, mesh.positions.data(), vertices));
+  const RecordLayout layout = layout_of(mesh);
+  if (layout.normals)
+    out->AddAttribute(attribute(draco::GeometryAttribute::NORMAL, draco::DT_FLOAT32, 3, mesh.normals.data(), vertices));
+  if (layout.face_groups) {
+    // Per face: Draco splits the points on group borders, positions stay shared.
+    const int id = out->AddPerFaceAttribute(
+        attribute(draco::GeometryAttribute::GENERIC, draco::DT_UINT8, 1, mesh.face_groups.data(), triangles));
+    auto metadata = std::make_unique<draco::AttributeMetadata>();
+    metadata->AddEntryString("name", kGroupName);
+    out->AddAttributeMetadata(id, std::move(metadata));
+  }
+  return out;
+}
+
+// The face groups attribute of a decoded mesh, or null.
+const draco::PointAttribute* group_attribute(const draco::PointCloud& pc) {
+  const draco::GeometryMetadata* metadata = pc.GetMetadata();
+  if (!metadata) return nullptr;
+  const draco::AttributeMetadata* entry = metadata->GetAttributeMetadataByStringEntry("name", kGroupName);
+  if (!entry) return nullptr;
+  const draco::PointAttribute* att = pc.GetAttributeByUniqueId(entry->att_unique_id());
+  return att && att->num_components() == 1 ? att : nullptr;
+}
+
+Mesh from_draco(const std::string& path, const draco::PointCloud& pc, const draco::Mesh* faces) {
+  const draco::PointAttribute* position = pc.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+  if (!position || position->num_components() != 3) throw_invalid(path, "Draco file has no 3D positions");
+  const draco::PointAttribute* normal = pc.GetNamedAttribute(draco::GeometryAttribute::NORMAL);
+  if (normal && normal->num_components() != 3) normal = nullptr;
+  const std::size_t vertices = position->size();
+  if (vertices > UINT32_MAX) throw Error(ErrorCode::Unsupported, path + ": more than 2^32 - 1 vertices");
+
+  Mesh mesh;
+  mesh.positions.resize(3 * vertices);
+  for (std::size_t v = 0; v < vertices; ++v)
+    if (!position->ConvertValue<float, 3>(draco::AttributeValueIndex(static_cast<std::uint32_t>(v)), &mesh.positions[3 * v]))
+      throw_invalid(path, "Draco positions cannot be read as floats");
+  if (normal) {
+    // A vertex's normal is that of any of its points (a file we wrote has one each).
+    mesh.normals.assign(3 * vertices, 0.0f);
+    for (draco::PointIndex p(0); p < pc.num_points(); ++p)
+      normal->ConvertValue<float, 3>(normal->mapped_index(p), &mesh.normals[3 * position->mapped_index(p).value()]);
+  }
+  if (!faces) return mesh;
+
+  const std::size_t triangles = faces->num_faces();
+  mesh.triangles.resize(3 * triangles);
+  for (draco::FaceIndex f(0); f < faces->num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) mesh.triangles[3 * f.value() + k] = position->mapped_index(faces->face(f)[k]).value();
+  if (const draco::PointAttribute* groups = group_attribute(pc)) {
+    mesh.face_groups.resize(triangles);
+    for (draco::FaceIndex f(0); f < faces->num_faces(); ++f)
+      groups->ConvertValue<std::uint8_t, 1>(groups->mapped_index(faces->face(f)[0]), &mesh.face_groups[f.value()]);
+  }
+  return mesh;
+}
+
+}  // namespace
+
+void check_draco_options(const MeshWriteOptions& options, const std::string& path) {
+  if (options.draco_bits < 1 || options.draco_bits > 30)
+    throw Error(ErrorCode::InvalidArgument, "cannot write " + path + ": Draco position bits must be 1 to 30, not " +
+                                                std::to_string(options.draco_bits));
+}
+
+void write_drc(AtomicFile& file, const Mesh& mesh, const MeshWriteOptions& options) {
+  check_draco_options(options, file.path());
+  const std::unique_ptr<draco::Mesh> dm = to_draco(mesh);
+  draco::Encoder encoder;
+  encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, options.draco_bits);
+  encoder.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, kNormalBits);
+  encoder.SetEncodingMethod(draco::MESH_EDGEBREAKER_ENCODING);
+  draco::EncoderBuffer buffer;
+  const draco::Status status = encoder.EncodeMeshToBuffer(*dm, &buffer);
+  if (!status.ok())
+    throw Error(ErrorCode::Internal, "cannot write " + file.path() + ": Draco encoder: " + status.error_msg_string());
+  file.write(buffer.data(), buffer.size());
+}
+
+Mesh read_drc(const std::string& path, std::string_view bytes) {
+  draco::DecoderBuffer buffer;
+  buffer.Init(bytes.data(), bytes.size());
+  const auto type = draco::Decoder::GetEncodedGeometryType(&buffer);
+  if (!type.ok()) throw_invalid(path, "not a Draco file (" + type.status().error_msg_string() + ")");
+  draco::Decoder decoder;
+  if (type.value() == draco::TRIANGULAR_MESH) {
+    auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
+    if (!decoded.ok()) throw_invalid(path, "corrupt Draco mesh (" + decoded.status().error_msg_string() + ")");
+    return from_draco(path, *decoded.value(), decoded.value().get());
+  }
+  if (type.value() == draco::POINT_CLOUD) {
+    auto decoded = decoder.DecodePointCloudFromBuffer(&buffer);
+    if (!decoded.ok()) throw_invalid(path, "corrupt Draco point cloud (" + decoded.status().error_msg_string() + ")");
+    return from_draco(path, *decoded.value(), nullptr);
+  }
+  throw_invalid(path, "unknown Draco geometry type");
+}
+
+}  // namespace eg::io

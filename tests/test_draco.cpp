@@ -1,0 +1,253 @@
+// Draco (.drc) files: what we encode decodes, with the Draco library itself and with
+// its draco_decoder tool, to the same mesh up to quantization; read_mesh reads it back;
+// bad options and corrupt files are errors, not crashes.
+#include <draco/compression/decode.h>
+#include <draco/mesh/mesh.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "edgegroups/edgegroups.h"
+#include "support/mesh_pieces.h"
+#include "support/test_support.h"
+
+namespace eg {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::IsEmpty;
+
+// A sphere of radius 20 on a 48^3 grid with spacing 0.5: about 20k triangles.
+Mesh sphere_mesh(bool normals = true, bool face_groups = true) {
+  const Dims dims{48, 48, 48};
+  const std::vector<float> field = test::sphere_field(dims, {23.5, 23.5, 23.5}, 20.0);
+  ExtractOptions options;
+  options.normals = normals;
+  options.face_groups = face_groups;
+  return extract(test::view_of(field, dims, {0.5, 0.5, 0.5}, {-3, 1, 2}), options);
+}
+
+template <class F>
+std::string error_of(F&& f, ErrorCode code) {
+  try {
+    f();
+  } catch (const Error& e) {
+    EXPECT_EQ(static_cast<int>(e.code()), static_cast<int>(code)) << e.what();
+    return e.what();
+  }
+  ADD_FAILURE() << "no eg::Error thrown";
+  return "";
+}
+
+// Half a quantization step: Draco quantizes all axes in one cube whose side is the
+// largest extent of the positions, into 2^bits - 1 steps.
+double half_step(const Mesh& m, int bits) {
+  double extent = 0;
+  for (int k = 0; k < 3; ++k) {
+    float lo = m.positions[k], hi = m.positions[k];
+    for (std::size_t v = 0; v < m.vertex_count(); ++v) {
+      lo = std::min(lo, m.positions[3 * v + k]);
+      hi = std::max(hi, m.positions[3 * v + k]);
+    }
+    extent = std::max(extent, double(hi) - lo);
+  }
+  return 0.5 * extent / ((1 << bits) - 1);
+}
+
+// For each position of `decoded`, the vertex of `original` within `tolerance` per axis
+// (-1 if none or several): Draco's Edgebreaker renumbers vertices. Vertices of an
+// extracted mesh are far apart compared to the tolerance, so a match is unique.
+std::vector<std::int64_t> match_vertices(const Mesh& original, const Buffer<float>& decoded, double tolerance) {
+  const double cell = 4 * tolerance;
+  auto key = [&](const float* p, int dx, int dy, int dz) {
+    const auto c = [&](int k, int d) { return static_cast<std::int64_t>(std::floor(p[k] / cell)) + d; };
+    return (c(0, dx) * 73856093) ^ (c(1, dy) * 19349663) ^ (c(2, dz) * 83492791);
+  };
+  std::unordered_multimap<std::int64_t, std::size_t> grid;
+  for (std::size_t v = 0; v < original.vertex_count(); ++v) grid.emplace(key(&original.positions[3 * v], 0, 0, 0), v);
+  std::vector<std::int64_t> match(decoded.size() / 3, -1);
+  for (std::size_t d = 0; d < match.size(); ++d) {
+    const float* p = &decoded[3 * d];
+    int found = 0;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto range = grid.equal_range(key(p, dx, dy, dz));
+          for (auto it = range.first; it != range.second; ++it) {
+            const float* q = &original.positions[3 * it->second];
+            if (std::abs(p[0] - q[0]) <= tolerance && std::abs(p[1] - q[1]) <= tolerance &&
+                std::abs(p[2] - q[2]) <= tolerance) {
+              match[d] = found++ ? -2 : static_cast<std::int64_t>(it->second);
+            }
+          }
+        }
+    if (match[d] == -2) match[d] = -1;
+  }
+  return match;
+}
+
+// A triangle as its corners rotated to start at the smallest id (orientation kept).
+std::array<std::int64_t, 3> canonical(std::int64_t a, std::int64_t b, std::int64_t c) {
+  if (b < a && b < c) return {b, c, a};
+  if (c < a && c < b) return {c, a, b};
+  return {a, b, c};
+}
+
+// Expects `decoded` to be `original` up to renumbering and quantization: every vertex
+// matches one original vertex within `tolerance`, one to one, and every triangle (with
+// its orientation and face group) is an original triangle.
+void expect_same_up_to_quantization(const Mesh& original, const Mesh& decoded, double tolerance) {
+  ASSERT_EQ(decoded.vertex_count(), original.vertex_count());
+  ASSERT_EQ(decoded.triangle_count(), original.triangle_count());
+  const std::vector<std::int64_t> match = match_vertices(original, decoded.positions, tolerance);
+  std::vector<int> used(original.vertex_count(), 0);
+  for (std::int64_t m : match) {
+    ASSERT_GE(m, 0) << "a decoded vertex is not within " << tolerance << " of exactly one original vertex";
+    ++used[m];
+  }
+  EXPECT_EQ(std::count(used.begin(), used.end(), 1), static_cast<std::ptrdiff_t>(used.size()));
+
+  std::map<std::array<std::int64_t, 3>, int> group_of;
+  for (std::size_t f = 0; f < original.triangle_count(); ++f) {
+    const std::uint32_t* t = &original.triangles[3 * f];
+    group_of[canonical(t[0], t[1], t[2])] = original.face_groups.empty() ? -1 : original.face_groups[f];
+  }
+  std::size_t missing = 0, wrong_group = 0;
+  for (std::size_t f = 0; f < decoded.triangle_count(); ++f) {
+    const std::uint32_t* t = &decoded.triangles[3 * f];
+    const auto it = group_of.find(canonical(match[t[0]], match[t[1]], match[t[2]]));
+    if (it == group_of.end()) {
+      ++missing;
+      continue;
+    }
+    const int group = decoded.face_groups.empty() ? -1 : decoded.face_groups[f];
+    wrong_group += group != it->second;
+  }
+  EXPECT_EQ(missing, 0u);
+  EXPECT_EQ(wrong_group, 0u);
+  if (!original.normals.empty()) {
+    ASSERT_EQ(decoded.normals.size(), decoded.positions.size());
+    double worst = 0;
+    for (std::size_t d = 0; d < match.size(); ++d) {
+      double dot = 0;
+      for (int k = 0; k < 3; ++k) dot += double(decoded.normals[3 * d + k]) * original.normals[3 * match[d] + k];
+      worst = std::max(worst, std::acos(std::min(1.0, dot)));
+    }
+    EXPECT_LT(worst, 0.01);  // radians: 10-bit octahedral normals
+  }
+}
+
+// The Draco library's own view of a file: positions and faces, nothing of ours.
+Mesh decode_with_draco(const std::string& bytes) {
+  draco::DecoderBuffer buffer;
+  buffer.Init(bytes.data(), bytes.size());
+  draco::Decoder decoder;
+  auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
+  EXPECT_TRUE(decoded.ok()) << decoded.status().error_msg_string();
+  Mesh m;
+  if (!decoded.ok()) return m;
+  const draco::Mesh& dm = *decoded.value();
+  const draco::PointAttribute* pos = dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+  EXPECT_NE(pos, nullptr);
+  if (!pos) return m;
+  m.positions.resize(3 * pos->size());
+  for (draco::AttributeValueIndex v(0); v < pos->size(); ++v) pos->ConvertValue<float, 3>(v, &m.positions[3 * v.value()]);
+  for (draco::FaceIndex f(0); f < dm.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) m.triangles.push_back(pos->mapped_index(dm.face(f)[k]).value());
+  return m;
+}
+
+TEST(Draco, DecodesWithinQuantizationError) {
+  test::TempDir dir;
+  const Mesh m = sphere_mesh(false, false);
+  ASSERT_GT(m.triangle_count(), 10000u);
+  for (const int bits : {16, 12, 10}) {
+    SCOPED_TRACE(bits);
+    write_mesh(dir.file("m.drc"), m, MeshWriteOptions{bits});
+    const Mesh decoded = decode_with_draco(test::read_file(dir.file("m.drc")));
+    expect_same_up_to_quantization(m, decoded, half_step(m, bits) * (1 + 1e-4) + 1e-6);
+  }
+}
+
+TEST(Draco, ReadMeshKeepsNormalsAndFaceGroups) {
+  test::TempDir dir;
+  const Mesh m = sphere_mesh();
+  ASSERT_FALSE(m.face_groups.empty());
+  write_mesh(dir.file("m.drc"), m);
+  const Mesh back = read_mesh(dir.file("m.drc"));
+  ASSERT_EQ(back.face_groups.size(), back.triangle_count());
+  expect_same_up_to_quantization(m, back, half_step(m, 16) * (1 + 1e-4) + 1e-6);
+}
+
+TEST(Draco, SmallerThanPly) {
+  test::TempDir dir;
+  const Mesh m = sphere_mesh(false, false);
+  write_mesh(dir.file("m.ply"), m);
+  write_mesh(dir.file("m.drc"), m, MeshWriteOptions{12});
+  EXPECT_LT(test::read_file(dir.file("m.drc")).size() * 5, test::read_file(dir.file("m.ply")).size());
+}
+
+TEST(Draco, DracoDecoderToolReadsOurFiles) {
+  const char* tool = "/usr/bin/draco_decoder";
+  if (!test::file_exists(tool)) GTEST_SKIP() << "draco_decoder not installed (Debian package draco)";
+  test::TempDir dir;
+  const Mesh m = sphere_mesh();
+  write_mesh(dir.file("m.drc"), m);
+  const std::string cmd = std::string(tool) + " -i '" + dir.file("m.drc") + "' -o '" + dir.file("d.obj") + "' > /dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const Mesh decoded = read_mesh(dir.file("d.obj"));
+  // The tool writes positions at face-group seams once per side: compare the surface.
+  EXPECT_EQ(decoded.triangle_count(), m.triangle_count());
+  const std::vector<std::int64_t> match = match_vertices(m, decoded.positions, half_step(m, 16) * (1 + 1e-4) + 1e-6);
+  EXPECT_EQ(std::count(match.begin(), match.end(), -1), 0);
+}
+
+TEST(Draco, SinkEqualsWholeMeshWrite) {
+  test::TempDir dir;
+  const test::PiecedMesh pieced = test::cut_into_pieces(sphere_mesh(), 6);
+  test::stream_to(*mesh_file_sink(dir.file("streamed.drc"), MeshWriteOptions{14}), pieced);
+  write_mesh(dir.file("whole.drc"), pieced.mesh, MeshWriteOptions{14});
+  EXPECT_TRUE(test::read_file(dir.file("streamed.drc")) == test::read_file(dir.file("whole.drc")));
+}
+
+TEST(Draco, BadBitsAreRefused) {
+  test::TempDir dir;
+  const Mesh m = sphere_mesh(false, false);
+  for (const int bits : {0, -3, 31}) {
+    EXPECT_THAT(error_of([&] { write_mesh(dir.file("m.drc"), m, MeshWriteOptions{bits}); }, ErrorCode::InvalidArgument),
+                HasSubstr(dir.file("m.drc") + ": Draco position bits must be 1 to 30, not " + std::to_string(bits)));
+    error_of([&] { mesh_file_sink(dir.file("m.drc"), MeshWriteOptions{bits}); }, ErrorCode::InvalidArgument);
+  }
+  write_mesh(dir.file("m.ply"), m, MeshWriteOptions{0});  // only .drc uses the bits
+  EXPECT_EQ(test::list_dir(dir.path()).size(), 1u);
+}
+
+TEST(Draco, CorruptFilesAreInvalidInput) {
+  test::TempDir dir;
+  const Mesh m = sphere_mesh();
+  write_mesh(dir.file("m.drc"), m);
+  const std::string bytes = test::read_file(dir.file("m.drc"));
+  std::vector<std::size_t> lengths = {0, 1, 4, 5, 8, 11, 16, 32, 64, 100, 1000};
+  for (std::size_t k = 1; k < 16; ++k) lengths.push_back(bytes.size() * k / 16);
+  lengths.push_back(bytes.size() - 1);
+  for (const std::size_t n : lengths) {
+    SCOPED_TRACE(n);
+    test::write_file(dir.file("cut.drc"), bytes.substr(0, n));
+    EXPECT_THAT(error_of([&] { read_mesh(dir.file("cut.drc")); }, ErrorCode::InvalidInput),
+                HasSubstr(dir.file("cut.drc") + ": "));
+  }
+  test::write_file(dir.file("ply.drc"), test::read_file(dir.file("m.drc")).replace(0, 5, "ply\nx"));
+  EXPECT_THAT(error_of([&] { read_mesh(dir.file("ply.drc")); }, ErrorCode::InvalidInput), HasSubstr("not a Draco file"));
+}
+
+}  // namespace
+}  // namespace eg

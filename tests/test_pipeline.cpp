@@ -1,0 +1,262 @@
+// The out-of-core path (accel/): bricked extraction must give the in-core mesh, welded,
+// for every table and cut-point policy, and the same bytes for any thread count.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <set>
+#include <tuple>
+#include <vector>
+
+#include "accel/brick_grid.h"
+#include "accel/brick_ranges.h"
+#include "edgegroups/edgegroups.h"
+#include "support/test_support.h"
+
+namespace eg {
+namespace {
+
+using test::view_of;
+
+// A vertex as its exact bits (position, then normal if any).
+using VertexKey = std::array<std::uint32_t, 6>;
+// A triangle as its three vertices' keys, rotated so the smallest comes first (the
+// orientation is kept).
+using TriangleKey = std::array<VertexKey, 3>;
+
+VertexKey vertex_key(const Mesh& m, std::size_t v) {
+  VertexKey k{};
+  std::memcpy(k.data(), &m.positions[3 * v], 12);
+  if (!m.normals.empty()) std::memcpy(k.data() + 3, &m.normals[3 * v], 12);
+  return k;
+}
+
+std::multiset<VertexKey> vertex_set(const Mesh& m) {
+  std::multiset<VertexKey> s;
+  for (std::size_t v = 0; v < m.vertex_count(); ++v) s.insert(vertex_key(m, v));
+  return s;
+}
+
+std::multiset<std::pair<TriangleKey, int>> triangle_set(const Mesh& m) {
+  std::multiset<std::pair<TriangleKey, int>> s;
+  for (std::size_t t = 0; t < m.triangle_count(); ++t) {
+    TriangleKey k{vertex_key(m, m.triangles[3 * t]), vertex_key(m, m.triangles[3 * t + 1]),
+                  vertex_key(m, m.triangles[3 * t + 2])};
+    const auto first = std::min_element(k.begin(), k.end()) - k.begin();
+    std::rotate(k.begin(), k.begin() + first, k.end());
+    s.insert({k, m.face_groups.empty() ? -1 : m.face_groups[t]});
+  }
+  return s;
+}
+
+void expect_same_mesh_up_to_order(const Mesh& in_core, const Mesh& bricked) {
+  ASSERT_EQ(in_core.vertex_count(), bricked.vertex_count());
+  ASSERT_EQ(in_core.triangle_count(), bricked.triangle_count());
+  EXPECT_TRUE(vertex_set(in_core) == vertex_set(bricked));
+  EXPECT_TRUE(triangle_set(in_core) == triangle_set(bricked));
+}
+
+struct Policy {
+  const char* name;
+  double displace;
+  Macet macet;
+  double strength;
+};
+const Policy kPolicies[] = {{"linear", 0.0, Macet::None, 1.0},
+                            {"displace", 0.3, Macet::None, 1.0},
+                            {"projection", 0.0, Macet::Projection, 1.0},
+                            {"quality", 0.3, Macet::Projection, 0.5},
+                            {"transform", 0.3, Macet::Transform, 0.5}};
+
+ExtractOptions options_for(Table table, const Policy& p, double iso) {
+  ExtractOptions o;
+  o.isovalue = iso;
+  o.table = table;
+  o.displace = p.displace;
+  o.macet = p.macet;
+  o.macet_strength = p.strength;
+  return o;
+}
+
+// Several bricks per axis, the last ones partial.
+const Dims kDims{45, 38, 29};
+
+TEST(Pipeline, BrickedEqualsInCoreForEveryTableAndPolicy) {
+  const std::vector<float> field = test::wavy_field(kDims);
+  const VolumeView view = view_of(field, kDims, {0.9, 1.1, 1.3}, {-3, 2, 5});
+  const auto source = view_source(view);
+  for (Table table : {Table::Classic, Table::EdgeGroup, Table::Dynamic})
+    for (const Policy& p : kPolicies)
+      for (bool normals : {false, true}) {
+        SCOPED_TRACE(std::string(table_name(table)) + " " + p.name + (normals ? " normals" : ""));
+        ExtractOptions o = options_for(table, p, 0.1);
+        o.normals = normals;
+        o.face_groups = true;
+        ExtractStats guards_in_core, guards_bricked;
+        o.stats = &guards_in_core;
+        const Mesh in_core = extract(view, o);
+        ASSERT_GT(in_core.triangle_count(), 1000u);
+        BrickStats stats;
+        o.stats = &guards_bricked;
+        const Mesh bricked = extract_bricked(*source, o, BrickOptions{16, 0}, &stats);
+        // Seam vertices are counted once, as in core.
+        EXPECT_EQ(guards_in_core.vertices_moved, guards_bricked.vertices_moved);
+        EXPECT_EQ(guards_in_core.moves_shortened, guards_bricked.moves_shortened);
+        EXPECT_EQ(guards_in_core.flat_gradients, guards_bricked.flat_gradients);
+        EXPECT_EQ(guards_in_core.max_displacement, guards_bricked.max_displacement);
+        EXPECT_EQ(stats.bricks, 3u * 3u * 2u);
+        expect_same_mesh_up_to_order(in_core, bricked);
+        EXPECT_EQ(measure_quality(bricked).duplicate_vertices, 0u);
+      }
+}
+
+TEST(Pipeline, AnyBrickSizeWeldsAClosedSurface) {
+  const Dims dims{34, 30, 27};
+  const std::vector<float> field = test::torus_field(dims, {16.5, 14.7, 13.2}, 9.0, 4.0);
+  const VolumeView view = view_of(field, dims);
+  const auto source = view_source(view);
+  ExtractOptions o = options_for(Table::Dynamic, kPolicies[3], 0.0);
+  const Mesh in_core = extract(view, o);
+  for (std::int64_t brick : {1, 2, 5, 8, 33, 64}) {
+    SCOPED_TRACE("brick " + std::to_string(brick));
+    const Mesh bricked = extract_bricked(*source, o, BrickOptions{brick, 0});
+    expect_same_mesh_up_to_order(in_core, bricked);
+    const QualityReport q = measure_quality(bricked);
+    EXPECT_EQ(q.boundary_edges, 0u);
+    EXPECT_EQ(q.nonmanifold_edges, 0u);
+    EXPECT_EQ(q.duplicate_vertices, 0u);
+    EXPECT_EQ(q.euler_characteristic, 0);
+  }
+}
+
+TEST(Pipeline, SameBytesForAnyThreadCount) {
+  const std::vector<float> field = test::wavy_field(kDims);
+  const VolumeView view = view_of(field, kDims);
+  const auto source = view_source(view);
+  ExtractOptions o = options_for(Table::Dynamic, kPolicies[3], 0.1);
+  o.normals = true;
+  o.threads = 1;
+  const Mesh one = extract_bricked(*source, o, BrickOptions{8, 0});
+  for (int threads : {2, 8}) {
+    o.threads = threads;
+    EXPECT_TRUE(test::identical(one, extract_bricked(*source, o, BrickOptions{8, 0}))) << threads << " threads";
+  }
+}
+
+TEST(Pipeline, ReadsOnlyActiveBricks) {
+  const Dims dims{64, 64, 64};
+  const std::vector<float> field = test::sphere_field(dims, {20.3, 21.1, 19.7}, 9.0);
+  const VolumeView view = view_of(field, dims);
+  const auto source = view_source(view);
+  BrickStats stats;
+  const Mesh m = extract_bricked(*source, options_for(Table::Classic, kPolicies[0], 0.0), BrickOptions{8, 0}, &stats);
+  EXPECT_EQ(stats.bricks, 512u);  // ceil(63 / 8)^3
+  // The sphere (radius 9) meets only the bricks within about 9 cells of its centre.
+  EXPECT_GT(stats.active_bricks, 20u);
+  EXPECT_LT(stats.active_bricks, 100u);
+  // Brute force: a brick is active when its samples straddle the isovalue.
+  const BrickRanges ranges = compute_brick_ranges(*source, 8);
+  std::size_t expected = 0;
+  for (std::size_t b = 0; b < ranges.min.size(); ++b) expected += ranges.min[b] < 0.0 && 0.0 <= ranges.max[b];
+  EXPECT_EQ(stats.active_bricks, expected);
+  EXPECT_EQ(measure_quality(m).boundary_edges, 0u);
+}
+
+TEST(Pipeline, NaNsNearTheSurface) {
+  std::vector<float> field = test::sphere_field(kDims, {22, 19, 14}, 10.0);
+  for (std::size_t i = 0; i < field.size(); i += 37)
+    if (std::fabs(field[i]) < 1.5f) field[i] = std::nanf("");
+  const VolumeView view = view_of(field, kDims);
+  const auto source = view_source(view);
+  ExtractOptions o = options_for(Table::Dynamic, kPolicies[3], 0.0);
+  o.normals = true;
+  const Mesh in_core = extract(view, o);
+  const Mesh bricked = extract_bricked(*source, o, BrickOptions{8, 0});
+  expect_same_mesh_up_to_order(in_core, bricked);
+  for (float v : bricked.positions) ASSERT_TRUE(std::isfinite(v));
+}
+
+TEST(Pipeline, StreamsPiecesWithStableIds) {
+  const std::vector<float> field = test::wavy_field(kDims);
+  const auto source = view_source(view_of(field, kDims));
+  struct Checker : MeshSink {
+    std::uint64_t vertices = 0;
+    std::size_t pieces = 0;
+    bool finished = false;
+    void append(const MeshPiece& p) override {
+      EXPECT_EQ(p.first_vertex, vertices);
+      vertices += p.vertex_count;
+      for (std::size_t i = 0; i < 3 * p.triangle_count; ++i) ASSERT_LT(p.triangles[i], vertices);
+      ++pieces;
+    }
+    void finish() override { finished = true; }
+  } sink;
+  extract_bricked(*source, options_for(Table::Classic, kPolicies[0], 0.1), BrickOptions{8, 0}, sink);
+  EXPECT_TRUE(sink.finished);
+  EXPECT_GT(sink.pieces, 10u);
+}
+
+TEST(Pipeline, BadOptionsAndFailuresLeaveTheSinkUnfinished) {
+  const std::vector<float> field = test::wavy_field(kDims);
+  const VolumeView view = view_of(field, kDims);
+  const auto source = view_source(view);
+  struct Sink : MeshSink {
+    bool finished = false;
+    void append(const MeshPiece&) override {}
+    void finish() override { finished = true; }
+  } sink;
+  const ExtractOptions o = options_for(Table::Classic, kPolicies[0], 0.1);
+  try {
+    extract_bricked(*source, o, BrickOptions{64, 1000}, sink);
+    FAIL() << "a 1000-byte memory limit was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::InvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("memory limit"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(extract_bricked(*source, o, BrickOptions{0, 0}, sink), Error);
+  ExtractOptions kuhn = o;
+  kuhn.cell = Cell::Kuhn;
+  EXPECT_THROW(extract_bricked(*source, kuhn, BrickOptions{16, 0}, sink), Error);
+
+  // A source that fails half way: the error comes out, nothing is finished.
+  struct FailingSource : VolumeSource {
+    const VolumeSource& inner;
+    mutable std::atomic<int> reads{0};
+    explicit FailingSource(const VolumeSource& s) : inner(s) {}
+    const VolumeInfo& info() const override { return inner.info(); }
+    void read_box(const Dims& lo, const Dims& hi, Buffer<unsigned char>& out) const override {
+      if (++reads > 5) throw Error(ErrorCode::IoError, "disk gone");
+      inner.read_box(lo, hi, out);
+    }
+  } failing(*source);
+  ExtractOptions o2 = o;
+  try {
+    extract_bricked(failing, o2, BrickOptions{4, 0}, sink);
+    FAIL() << "the failure was swallowed";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::IoError);
+  }
+  // Cancelling half way (one thread: the callback runs on the calling thread).
+  o2.threads = 1;
+  o2.progress = [](double) { return false; };
+  EXPECT_THROW(extract_bricked(*source, o2, BrickOptions{4, 0}, sink), Error);
+  EXPECT_FALSE(sink.finished);
+}
+
+TEST(Pipeline, BrickGridCoversEveryCellOnce) {
+  for (const Dims& dims : {Dims{2, 2, 2}, Dims{65, 64, 3}, Dims{130, 1, 7}}) {
+    const BrickGrid grid(dims, 64);
+    std::vector<int> cells(std::size_t(std::max<std::int64_t>(1, dims[0] - 1)), 0);
+    for (std::int64_t b = 0; b < grid.counts()[0]; ++b) {
+      const BrickBox box = grid.box(b);
+      for (std::int64_t x = box.lo[0]; x < box.hi[0]; ++x) ++cells[std::size_t(x)];
+    }
+    if (dims[0] > 1)
+      for (int c : cells) EXPECT_EQ(c, 1);
+  }
+}
+
+}  // namespace
+}  // namespace eg

@@ -1,0 +1,330 @@
+// Bricked OpenVDB volumes (io/vdb_volume.h): convert_to_vdb keeps every voxel type
+// exactly, VdbSource reads any box back, stored ranges round-trip, several slab grids
+// read as one volume, plain .vdb files from OpenVDB itself open, bad files fail with
+// one line, and the `edgegroups brick` command.
+#include <gtest/gtest.h>
+#include <openvdb/openvdb.h>
+
+#include <thread>
+
+#include "io/vdb_volume.h"
+#include "support/test_support.h"
+#include "support/volume_samples.h"
+
+namespace eg::test {
+namespace {
+
+std::string raw_name(const Dims& d, VoxelType t) {
+  return "v_" + std::to_string(d[0]) + "x" + std::to_string(d[1]) + "x" + std::to_string(d[2]) + "_" +
+         voxel_type_name(t) + ".raw";
+}
+
+struct Converted {
+  std::string bytes;
+  std::string vdb;
+  io::VdbWriteReport report;
+};
+
+Converted convert(const TempDir& dir, const Dims& d, VoxelType t, io::VdbWriteOptions options = {}, unsigned seed = 1) {
+  Converted c;
+  c.bytes = random_volume(d, t, seed);
+  const std::string raw = dir.file(raw_name(d, t));
+  write_file(raw, c.bytes);
+  c.vdb = dir.file("v.vdb");
+  c.report = io::convert_to_vdb(raw, {}, c.vdb, options);
+  return c;
+}
+
+TEST(VdbVolume, EveryVoxelTypeRoundTripsExactlyWithPartialBricks) {
+  const Dims d{70, 33, 17};
+  for (VoxelType t : kEveryType) {
+    SCOPED_TRACE(voxel_type_name(t));
+    TempDir dir;
+    io::VdbWriteOptions options;
+    options.brick = 32;
+    const Converted c = convert(dir, d, t, options);
+    EXPECT_EQ(c.report.slabs, 1);
+    EXPECT_EQ(c.report.bytes_in, std::int64_t(c.bytes.size()));
+    EXPECT_GT(c.report.tiles, 0);  // the uniform regions
+    const auto source = open_volume_source(c.vdb);
+    EXPECT_EQ(source->info().dims, d);
+    EXPECT_EQ(source->info().type, t);
+    expect_boxes_match(*source, c.bytes, 30);
+    const auto ranges = source->stored_ranges(32);
+    ASSERT_TRUE(ranges.has_value());
+    expect_same_ranges(*ranges, brute_force_ranges(c.bytes, d, t, 32));
+    EXPECT_FALSE(source->stored_ranges(64).has_value());
+  }
+}
+
+TEST(VdbVolume, SeveralSlabGridsReadAsOneVolume) {
+  const Dims d{40, 20, 75};
+  for (VoxelType t : {VoxelType::UInt16, VoxelType::Float64}) {
+    SCOPED_TRACE(voxel_type_name(t));
+    TempDir dir;
+    io::VdbWriteOptions options;
+    options.brick = 32;
+    options.slab_voxels = 1;  // one brick layer per slab: z in [0,32), [32,64), [64,75)
+    const Converted c = convert(dir, d, t, options);
+    EXPECT_EQ(c.report.slabs, 3);
+    const auto source = open_volume_source(c.vdb);
+    EXPECT_EQ(source->info().dims, d);
+    expect_boxes_match(*source, c.bytes, 40);
+    expect_same_ranges(*source->stored_ranges(32), brute_force_ranges(c.bytes, d, t, 32));
+    // Each slab is an ordinary grid of the file.
+    openvdb::io::File file(c.vdb);
+    file.open();
+    EXPECT_EQ(file.getGrids()->size(), 3u);
+  }
+}
+
+TEST(VdbVolume, SlabsEndingOneSliceBeforeTheLastKeepAllRanges) {
+  // z = 33 with brick 32: the second slab holds the last sample layer only.
+  TempDir dir;
+  io::VdbWriteOptions options;
+  options.brick = 32;
+  options.slab_voxels = 1;
+  const Dims d{9, 10, 33};
+  const Converted c = convert(dir, d, VoxelType::Int8, options);
+  EXPECT_EQ(c.report.slabs, 2);
+  const auto source = open_volume_source(c.vdb);
+  expect_boxes_match(*source, c.bytes, 20);
+  expect_same_ranges(*source->stored_ranges(32), brute_force_ranges(c.bytes, d, VoxelType::Int8, 32));
+}
+
+TEST(VdbVolume, LargeUniformRegionsBecomeOneTile) {
+  TempDir dir;
+  const Dims d{130, 129, 128};
+  std::string bytes(std::size_t(d[0] * d[1] * d[2]), '\x05');
+  bytes[bytes.size() - 1] = 9;
+  write_file(dir.file("u.raw"), bytes);
+  const auto r = io::convert_to_vdb(dir.file("u.raw"), {d, VoxelType::UInt8, {}, {}}, dir.file("u.vdb"));
+  EXPECT_LT(r.tiles, 600);  // one 128^3 tile plus the 8^3 tiles of the edges
+  EXPECT_LT(r.bytes_out, 200000);
+  const auto source = open_volume_source(dir.file("u.vdb"));
+  expect_boxes_match(*source, bytes, 10);
+}
+
+TEST(VdbVolume, EveryCompressionRoundTrips) {
+  for (auto compression : {io::VdbCompression::Blosc, io::VdbCompression::Zip, io::VdbCompression::None}) {
+    SCOPED_TRACE(io::vdb_compression_name(compression));
+    TempDir dir;
+    io::VdbWriteOptions options;
+    options.compression = compression;
+    const Converted c = convert(dir, {20, 30, 10}, VoxelType::Float32, options);
+    expect_boxes_match(*open_volume_source(c.vdb), c.bytes, 10);
+  }
+}
+
+TEST(VdbVolume, GeometryIsKeptInMetadataAndTransform) {
+  TempDir dir;
+  const Dims d{12, 10, 9};
+  const std::string bytes = random_volume(d, VoxelType::UInt8);
+  write_file(dir.file("g.raw"), bytes);
+  ReadOptions ro{d, VoxelType::UInt8, Vec3{0.5, 0.75, 2.0}, Vec3{-1, 2, 3.5}};
+  io::convert_to_vdb(dir.file("g.raw"), ro, dir.file("g.vdb"));
+  const auto source = open_volume_source(dir.file("g.vdb"));
+  EXPECT_EQ(source->info().spacing, (Vec3{0.5, 0.75, 2.0}));
+  EXPECT_EQ(source->info().origin, (Vec3{-1, 2, 3.5}));
+  openvdb::io::File file(dir.file("g.vdb"));
+  file.open();
+  const auto grid = file.readGrid("density");
+  const openvdb::Vec3d w = grid->indexToWorld(openvdb::Vec3d(2, 4, 1));
+  EXPECT_DOUBLE_EQ(w.x(), -1 + 2 * 0.5);
+  EXPECT_DOUBLE_EQ(w.y(), 2 + 4 * 0.75);
+  EXPECT_DOUBLE_EQ(w.z(), 3.5 + 1 * 2.0);
+  // Overrides win over the file.
+  const auto moved = open_volume_source(dir.file("g.vdb"), {std::nullopt, std::nullopt, Vec3{1, 1, 1}, Vec3{0, 0, 0}});
+  EXPECT_EQ(moved->info().spacing, (Vec3{1, 1, 1}));
+}
+
+TEST(VdbVolume, ConcurrentReadsAgree) {
+  TempDir dir;
+  io::VdbWriteOptions options;
+  options.brick = 32;
+  options.slab_voxels = 1;
+  const Dims d{50, 40, 140};  // 5 slabs: more than the reader caches
+  const Converted c = convert(dir, d, VoxelType::Int16, options);
+  const auto source = open_volume_source(c.vdb);
+  std::vector<std::thread> threads;
+  std::vector<int> ok(4, 0);
+  for (int t = 0; t < 4; ++t)
+    threads.emplace_back([&, t] {
+      std::mt19937 rng(t);
+      Buffer<unsigned char> out;
+      int good = 0;
+      for (int i = 0; i < 30; ++i) {
+        Dims lo{}, hi{};
+        for (int a = 0; a < 3; ++a) {
+          lo[a] = std::int64_t(rng() % std::uint64_t(d[a]));
+          hi[a] = std::min(d[a] - 1, lo[a] + std::int64_t(rng() % 40));
+        }
+        source->read_box(lo, hi, out);
+        good += as_string(out) == box_of(c.bytes, d, VoxelType::Int16, lo, hi);
+      }
+      ok[std::size_t(t)] = good;
+    });
+  for (auto& th : threads) th.join();
+  for (int g : ok) EXPECT_EQ(g, 30);
+}
+
+TEST(VdbVolume, PlainFloatGridFromOpenVdbOpens) {
+  openvdb::initialize();
+  TempDir dir;
+  auto grid = openvdb::FloatGrid::create(-1.0f);
+  grid->setName("sdf");
+  grid->setTransform(openvdb::math::Transform::createLinearTransform(0.5));
+  grid->transform().postTranslate(openvdb::Vec3d(1, 2, 3));
+  auto acc = grid->getAccessor();
+  const openvdb::Coord lo(-3, 2, 5), hi(12, 9, 20);
+  for (int z = lo.z(); z <= hi.z(); ++z)
+    for (int y = lo.y(); y <= hi.y(); ++y)
+      for (int x = lo.x(); x <= hi.x(); ++x)
+        if ((x + y + z) % 5 != 0 || x == lo.x() || x == hi.x()) acc.setValue({x, y, z}, float(x * 100 + y * 10 + z));
+  grid->tree().addTile(1, openvdb::Coord(0, 0, 16), 42.0f, false);  // an inactive tile inside the box
+  openvdb::io::File(dir.file("plain.vdb")).write({grid});
+
+  const auto source = open_volume_source(dir.file("plain.vdb"));
+  const VolumeInfo& info = source->info();
+  EXPECT_EQ(info.type, VoxelType::Float32);
+  EXPECT_EQ(info.dims, (Dims{16, 8, 16}));
+  EXPECT_EQ(info.spacing, (Vec3{0.5, 0.5, 0.5}));
+  EXPECT_EQ(info.origin, (Vec3{1 - 1.5, 2 + 1.0, 3 + 2.5}));
+  EXPECT_FALSE(source->stored_ranges(64).has_value());
+  Buffer<unsigned char> out;
+  source->read_box({0, 0, 0}, {15, 7, 15}, out);
+  const float* v = reinterpret_cast<const float*>(out.data());
+  for (int z = 0; z < 16; ++z)
+    for (int y = 0; y < 8; ++y)
+      for (int x = 0; x < 16; ++x)
+        ASSERT_EQ(v[(z * 8 + y) * 16 + x], acc.getValue(lo.offsetBy(x, y, z))) << x << " " << y << " " << z;
+}
+
+TEST(VdbVolume, PlainIntegerGridsOpen) {
+  openvdb::initialize();
+  TempDir dir;
+  auto grid = openvdb::Int64Grid::create(0);
+  grid->tree().setValue({1, 1, 1}, std::int64_t(1) << 40);
+  grid->tree().setValue({2, 3, 4}, -5);
+  openvdb::io::File(dir.file("i.vdb")).write({grid});
+  const auto source = open_volume_source(dir.file("i.vdb"));
+  EXPECT_EQ(source->info().type, VoxelType::Float64);
+  EXPECT_EQ(source->info().dims, (Dims{2, 3, 4}));
+  Buffer<unsigned char> out;
+  source->read_box({0, 0, 0}, {0, 0, 0}, out);
+  EXPECT_EQ(reinterpret_cast<const double*>(out.data())[0], double(std::int64_t(1) << 40));
+  source->read_box({1, 2, 3}, {1, 2, 3}, out);
+  EXPECT_EQ(reinterpret_cast<const double*>(out.data())[0], -5.0);
+}
+
+void expect_error(const std::string& path, ErrorCode code, const std::string& part) {
+  try {
+    const auto source = open_volume_source(path);
+    Buffer<unsigned char> out;
+    const Dims& d = source->info().dims;
+    source->read_box({0, 0, 0}, {d[0] - 1, d[1] - 1, d[2] - 1}, out);
+    ADD_FAILURE() << path << ": no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), code) << e.what();
+    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+  }
+}
+
+TEST(VdbVolume, VectorGridsAreRefused) {
+  openvdb::initialize();
+  TempDir dir;
+  auto grid = openvdb::Vec3SGrid::create();
+  grid->setName("velocity");
+  grid->tree().setValue({1, 2, 3}, openvdb::Vec3s(1, 2, 3));
+  openvdb::io::File(dir.file("vec.vdb")).write({grid});
+  expect_error(dir.file("vec.vdb"), ErrorCode::Unsupported, "grid 'velocity' is not a scalar grid");
+}
+
+TEST(VdbVolume, TruncatedAndGarbageFilesFailWithOneLine) {
+  TempDir dir;
+  io::VdbWriteOptions options;
+  options.brick = 32;
+  options.slab_voxels = 1;
+  const Converted c = convert(dir, {40, 30, 70}, VoxelType::Float32, options);
+  const std::string whole = read_file(c.vdb);
+  for (double f : {0.0, 0.001, 0.01, 0.05, 0.2, 0.4, 0.5, 0.7, 0.9, 0.99, 0.999}) {
+    const std::size_t n = std::size_t(double(whole.size()) * f);
+    SCOPED_TRACE("cut at " + std::to_string(n) + " of " + std::to_string(whole.size()));
+    write_file(dir.file("cut.vdb"), whole.substr(0, n));
+    expect_error(dir.file("cut.vdb"), ErrorCode::InvalidInput, dir.file("cut.vdb"));
+  }
+  std::mt19937 rng(5);
+  std::string garbage(5000, '\0');
+  for (char& ch : garbage) ch = char(rng());
+  write_file(dir.file("garbage.vdb"), garbage);
+  expect_error(dir.file("garbage.vdb"), ErrorCode::InvalidInput, "garbage.vdb");
+  expect_error(dir.file("missing.vdb"), ErrorCode::IoError, "missing.vdb");
+}
+
+TEST(VdbVolume, BadOptionsAndInputsFailBeforeWriting) {
+  TempDir dir;
+  write_file(dir.file("v_4x4x4_uint8.raw"), std::string(64, '\1'));
+  io::VdbWriteOptions bad;
+  bad.brick = 12;
+  EXPECT_THROW(io::convert_to_vdb(dir.file("v_4x4x4_uint8.raw"), {}, dir.file("o.vdb"), bad), Error);
+  write_file(dir.file("short_4x4x4_uint8.raw"), std::string(60, '\1'));
+  EXPECT_THROW(io::convert_to_vdb(dir.file("short_4x4x4_uint8.raw"), {}, dir.file("o.vdb")), Error);
+  EXPECT_THROW(io::convert_to_vdb(dir.file("v_4x4x4_uint8.raw"), {}, dir.file("nodir/o.vdb")), Error);
+  EXPECT_EQ(list_dir(dir.path()).size(), 2u);  // no output, no temporary
+}
+
+TEST(VdbVolume, CancelLeavesNothing) {
+  TempDir dir;
+  write_file(dir.file("v_16x16x40_uint8.raw"), random_volume({16, 16, 40}, VoxelType::UInt8));
+  io::VdbWriteOptions options;
+  options.brick = 8;
+  options.slab_voxels = 1;
+  try {
+    io::convert_to_vdb(dir.file("v_16x16x40_uint8.raw"), {}, dir.file("o.vdb"), options, [](double f) { return f < 0.5; });
+    ADD_FAILURE() << "not cancelled";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::Cancelled);
+  }
+  EXPECT_EQ(list_dir(dir.path()).size(), 1u);
+}
+
+TEST(BrickCommand, ConvertsAndReports) {
+  TempDir dir;
+  const Dims d{30, 20, 10};
+  const std::string bytes = random_volume(d, VoxelType::UInt16);
+  write_file(dir.file("in.raw"), bytes);
+  const CliResult r = run_cli("brick '" + dir.file("in.raw") + "' -o '" + dir.file("out.vdb") +
+                              "' --dims 30 20 10 --type uint16 --brick 32 --compression zip --spacing 1 1 2");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("6000 voxels"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("MB/s"), std::string::npos) << r.out;
+  const auto source = open_volume_source(dir.file("out.vdb"));
+  EXPECT_EQ(source->info().spacing, (Vec3{1, 1, 2}));
+  expect_boxes_match(*source, bytes, 5);
+  EXPECT_TRUE(source->stored_ranges(32).has_value());
+  EXPECT_EQ(run_cli("brick '" + dir.file("in.raw") + "' -o '" + dir.file("q.vdb") + "' --dims 30 20 10 --type uint16 -q").out, "");
+}
+
+TEST(BrickCommand, ErrorsAreOneLineAndLeaveNothing) {
+  TempDir dir;
+  write_file(dir.file("in_4x4x4_uint8.raw"), std::string(64, '\2'));
+  const std::string in = "'" + dir.file("in_4x4x4_uint8.raw") + "'";
+  for (const std::string& args :
+       {"brick " + in + " -o '" + dir.file("no/such/dir/o.vdb") + "'", "brick " + in + " -o '" + dir.file("o.vdb") + "' --brick 48",
+        "brick " + in + " -o '" + dir.file("o.vdb") + "' --compression lz4", "brick " + in + " -o '" + dir.file("o.ply") + "'",
+        "brick '" + dir.file("missing.raw") + "' -o '" + dir.file("o.vdb") + "'",
+        "brick " + in + " -o '" + dir.file("o.vdb") + "' --dims 5 5 5"}) {
+    SCOPED_TRACE(args);
+    const CliResult r = run_cli(args);
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+  EXPECT_EQ(list_dir(dir.path()).size(), 1u);
+  const CliResult help = run_cli("brick --help");
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.out.find("--compression"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace eg::test

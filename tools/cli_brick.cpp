@@ -1,0 +1,87 @@
+// `edgegroups brick`: convert a volume file into a bricked OpenVDB file with the per-brick
+// value ranges the out-of-core extraction uses (io/vdb_volume.h).
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <string>
+
+#include "edgegroups/edgegroups.h"
+#include "io/vdb_volume.h"
+#include "io/volume_header.h"
+#include "tools/cli.h"
+#include "tools/cli_volume_args.h"
+
+namespace eg::cli {
+namespace {
+
+struct BrickArgs {
+  std::string input, output;
+  VolumeArgs volume;  // --dims, --type, --spacing, --origin (tools/cli_volume_args.h)
+  int brick = 64;
+  std::string compression = "blosc";
+  bool quiet = false;
+};
+
+// A progress line on stderr, redrawn in place once the work has taken a second.
+ProgressCallback progress_bar(bool enabled) {
+  if (!enabled) return {};
+  const auto start = std::chrono::steady_clock::now();
+  return [start, shown = false](double f) mutable {
+    if (!shown && std::chrono::steady_clock::now() - start < std::chrono::seconds(1)) return true;
+    shown = true;
+    std::fprintf(stderr, "\rbricking %3d%%", int(std::lround(100 * f)));
+    if (f >= 1.0) std::fprintf(stderr, "\r             \r");
+    std::fflush(stderr);
+    return true;
+  };
+}
+
+void run_brick(const BrickArgs& a) {
+  io::VdbWriteOptions options;
+  options.brick = a.brick;
+  options.compression = *io::parse_vdb_compression(a.compression);  // checked by CLI11
+  const io::VdbWriteReport r =
+      io::convert_to_vdb(a.input, read_options(a.volume), a.output, options, progress_bar(progress_enabled(a.quiet)));
+  if (a.quiet) return;
+  char line[400];
+  std::snprintf(line, sizeof line,
+                "wrote %s: %lld x %lld x %lld %s (%lld voxels), %lld bricks of %d, %lld leaves, %lld tiles, "
+                "%lld slab grid%s, %.1f MB in, %.1f MB out, %.2f s, %.1f MB/s\n",
+                a.output.c_str(), (long long)r.dims[0], (long long)r.dims[1], (long long)r.dims[2],
+                voxel_type_name(r.type), (long long)(r.dims[0] * r.dims[1] * r.dims[2]), (long long)r.bricks, a.brick,
+                (long long)r.leaves, (long long)r.tiles, (long long)r.slabs, r.slabs == 1 ? "" : "s", r.bytes_in / 1e6,
+                r.bytes_out / 1e6, r.seconds, r.mb_per_second);
+  std::cout << line;
+}
+
+}  // namespace
+
+void add_brick_command(CLI::App& app) {
+  auto args = std::make_shared<BrickArgs>();
+  CLI::App* cmd = app.add_subcommand("brick", "Convert a volume into a bricked OpenVDB file for out-of-core extraction");
+  cmd->footer(
+      "Reads any input extract reads, a few slices at a time (memory stays at one slab of bricks),\n"
+      "and writes an OpenVDB file holding the exact voxel values (uint8..int16 and float32 as float\n"
+      "grids, int32 as int32, uint32 as int64, float64 as double), uniform regions as tiles, and the\n"
+      "[min, max] of every brick, so `extract` reads only the bricks the isosurface crosses.\n"
+      "The output is written to a temporary file and renamed: a failure leaves nothing.\n"
+      "Exit codes: 0 success, 2 usage or input error, 1 internal error.");
+  cmd->add_option("input", args->input, "Volume file to read (.raw, .raw.gz, .nrrd, .nhdr, .mhd, .mha)")->required();
+  cmd->add_option("-o,--output", args->output, "OpenVDB file to write (.vdb)")->required();
+  cmd->add_option("--brick", args->brick, "Cells per brick edge for the stored value ranges")
+      ->check(CLI::IsMember({32, 64}))
+      ->capture_default_str();
+  cmd->add_option("--compression", args->compression, "Compression of the voxel data: blosc, zip or none")
+      ->check(CLI::IsMember({"blosc", "zip", "none"}))
+      ->capture_default_str();
+  add_volume_options(cmd, args->volume);
+  cmd->add_flag("-q,--quiet", args->quiet, "No progress and no summary on stdout");
+  cmd->callback([args] {
+    if (!io::ends_with_nocase(args->output, ".vdb"))
+      throw Error(ErrorCode::InvalidArgument, "the output " + args->output + " must end with .vdb");
+    run_brick(*args);
+  });
+}
+
+}  // namespace eg::cli

@@ -19,7 +19,9 @@ demo: build
 	@mkdir -p out
 	$(BUILD)/edgegroups extract data/silicium_98x34x34_uint8.raw.gz -o out/demo.ply --iso 140.5 --stats out/demo.json
 
+# The tests also drive Debian's draco_decoder, a real client of our .drc files.
 test: build
+	@tools/install_deps.sh draco
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
 
 # The whole suite under AddressSanitizer + UndefinedBehaviorSanitizer; any report fails.

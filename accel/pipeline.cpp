@@ -21,11 +21,13 @@
 #include "accel/brick_grid.h"
 #include "accel/brick_ranges.h"
 #include "accel/span_index.h"
+#include "accel/source_field.h"
 #include "accel/stitcher.h"
 #include "edgegroups/edgegroups.h"
 #include "engine/extract_params.h"
 #include "engine/marching_cubes.h"
 #include "engine/progress.h"
+#include "engine/repair.h"
 
 namespace eg {
 namespace {
@@ -41,6 +43,7 @@ struct Piece {
   std::int64_t brick = 0;
   Mesh mesh;
   Buffer<std::uint64_t> vertex_edges;
+  Buffer<std::uint64_t> triangle_cells;  // with the repair pass only
   ExtractStats stats;
   std::size_t bytes_read = 0;
   bool failed = false;  // the brick threw: the error is kept by the pipeline
@@ -65,7 +68,8 @@ class Pipeline {
  public:
   Pipeline(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks, MeshSink& sink)
       : source_(source), info_(source.info()), options_(options), grid_(info_.dims, bricks.brick),
-        base_(kernel_params(options)), stitcher_(grid_, sink), sink_(sink) {
+        base_(kernel_params(options)), repair_(repair_params(options)), whole_sink_(mesh_memory_sink(whole_)),
+        stitcher_(grid_, options.repair ? *whole_sink_ : sink), sink_(sink) {
     if (options.cell != Cell::Cube)
       throw Error(ErrorCode::Unsupported, "bricked extraction supports cube cells only (not Kuhn or BCC tetrahedra)");
     halo_ = (base_.normals || base_.cut.macet != Macet::None) ? 1 : 0;
@@ -93,6 +97,7 @@ class Pipeline {
     run_graph();
     progress.check();
     if (error_) std::rethrow_exception(error_);
+    if (options_.repair) repair_whole_mesh();
     sink_.finish();
     progress.finish();
     if (options_.stats) *options_.stats = tally_;
@@ -105,6 +110,25 @@ class Pipeline {
   }
 
  private:
+  // The repair pass needs every triangle around a vertex, also across seams: it runs on
+  // the welded mesh, which is then held whole (the pass is order-independent, so the
+  // result equals extract()'s). Samples come from the source, tile by tile, only
+  // around the bad triangles.
+  void repair_whole_mesh() {
+    whole_sink_->finish();
+    const ExtractStats::Repair done = repair_mesh(whole_, vertex_edges_, triangle_cells_, *base_.table,
+                                                  base_.isovalue, base_.cut, *source_sample_field(source_), repair_);
+    tally_.repair = done;
+    MeshPiece piece;
+    piece.vertex_count = whole_.vertex_count();
+    piece.positions = whole_.positions.data();
+    piece.normals = whole_.normals.empty() ? nullptr : whole_.normals.data();
+    piece.triangle_count = whole_.triangle_count();
+    piece.triangles = whole_.triangles.data();
+    piece.face_groups = whole_.face_groups.empty() ? nullptr : whole_.face_groups.data();
+    sink_.append(piece);
+  }
+
   void run_graph() {
     using namespace tbb::flow;
     graph g;
@@ -160,6 +184,7 @@ class Pipeline {
       params.box_lo = box.lo;
       params.box_hi = box.hi;
       params.vertex_edges = &piece->vertex_edges;
+      if (options_.repair) params.triangle_cells = &piece->triangle_cells;
       piece->mesh = marching_cubes(view, params);
     } catch (...) {
       fail(std::current_exception());
@@ -171,7 +196,8 @@ class Pipeline {
   void stitch_piece(Piece& piece) {
     if (piece.failed || failed_.load()) return;
     try {
-      stitcher_.add(piece.brick, piece.mesh, piece.vertex_edges);
+      stitcher_.add(piece.brick, piece.mesh, piece.vertex_edges, options_.repair ? &vertex_edges_ : nullptr);
+      if (options_.repair) triangle_cells_.insert(triangle_cells_.end(), piece.triangle_cells.begin(), piece.triangle_cells.end());
       bytes_read_ += piece.bytes_read;
       tally_.vertices_moved += piece.stats.vertices_moved;
       tally_.moves_shortened += piece.stats.moves_shortened;
@@ -194,6 +220,10 @@ class Pipeline {
   const ExtractOptions& options_;
   const BrickGrid grid_;
   const MarchingCubesParams base_;
+  const RepairParams repair_;
+  Mesh whole_;  // the welded mesh, with the repair pass only
+  const std::unique_ptr<MeshSink> whole_sink_;
+  Buffer<std::uint64_t> vertex_edges_, triangle_cells_;  // of whole_
   Stitcher stitcher_;
   MeshSink& sink_;
   std::int64_t halo_ = 0;

@@ -17,7 +17,8 @@ std::uint32_t Stitcher::sharers(std::uint64_t key) const {
   return n;
 }
 
-void Stitcher::add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint64_t>& vertex_edges) {
+void Stitcher::add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint64_t>& vertex_edges,
+                   Buffer<std::uint64_t>* new_vertex_edges) {
   if (brick <= last_brick_) throw Error(ErrorCode::Internal, "bricks reached the stitcher out of order");
   last_brick_ = brick;
   const std::size_t n = mesh.vertex_count();
@@ -44,6 +45,7 @@ void Stitcher::add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint6
     // NaN cells use, a sharer may never come: the entry then stays, which costs memory
     // only.)
     if (shared > 1) seams_.emplace(key, SeamVertex{global_[v], shared - 1});
+    if (new_vertex_edges) new_vertex_edges->push_back(key);
     positions_.insert(positions_.end(), &mesh.positions[3 * v], &mesh.positions[3 * v] + 3);
     if (with_normals) normals_.insert(normals_.end(), &mesh.normals[3 * v], &mesh.normals[3 * v] + 3);
   }

@@ -20,8 +20,10 @@ class Stitcher {
 
   // Adds the mesh of one brick, whose vertex i lies on grid edge vertex_edges[i]
   // (engine/marching_cubes.h, edge_key). Bricks must come in increasing brick order.
-  // Passes the brick's new vertices and its triangles, in global ids, to the sink.
-  void add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint64_t>& vertex_edges);
+  // Passes the brick's new vertices and its triangles, in global ids, to the sink, and
+  // appends the new vertices' edge keys to new_vertex_edges when given.
+  void add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint64_t>& vertex_edges,
+           Buffer<std::uint64_t>* new_vertex_edges = nullptr);
 
   std::uint64_t vertex_count() const { return next_id_; }
   std::uint64_t triangle_count() const { return triangles_; }

@@ -21,7 +21,10 @@ namespace {
       "usage: %s (--file PATH | --synthetic sphere|gyroid [--size N|XxYxZ])\n"
       "          [--iso V] [--spacing sx,sy,sz] [--threads T] [--repeat N] [--min-time S]\n"
       "          [--name NAME]"
-      " [--table classic|edgegroup|dynamic] [--mode plain|quality|repair] [--complement]\n"
+      " [--table classic|edgegroup|dynamic] [--complement]\n"
+      "          [--mode plain|quality|quality-repair] [--displace G] [--macet none|projection|transform]\n"
+      "          [--macet-strength F] [--normals] [--repair|--no-repair] [--repair-threshold Q]\n"
+      "          [--repair-passes N] [--stats]\n"
       "Extracts the isosurface N times (default 5) and prints one JSON line.\n"
       "  --file PATH       volume read with eg::read_volume (.raw[.gz] named NAME_XxYxZ_TYPE, .nrrd, ...)\n"
       "  --synthetic F     float32 field generated in memory (bench/synthetic_fields.h)\n"
@@ -32,8 +35,19 @@ namespace {
       "  --repeat N        extractions (default 5); run 1 is cold, best/median over the rest\n"
       "  --min-time S      repeat past N until S seconds of extraction (at most 1000 runs)\n"
       "  --table T         our case table (eg_throughput only; default classic, as VTK)\n"
-      "  --mode M          plain (default), quality or repair: the CLI's quality mode without\n"
-      "                    or with the repair pass (eg_throughput only)\n"
+      "  --mode M          defaults of the extraction options (eg_throughput only):\n"
+      "                    plain (default): classic table, linear cut points, no repair;\n"
+      "                    quality: dynamic table, --displace 0.3, --macet projection,\n"
+      "                    --macet-strength 0.5 (the CLI's quality mode without the repair pass);\n"
+      "                    quality-repair (alias repair): quality + --repair (the CLI's default).\n"
+      "                    --table and the options below, when given, win over the mode\n"
+      "  --displace G      Perlin gain on the cut parameter (0: off)\n"
+      "  --macet M         none, projection or transform\n"
+      "  --macet-strength F  fraction of the Macet move made\n"
+      "  --normals         also compute per-vertex normals\n"
+      "  --repair, --no-repair  the repair pass (engine/repair.h) on or off\n"
+      "  --repair-threshold Q, --repair-passes N  its threshold and sweep limit\n"
+      "  --stats           one more, untimed extraction with eg::ExtractStats, reported\n"
       "  --complement      (check) extract from the complemented volume, see bench_common.h\n",
       program);
   std::exit(status);
@@ -97,6 +111,18 @@ Options parse_options(int argc, char** argv, const char* program) {
       o.complement = true;
       continue;
     }
+    if (arg == "--normals") {
+      o.normals = true;
+      continue;
+    }
+    if (arg == "--stats") {
+      o.stats = true;
+      continue;
+    }
+    if (arg == "--repair" || arg == "--no-repair") {
+      o.repair = arg == "--repair";
+      continue;
+    }
     if (a + 1 >= argc) fail(program, "missing value for " + arg);
     const std::string value = argv[++a];
     if (arg == "--file") {
@@ -139,9 +165,31 @@ Options parse_options(int argc, char** argv, const char* program) {
       o.min_time = v;
     } else if (arg == "--table") {
       o.table = value;
+      o.table_given = true;
     } else if (arg == "--mode") {
-      if (value != "plain" && value != "quality" && value != "repair") fail(program, "bad --mode '" + value + "'");
-      o.mode = value;
+      if (value != "plain" && value != "quality" && value != "quality-repair" && value != "repair")
+        fail(program, "bad --mode '" + value + "'");
+      o.mode = value == "repair" ? "quality-repair" : value;
+    } else if (arg == "--displace") {
+      double v = 0;
+      if (!parse_double(value, v) || v < 0 || v >= 1) fail(program, "bad --displace '" + value + "'");
+      o.displace = v;
+    } else if (arg == "--macet") {
+      if (value != "none" && value != "projection" && value != "transform")
+        fail(program, "bad --macet '" + value + "'");
+      o.macet = value;
+    } else if (arg == "--macet-strength") {
+      double v = 0;
+      if (!parse_double(value, v) || v < 0) fail(program, "bad --macet-strength '" + value + "'");
+      o.macet_strength = v;
+    } else if (arg == "--repair-threshold") {
+      double v = 0;
+      if (!parse_double(value, v) || v <= 0 || v > 1) fail(program, "bad --repair-threshold '" + value + "'");
+      o.repair_threshold = v;
+    } else if (arg == "--repair-passes") {
+      long long n = 0;
+      if (!parse_int(value, n) || n < 1 || n > 1000) fail(program, "bad --repair-passes '" + value + "'");
+      o.repair_passes = static_cast<int>(n);
     } else if (arg == "--name") {
       o.name = value;
     } else {

@@ -26,10 +26,22 @@ struct Options {
                                      // of extraction (at most kMaxRepeat runs)
   std::string name;                  // --name NAME (default: from file or field)
   std::string table = "classic";     // --table classic|edgegroup|dynamic (ours only)
-  // --mode plain|quality|repair (ours only): plain MC (with --table), the CLI's default
-  // quality mode without the repair pass (dynamic table, gain 0.3, Macet projection
-  // 0.5), or with it (engine/repair.h).
+  bool table_given = false;          // --table was given (it wins over --mode)
+  // --mode plain|quality|quality-repair (ours only; "repair" is an alias of
+  // quality-repair): the defaults of the options below. plain: plain MC (classic table,
+  // linear cut points, no repair). quality: what `edgegroups extract` does without
+  // --repair's pass (tools/cli_extract.cpp ExtractArgs: dynamic table, gain 0.3, Macet
+  // projection, strength 0.5). quality-repair: quality + the repair pass (engine/repair.h),
+  // the CLI's default. Options given explicitly win, as in the CLI.
   std::string mode = "plain";
+  std::optional<double> displace;        // --displace G (Perlin gain; 0: off)
+  std::optional<std::string> macet;      // --macet none|projection|transform
+  std::optional<double> macet_strength;  // --macet-strength F
+  std::optional<bool> repair;            // --repair / --no-repair
+  std::optional<double> repair_threshold;  // --repair-threshold Q
+  std::optional<int> repair_passes;      // --repair-passes N
+  bool normals = false;              // --normals (per-vertex normals, ours only)
+  bool stats = false;                // --stats: one more, untimed run with eg::ExtractStats
   bool complement = false;           // --complement (a check, see complement_in_place)
 };
 

@@ -41,7 +41,7 @@ for input in "$data"/*.raw.gz; do
         if ($(i) == "s") secs = $(i - 1);
         if ($(i) == "MB/s") rate = $(i - 1);
       }
-      printf "| %s | %s | %s | %s | %s | %s | %.3f | %s | %s |\n", name, voxels, c, tiles, in_mb, out_mb, out_mb / in_mb, secs, rate
+      printf "| %s | %s | %s | %s | %s | %s | %.2f | %s | %s |\n", name, voxels, c, tiles, in_mb, out_mb, (in_mb > 0 ? out_mb / in_mb : 0), secs, rate
     }'
     rm -f "$scratch/$name.vdb"
   done

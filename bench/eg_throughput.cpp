@@ -2,11 +2,13 @@
 //
 //   eg_throughput --file data/silicium_98x34x34_uint8.raw.gz --iso 140.5 --threads 1
 //   eg_throughput --synthetic gyroid --size 256 --threads 2 --repeat 5
+//   eg_throughput --file ... --iso 49.5 --mode quality-repair --threads 2 --stats
 #include "bench_common.h"
 
 #include <edgegroups/edgegroups.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <optional>
@@ -19,20 +21,26 @@ int main(int argc, char** argv) {
     egbench::Input input = egbench::load_input(options);
     if (options.complement) egbench::complement_in_place(input);
 
+    // --mode sets the defaults, as the CLI's quality mode and --plain do
+    // (tools/cli_extract.cpp ExtractArgs); options given explicitly win.
+    const bool quality = options.mode != "plain";
     eg::ExtractOptions eo;
     eo.isovalue = input.iso;
     eo.threads = options.threads;
-    eo.normals = false;
-    const std::optional<eg::Table> table = eg::parse_table(options.table);
-    if (!table) throw std::runtime_error("unknown --table '" + options.table + "'");
+    eo.normals = options.normals;
+    const std::string table_arg = options.table_given ? options.table : (quality ? "dynamic" : "classic");
+    const std::optional<eg::Table> table = eg::parse_table(table_arg);
+    if (!table) throw std::runtime_error("unknown --table '" + table_arg + "'");
     eo.table = *table;
-    if (options.mode != "plain") {  // the CLI's default quality mode (tools/cli_extract.cpp)
-      eo.table = eg::Table::Dynamic;
-      eo.displace = 0.3;
-      eo.macet = eg::Macet::Projection;
-      eo.macet_strength = 0.5;
-      eo.repair = options.mode == "repair";
-    }
+    eo.displace = options.displace.value_or(quality ? 0.3 : 0.0);
+    const std::string macet = options.macet.value_or(quality ? "projection" : "none");
+    eo.macet = macet == "projection" ? eg::Macet::Projection
+             : macet == "transform"  ? eg::Macet::Transform
+                                     : eg::Macet::None;
+    eo.macet_strength = options.macet_strength.value_or(quality ? 0.5 : eo.macet_strength);
+    eo.repair = options.repair.value_or(options.mode == "quality-repair");
+    if (options.repair_threshold) eo.repair_threshold = *options.repair_threshold;
+    if (options.repair_passes) eo.repair_passes = *options.repair_passes;
 
     egbench::Runs runs;
     std::int64_t triangles = -1, vertices = -1;
@@ -58,7 +66,33 @@ int main(int argc, char** argv) {
     egbench::JsonLine json = egbench::result_json(
         "edgegroups", input, egbench::resolved_threads(options.threads), triangles, vertices,
         runs);
-    json.add("table", eg::table_name(eo.table)).add("mode", options.mode).add("version", eg::version()).add("consistent", consistent);
+    json.add("table", eg::table_name(eo.table))
+        .add("mode", options.mode)
+        .add("displace", eo.displace)
+        .add("macet", macet)
+        .add("macet_strength", eo.macet_strength)
+        .add("normals", eo.normals)
+        .add("repair", eo.repair);
+    if (eo.repair) {
+      json.add("repair_threshold", eo.repair_threshold).add("repair_passes_max", eo.repair_passes);
+    }
+    if (options.stats) {
+      // One more extraction, not timed, with eg::ExtractStats: what the guards and the
+      // repair pass did (the pass's own time is part of the timed runs too).
+      eg::ExtractStats st;
+      eg::ExtractOptions so = eo;
+      so.stats = &st;
+      const auto s0 = std::chrono::steady_clock::now();
+      eg::Mesh mesh = eg::extract(input.view, so);
+      const double s1 = std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
+      json.add("stats_run_seconds", std::round(s1 * 1e6) / 1e6)
+          .add("vertices_moved", st.vertices_moved)
+          .add("flat_gradients", st.flat_gradients)
+          .add("repair_vertices_changed", st.repair.vertices_changed)
+          .add("repair_sweeps", st.repair.passes)
+          .add("repair_seconds", std::round(st.repair.seconds * 1e6) / 1e6);
+    }
+    json.add("version", eg::version()).add("consistent", consistent);
     std::printf("%s\n", json.str().c_str());
     return consistent ? 0 : 3;
   } catch (const std::exception& e) {

@@ -20,8 +20,14 @@
 #                  warmheap  GLIBC_TUNABLES=$WARMHEAP_TUNABLES for both engines: freed
 #                            memory stays mapped, so warm runs take no page faults and
 #                            compare the kernels alone (bench/README.md)
+#   EXTRACT_MODES  our extraction modes (eg_throughput --mode; default
+#                "plain quality quality-repair"): plain is the classic-table MC of the
+#                first tables; every mode gets a column of the per-mode tables, beside
+#                VTK's plain MC (vtkFlyingEdges3D has no other mode)
+#   OUT          where to write, as a path without extension (default
+#                bench/results/throughput): OUT.json and OUT.md
 # Writes bench/results/throughput.json (one JSON line per run) and
-# bench/results/throughput.md (the table), and prints the table.
+# bench/results/throughput.md (the tables), and prints the tables.
 set -euo pipefail
 
 here=$(cd "$(dirname "$0")" && pwd)
@@ -41,6 +47,7 @@ FIELDS=${FIELDS:-"sphere gyroid"}
 ONLY=${ONLY:-}
 ROUNDS=${ROUNDS:-1}
 MODES=${MODES:-"default warmheap"}
+EXTRACT_MODES=${EXTRACT_MODES:-"plain quality quality-repair"}
 WARMHEAP_TUNABLES=glibc.malloc.mmap_max=0:glibc.malloc.trim_threshold=1099511627776
 round=1
 mode=default
@@ -93,9 +100,10 @@ for s in $SIZES; do
   done
 done
 
-mkdir -p "$here/results"
-json=$here/results/throughput.json
-table=$here/results/throughput.md
+OUT=${OUT:-$here/results/throughput}
+mkdir -p "$(dirname "$OUT")"
+json=$OUT.json
+table=$OUT.md
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 : >"$tmp/all.json"
@@ -103,6 +111,11 @@ trap 'rm -rf "$tmp"' EXIT
 run_one() {  # ENGINE BIN NAME THREADS ARGS...
   local engine=$1 bin=$2 name=$3 threads=$4
   shift 4
+  local xmode=plain  # our extraction mode (--mode), as "mode" in the JSON line
+  if [ "$engine" = edgegroups ]; then
+    local a prev=
+    for a in "$@"; do [ "$prev" = --mode ] && xmode=$a; prev=$a; done
+  fi
   local status=0
   local tunables=${GLIBC_TUNABLES:-}
   if [ "$mode" = warmheap ]; then tunables=$WARMHEAP_TUNABLES; fi
@@ -117,7 +130,7 @@ run_one() {  # ENGINE BIN NAME THREADS ARGS...
     local why
     why=$(tr '\n"' '  ' <"$tmp/err.txt" | tr -d "\\\\" | cut -c1-300)
     echo "  $engine $name threads=$threads FAILED (exit $status): $why" >&2
-    line="{\"engine\": \"$engine\", \"volume\": \"$name\", \"threads\": $threads, \"error\": \"exit $status: $why\"}"
+    line="{\"engine\": \"$engine\", \"volume\": \"$name\", \"threads\": $threads, \"mode\": \"$xmode\", \"error\": \"exit $status: $why\"}"
   fi
   line="${line%\}}, \"peak_rss_kb\": ${rss:-null}, \"malloc\": \"$mode\", \"round\": $round}"
   echo "$line" >>"$tmp/all.json"
@@ -126,7 +139,7 @@ run_one() {  # ENGINE BIN NAME THREADS ARGS...
 
 started=$(date -u +%Y-%m-%dT%H:%M:%SZ)
 load_before=$(cut -d' ' -f1-3 /proc/loadavg)
-echo "throughput: $(nproc) cores, load $load_before, repeat $REPEAT, min-time $MIN_TIME s, threads $THREADS, modes $MODES, rounds $ROUNDS"
+echo "throughput: $(nproc) cores, load $load_before, repeat $REPEAT, min-time $MIN_TIME s, threads $THREADS, modes $MODES, extraction modes $EXTRACT_MODES, rounds $ROUNDS"
 for round in $(seq 1 "$ROUNDS"); do
   for c in "${cases[@]}"; do
     name=${c%%|*}
@@ -135,12 +148,21 @@ for round in $(seq 1 "$ROUNDS"); do
     for mode in $MODES; do
       for t in $THREADS; do
         echo "== $name threads=$t malloc=$mode"
-        # shellcheck disable=SC2086
-        run_one edgegroups "$eg_bin" "$name" "$t" $args
+        for xm in $EXTRACT_MODES; do
+          [ "$xm" = plain ] || continue
+          # shellcheck disable=SC2086
+          run_one edgegroups "$eg_bin" "$name" "$t" $args --mode plain
+        done
         if [ "$have_vtk" -eq 1 ]; then
           # shellcheck disable=SC2086
           run_one vtkFlyingEdges3D "$vtk_bin" "$name" "$t" $args
         fi
+        for xm in $EXTRACT_MODES; do
+          [ "$xm" != plain ] || continue
+          # --stats: one more, untimed run reports what the repair pass did
+          # shellcheck disable=SC2086
+          run_one edgegroups "$eg_bin" "$name" "$t" $args --mode "$xm" --stats
+        done
       done
     done
     if [ "$have_vtk" -eq 1 ] && [ "$round" -eq 1 ]; then
@@ -159,7 +181,8 @@ cp "$tmp/all.json" "$json"
 # The tables: per allocator mode, one row per (volume, threads) in run order; each cell
 # from the best round.
 awk -v started="$started" -v load_before="$load_before" -v load_after="$load_after" \
-    -v repeat="$REPEAT" -v min_time="$MIN_TIME" -v rounds="$ROUNDS" -v modes="$MODES" -v tunables="$WARMHEAP_TUNABLES" '
+    -v repeat="$REPEAT" -v min_time="$MIN_TIME" -v rounds="$ROUNDS" -v modes="$MODES" -v tunables="$WARMHEAP_TUNABLES" \
+    -v xmodes="$EXTRACT_MODES" '
 function str(line, key,   m) {
   if (!match(line, "\"" key "\": \"[^\"]*\"")) return ""
   m = substr(line, RSTART, RLENGTH); sub("^\"" key "\": \"", "", m); sub("\"$", "", m); return m
@@ -173,7 +196,8 @@ function keep_min(arr, k, x) { if (!(k in arr) || x < arr[k]) arr[k] = x }
 function mb(k) { return (k in rss) ? sprintf("%.0f", rss[k] / 1024) : "-" }
 {
   e = str($0, "engine"); v = str($0, "volume"); t = num($0, "threads"); md = str($0, "malloc")
-  side = (e == "edgegroups") ? "eg" : "vtk"
+  xm = str($0, "mode"); if (xm == "" || xm == "repair") xm = (xm == "" ? "plain" : "quality-repair")
+  side = (e == "edgegroups") ? (xm == "plain" ? "eg" : "eg_" xm) : "vtk"
   if ($0 ~ /"complemented": true/) {
     if (str($0, "error") == "") { chk[v] = num($0, "triangles"); chkv[v] = num($0, "vertices") }
     next
@@ -187,6 +211,8 @@ function mb(k) { return (k in rss) ? sprintf("%.0f", rss[k] / 1024) : "-" }
   keep_min(cold, k, num($0, "seconds_cold") + 0)
   keep_max(rss, k, num($0, "peak_rss_kb") + 0)
   tri[k] = num($0, "triangles"); vert[k] = num($0, "vertices")
+  if (num($0, "repair_seconds") != "") keep_min(rsec, k, num($0, "repair_seconds") + 0)
+  if (num($0, "repair_vertices_changed") != "") rchg[k] = num($0, "repair_vertices_changed")
   if (side == "vtk") backend = str($0, "smp_backend")
 }
 function table(md,   i, row, ke, kv, a, b, ratio, tris, bad, met, rows, misses, withvtk) {
@@ -260,6 +286,86 @@ END {
       if ((ke in cpu) && (kv in cpu) && cpu[ke] > 0) line = line sprintf(" %.4f / %.4f | %.2f |", cpu[ke], cpu[kv], cpu[kv] / cpu[ke])
       else line = line " - | - |"
     }
+    print line
+  }
+
+  # Per extraction mode (issue 6 item 5, issue 7 item 5): ours in every mode of
+  # EXTRACT_MODES beside VTK (plain MC), goal >= 1.0x.
+  nx = split(xmodes, xlist, " ")
+  if (nx == 0 || (nx == 1 && xlist[1] == "plain")) exit
+  for (j = 1; j <= nm; j++) {
+    md = mlist[j]
+    print ""
+    if (md == "default") print "### Per extraction mode, allocator as shipped: Mvox/s (ratio to VTK FE)"
+    else if (md == "warmheap") print "### Per extraction mode, warm heap: Mvox/s (ratio to VTK FE)"
+    else print "### Per extraction mode, allocator mode " md ": Mvox/s (ratio to VTK FE)"
+    print ""
+    hdr = "| volume | threads | VTK FE (plain MC) |"; sep = "|---|---|---|"
+    for (x = 1; x <= nx; x++) { hdr = hdr " ours " xlist[x] " |"; sep = sep "---|" }
+    hdr = hdr " peak MB VTK / ours " xlist[nx] " |"; sep = sep "---|"
+    print hdr; print sep
+    for (x = 1; x <= nx; x++) { xmet[x] = 0; xrows[x] = 0; xmiss[x] = "" }
+    for (i = 1; i <= n; i++) {
+      row = order[i]; kv = md SUBSEP row SUBSEP "vtk"
+      b = (kv in err) ? "error" : ((kv in mv) ? mv[kv] : "-")
+      line = "| " vol[row] " | " thr[row] " | " b " |"
+      any = (kv in mv) || (kv in err)
+      for (x = 1; x <= nx; x++) {
+        sd = (xlist[x] == "plain") ? "eg" : "eg_" xlist[x]
+        ke = md SUBSEP row SUBSEP sd
+        if (ke in err) { line = line " error |"; any = 1; continue }
+        if (!(ke in mv)) { line = line " - |"; continue }
+        any = 1
+        a = mv[ke]
+        if (b + 0 > 0 && a + 0 > 0) {
+          line = line sprintf(" %s (%.2f) |", a, a / b)
+          xrows[x]++
+          if (a / b >= 1.0) xmet[x]++
+          else xmiss[x] = xmiss[x] (xmiss[x] == "" ? "" : ", ") vol[row] "@" thr[row] sprintf(" %.2f", a / b)
+        } else line = line " " a " |"
+      }
+      sd = (xlist[nx] == "plain") ? "eg" : "eg_" xlist[nx]
+      line = line " " mb(kv) " / " mb(md SUBSEP row SUBSEP sd) " |"
+      if (any) print line
+    }
+    print ""
+    for (x = 1; x <= nx; x++) {
+      if (xrows[x] == 0) continue
+      printf "Goal (ours %s >= 1.0x VTK FE): met on %d of %d rows", xlist[x], xmet[x], xrows[x]
+      if (xmiss[x] != "") printf "; missed: %s", xmiss[x]
+      print "."
+    }
+  }
+  print ""
+  print "Per extraction mode at 1 thread: first (cold) run with the shipped allocator, CPU seconds (user + sys) of the best warm run with the warm heap (or the first allocator mode run), and the own time of the repair pass (one untimed run with stats):"
+  print ""
+  cm = "warmheap"; found = 0
+  for (j = 1; j <= nm; j++) if (mlist[j] == cm) found = 1
+  if (!found) cm = mlist[1]
+  hdr = "| volume | cold s VTK |"; sep = "|---|---|"
+  for (x = 1; x <= nx; x++) { hdr = hdr " cold s " xlist[x] " |"; sep = sep "---|" }
+  hdr = hdr " CPU s VTK (" cm ") |"; sep = sep "---|"
+  for (x = 1; x <= nx; x++) { hdr = hdr " CPU s " xlist[x] " |"; sep = sep "---|" }
+  hdr = hdr " repair s / vertices changed |"; sep = sep "---|"
+  print hdr; print sep
+  for (i = 1; i <= n; i++) {
+    row = order[i]
+    if (thr[row] != 1) continue
+    kv = "default" SUBSEP row SUBSEP "vtk"
+    line = "| " vol[row] " | " ((kv in cold) ? sprintf("%.4f", cold[kv]) : "-") " |"
+    for (x = 1; x <= nx; x++) {
+      ke = "default" SUBSEP row SUBSEP ((xlist[x] == "plain") ? "eg" : "eg_" xlist[x])
+      line = line " " ((ke in cold) ? sprintf("%.4f", cold[ke]) : "-") " |"
+    }
+    kv = cm SUBSEP row SUBSEP "vtk"
+    line = line " " ((kv in cpu) ? sprintf("%.4f", cpu[kv]) : "-") " |"
+    rk = ""
+    for (x = 1; x <= nx; x++) {
+      ke = cm SUBSEP row SUBSEP ((xlist[x] == "plain") ? "eg" : "eg_" xlist[x])
+      line = line " " ((ke in cpu) ? sprintf("%.4f", cpu[ke]) : "-") " |"
+      if (ke in rsec && (ke in rchg) && rchg[ke] > 0) rk = ke
+    }
+    line = line " " ((rk != "") ? sprintf("%.4f / %s", rsec[rk], rchg[rk]) : "-") " |"
     print line
   }
 }' "$json" >"$table"

@@ -54,7 +54,7 @@ struct VdbWriteOptions {
   VdbCompression compression = VdbCompression::Blosc;
   // Samples per slab grid (rounded down to whole brick layers, at least one). A volume
   // that fits in one slab is written as one grid. Lower it to force several slabs.
-  std::int64_t slab_voxels = std::int64_t(1) << 27;
+  std::int64_t slab_voxels = std::int64_t(1) << 26;
 };
 
 // What convert_to_vdb did.

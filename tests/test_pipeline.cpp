@@ -112,6 +112,29 @@ TEST(Pipeline, BrickedEqualsInCoreForEveryTableAndPolicy) {
       }
 }
 
+TEST(Pipeline, RepairedBrickedEqualsRepairedInCore) {
+  // The rounded field (integers, isovalue k + 0.5) is where the pass has work to do.
+  const Dims dims{41, 37, 33};
+  const auto field = test::rounded_distance_field(dims, {20.2, 18.1, 16.3});
+  const VolumeView view{field.data(), dims, VoxelType::UInt8, {1, 1, 1.4}, {0, 0, 0}};
+  const auto source = view_source(view);
+  for (Table table : {Table::Classic, Table::Dynamic}) {
+    SCOPED_TRACE(table_name(table));
+    ExtractOptions o = options_for(table, kPolicies[0], 12.5);
+    o.repair = true;
+    o.repair_threshold = 0.6;  // plenty of work on a small grid
+    ExtractStats in_stats, ooc_stats;
+    o.stats = &in_stats;
+    const Mesh in_core = extract(view, o);
+    o.stats = &ooc_stats;
+    const Mesh bricked = extract_bricked(*source, o, BrickOptions{8, 0});
+    EXPECT_GT(in_stats.repair.vertices_changed, 0u) << measure_quality(in_core).min << " " << in_stats.repair.passes;
+    EXPECT_EQ(in_stats.repair.vertices_changed, ooc_stats.repair.vertices_changed);
+    EXPECT_EQ(in_stats.repair.passes, ooc_stats.repair.passes);
+    expect_same_mesh_up_to_order(in_core, bricked);
+  }
+}
+
 TEST(Pipeline, AnyBrickSizeWeldsAClosedSurface) {
   const Dims dims{34, 30, 27};
   const std::vector<float> field = test::torus_field(dims, {16.5, 14.7, 13.2}, 9.0, 4.0);

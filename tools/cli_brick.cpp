@@ -47,7 +47,7 @@ void run_brick(const BrickArgs& a) {
   char line[400];
   std::snprintf(line, sizeof line,
                 "wrote %s: %lld x %lld x %lld %s (%lld voxels), %lld bricks of %d, %lld leaves, %lld tiles, "
-                "%lld slab grid%s, %.1f MB in, %.1f MB out, %.2f s, %.1f MB/s\n",
+                "%lld slab grid%s, %.2f MB in, %.2f MB out, %.2f s, %.1f MB/s\n",
                 a.output.c_str(), (long long)r.dims[0], (long long)r.dims[1], (long long)r.dims[2],
                 voxel_type_name(r.type), (long long)(r.dims[0] * r.dims[1] * r.dims[2]), (long long)r.bricks, a.brick,
                 (long long)r.leaves, (long long)r.tiles, (long long)r.slabs, r.slabs == 1 ? "" : "s", r.bytes_in / 1e6,

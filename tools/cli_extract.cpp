@@ -45,6 +45,7 @@ struct ExtractArgs {
   std::string memory_limit;  // "512M", "2G", ... (empty: none)
   std::int64_t brick = 64;
   bool bricked = false;
+  bool brick_given = false;
   int draco_bits = 16;
 };
 
@@ -161,6 +162,13 @@ void run_extract_bricked(const ExtractArgs& a, ExtractOptions options) {
   const std::unique_ptr<VolumeSource> source = open_volume_source(a.input, read_options(a.volume));
   BrickOptions bricks;
   bricks.brick = a.brick;
+  // Without --brick, the brick size the file's ranges were stored for (edgegroups brick).
+  if (!a.brick_given)
+    for (std::int64_t b : {64, 32})
+      if (source->stored_ranges(b)) {
+        bricks.brick = b;
+        break;
+      }
   bricks.memory_limit = a.memory_limit.empty() ? 0 : parse_byte_size(a.memory_limit);
   ExtractStats guard;
   options.stats = &guard;
@@ -183,7 +191,7 @@ void run_extract_bricked(const ExtractArgs& a, ExtractOptions options) {
       stats["table"] = a.table;
       stats["cell"] = a.cell;
       stats["cut_policy"] = cut_policy_json(a, guard);
-      stats["bricks"] = {{"brick", a.brick},
+      stats["bricks"] = {{"brick", bricks.brick},
                          {"count", brick_stats.bricks},
                          {"active", brick_stats.active_bricks},
                          {"bytes_read", brick_stats.bytes_read},
@@ -192,7 +200,7 @@ void run_extract_bricked(const ExtractArgs& a, ExtractOptions options) {
       if (!a.quiet)
         std::cout << "wrote " << a.output << ": " << counted.vertices << " vertices, " << counted.triangles
                   << " triangles in " << seconds << " s (" << stats["timing"]["mvoxels_per_second"].get<double>()
-                  << " Mvoxel/s), bricks of " << a.brick << ": " << brick_stats.active_bricks << " of "
+                  << " Mvoxel/s), bricks of " << bricks.brick << ": " << brick_stats.active_bricks << " of "
                   << brick_stats.bricks << " active, " << double(brick_stats.bytes_read) / 1e6 << " MB read\n"
                   << "quality: run `edgegroups quality " << a.output << "` (not measured out of core)\n";
     }
@@ -331,7 +339,8 @@ void add_extract_command(CLI::App& app) {
                 "triangles near 0.");
   cmd->callback([args, cmd] {
     apply_mode_defaults(*args, *cmd);
-    args->bricked = cmd->count("--memory-limit") > 0 || cmd->count("--brick") > 0;
+    args->brick_given = cmd->count("--brick") > 0;
+    args->bricked = cmd->count("--memory-limit") > 0 || args->brick_given;
     run_extract(*args);
   });
 }

@@ -262,7 +262,8 @@ struct VolumeInfo {
   Vec3 origin{0.0, 0.0, 0.0};
 };
 
-// The [min, max] of the finite samples of every brick (NaN, NaN when a brick has none).
+// The [min, max] of the non-NaN samples of every brick (NaN, NaN when a brick has none;
+// infinities count, as they are above or below any isovalue).
 // Brick (i, j, k) of size B holds the samples [i*B, min((i+1)*B, X-1)] in x (likewise
 // y, z): its cells and the samples on its far faces, so that a grid edge is active only
 // in bricks whose range straddles the isovalue. Bricks are numbered x fastest.
@@ -349,7 +350,10 @@ struct BrickStats {
 // parallel with the same kernels and options as extract(), and welded into one mesh
 // delivered to `sink` in brick order. The result equals extract() on the whole volume
 // up to vertex and triangle order, and is the same for any thread count. Cell must be
-// Cube. Progress and cancellation as for extract().
+// Cube. Progress and cancellation as for extract(). With options.repair the welded mesh
+// is held whole for the repair pass (which needs the triangles on both sides of every
+// seam) and delivered as one piece: memory_limit then bounds the bricks in flight, not
+// the mesh.
 void extract_bricked(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,
                      MeshSink& sink, BrickStats* stats = nullptr);
 // The same, collected into one Mesh.

@@ -24,7 +24,7 @@ namespace {
       " [--table classic|edgegroup|dynamic] [--complement]\n"
       "          [--mode plain|quality|quality-repair] [--displace G] [--macet none|projection|transform]\n"
       "          [--macet-strength F] [--normals] [--repair|--no-repair] [--repair-threshold Q]\n"
-      "          [--repair-passes N] [--stats]\n"
+      "          [--repair-passes N] [--stats] [--checksum]\n"
       "Extracts the isosurface N times (default 5) and prints one JSON line.\n"
       "  --file PATH       volume read with eg::read_volume (.raw[.gz] named NAME_XxYxZ_TYPE, .nrrd, ...)\n"
       "  --synthetic F     float32 field generated in memory (bench/synthetic_fields.h)\n"
@@ -48,6 +48,7 @@ namespace {
       "  --repair, --no-repair  the repair pass (engine/repair.h) on or off\n"
       "  --repair-threshold Q, --repair-passes N  its threshold and sweep limit\n"
       "  --stats           one more, untimed extraction with eg::ExtractStats, reported\n"
+      "  --checksum        FNV-1a hash of the first run's positions, normals and triangles\n"
       "  --complement      (check) extract from the complemented volume, see bench_common.h\n",
       program);
   std::exit(status);
@@ -117,6 +118,10 @@ Options parse_options(int argc, char** argv, const char* program) {
     }
     if (arg == "--stats") {
       o.stats = true;
+      continue;
+    }
+    if (arg == "--checksum") {
+      o.checksum = true;
       continue;
     }
     if (arg == "--repair" || arg == "--no-repair") {

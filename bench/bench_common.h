@@ -42,6 +42,7 @@ struct Options {
   std::optional<int> repair_passes;      // --repair-passes N
   bool normals = false;              // --normals (per-vertex normals, ours only)
   bool stats = false;                // --stats: one more, untimed run with eg::ExtractStats
+  bool checksum = false;             // --checksum: hash of the first run's mesh (ours only)
   bool complement = false;           // --complement (a check, see complement_in_place)
 };
 

@@ -9,10 +9,29 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <optional>
 #include <stdexcept>
+
+namespace {
+
+// FNV-1a over the bytes of the positions, normals and triangles (--checksum): equal
+// meshes, bit for bit, across builds, thread counts or modes.
+std::uint64_t mesh_checksum(const eg::Mesh& m) {
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&h](const void* data, std::size_t bytes) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < bytes; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  };
+  mix(m.positions.data(), m.positions.size() * sizeof(float));
+  mix(m.normals.data(), m.normals.size() * sizeof(float));
+  mix(m.triangles.data(), m.triangles.size() * sizeof(std::uint32_t));
+  return h;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   const char* program = "eg_throughput";
@@ -45,6 +64,7 @@ int main(int argc, char** argv) {
     egbench::Runs runs;
     std::int64_t triangles = -1, vertices = -1;
     bool consistent = true;
+    std::uint64_t checksum = 0;
     double total = 0.0;
     for (int r = 0; egbench::another_run(options, r, total); ++r) {
       const double c0 = egbench::process_cpu_seconds();
@@ -58,6 +78,7 @@ int main(int argc, char** argv) {
       const auto tri = static_cast<std::int64_t>(mesh.triangle_count());
       const auto vert = static_cast<std::int64_t>(mesh.vertex_count());
       if (r > 0 && (tri != triangles || vert != vertices)) consistent = false;
+      if (r == 0 && options.checksum) checksum = mesh_checksum(mesh);
       triangles = tri;
       vertices = vert;
       // The mesh is freed here, outside the timed region.
@@ -91,6 +112,11 @@ int main(int argc, char** argv) {
           .add("repair_vertices_changed", st.repair.vertices_changed)
           .add("repair_sweeps", st.repair.passes)
           .add("repair_seconds", std::round(st.repair.seconds * 1e6) / 1e6);
+    }
+    if (options.checksum) {
+      char hex[17];
+      std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(checksum));
+      json.add("checksum", hex);
     }
     json.add("version", eg::version()).add("consistent", consistent);
     std::printf("%s\n", json.str().c_str());

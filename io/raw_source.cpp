@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstring>
 #include <utility>
 
 #include "io/volume_error.h"
@@ -47,6 +48,23 @@ class RawSource final : public VolumeSource {
     const bool full_slices = full_rows && n[1] == d[1];
     const std::int64_t run_rows = full_slices ? n[1] * n[2] : full_rows ? n[1] : 1;
     unsigned char* dst = out.data();
+    // A narrow box (a brick) would cost one system call per row; instead each slice's
+    // rows are read with the file bytes between them in one call when those are at most
+    // kMaxGapFactor times the bytes wanted. The page cache holds whole pages anyway, so
+    // that reads no more from disk.
+    constexpr std::int64_t kMaxGapFactor = 64;
+    const std::int64_t span = ((n[1] - 1) * d[0] + n[0]) * vs;
+    if (!full_rows && n[1] > 1 && span <= kMaxGapFactor * n[0] * n[1] * vs) {
+      thread_local Buffer<unsigned char> slice;
+      slice.resize(static_cast<std::size_t>(span));
+      for (std::int64_t z = lo[2]; z <= hi[2]; ++z) {
+        read_at(slice.data(), span, offset_ + ((z * d[1] + lo[1]) * d[0] + lo[0]) * vs);
+        for (std::int64_t y = 0; y < n[1]; ++y, dst += n[0] * vs)
+          std::memcpy(dst, slice.data() + y * d[0] * vs, static_cast<std::size_t>(n[0] * vs));
+      }
+      to_native_order(out.data(), out.size(), info_.type, payload_.big_endian);
+      return;
+    }
     for (std::int64_t z = lo[2]; z <= hi[2]; ++z) {
       for (std::int64_t y = lo[1]; y <= hi[1]; y += run_rows) {
         const std::int64_t bytes = n[0] * run_rows * vs;

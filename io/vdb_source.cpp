@@ -326,7 +326,13 @@ class VdbSource final : public VolumeSource {
   openvdb::GridBase::ConstPtr slab_grid(std::size_t s) const {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!cache_[s]) {
-      cache_[s] = file_.readGrid(slabs_[s].grid);
+      // A file object per slab: the slab's grid holds the only reference to that
+      // object's memory map, so evicting the slab unmaps the pages it touched (they
+      // count in the resident set otherwise, however many slabs came before).
+      openvdb::io::File slab_file(path_);
+      slab_file.setCopyMaxBytes(0);
+      slab_file.open(/*delayLoad=*/true);
+      cache_[s] = slab_file.readGrid(slabs_[s].grid);
       if (lru_.size() >= kCachedSlabs) {
         cache_[lru_.back()].reset();  // readers still holding it keep it alive
         lru_.pop_back();
@@ -338,6 +344,8 @@ class VdbSource final : public VolumeSource {
     return cache_[s];
   }
 
+  // Bricks come in z order (accel/pipeline.cpp), and a brick with its one-sample halo
+  // spans at most three slabs: three cached slabs keep every leaf loaded once.
   static constexpr std::size_t kCachedSlabs = 3;
 
   std::string path_;

@@ -304,7 +304,7 @@ void write_slabs(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
     }
     regions.clear();
 
-    char name[32];
+    char name[48];
     std::snprintf(name, sizeof name, "density_slab%03lld", static_cast<long long>(s));
     grid->setName(plan.count == 1 ? std::string("density") : std::string(name));
     grid->setTransform(transform->copy());

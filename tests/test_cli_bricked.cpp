@@ -64,7 +64,11 @@ TEST(CliBricked, StreamsEveryFormat) {
     const Mesh m = read_mesh(tmp.file(out));
     EXPECT_EQ(m.triangle_count(), in.triangle_count()) << out;
     EXPECT_EQ(measure_quality(m).boundary_edges, measure_quality(in).boundary_edges) << out;
+    EXPECT_TRUE(m.face_groups.empty()) << out;  // only with --face-groups
   }
+  ASSERT_EQ(run_cli("extract '" + raw + "' --iso 140.5 -q --brick 32 --face-groups -o '" + tmp.file("g.ply") + "'").exit_code, 0);
+  EXPECT_NE(test::read_file(tmp.file("g.ply")).find("property uchar edge_group"), std::string::npos);
+  EXPECT_EQ(test::read_file(tmp.file("m.ply")).find("edge_group"), std::string::npos);
 }
 
 TEST(CliBricked, BrickedVdbGivesTheInCoreMesh) {

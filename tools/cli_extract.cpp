@@ -170,6 +170,7 @@ void run_extract_bricked(const ExtractArgs& a, ExtractOptions options) {
         break;
       }
   bricks.memory_limit = a.memory_limit.empty() ? 0 : parse_byte_size(a.memory_limit);
+  options.face_groups = a.face_groups;  // no edge-group report out of core: write them only when asked
   ExtractStats guard;
   options.stats = &guard;
   BrickStats brick_stats;

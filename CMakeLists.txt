@@ -17,8 +17,12 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 if(EG_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  # No vptr check: oneTBB 2021.8's flow graph casts each finished graph task to its own
+  # type after its destructor ran (graph_task finalize in _flow_graph_impl.h), which the
+  # check reports as a downcast to an invalid vptr; the runtime cannot suppress a report
+  # whose object has no valid vptr, and GCC has no ignore-list.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize=vptr)
 endif()
 
 # oneTBB first, so its real targets win over OpenVDB's bundled FindTBB (notes/dependencies.md).

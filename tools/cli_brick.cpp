@@ -23,26 +23,12 @@ struct BrickArgs {
   bool quiet = false;
 };
 
-// A progress line on stderr, redrawn in place once the work has taken a second.
-ProgressCallback progress_bar(bool enabled) {
-  if (!enabled) return {};
-  const auto start = std::chrono::steady_clock::now();
-  return [start, shown = false](double f) mutable {
-    if (!shown && std::chrono::steady_clock::now() - start < std::chrono::seconds(1)) return true;
-    shown = true;
-    std::fprintf(stderr, "\rbricking %3d%%", int(std::lround(100 * f)));
-    if (f >= 1.0) std::fprintf(stderr, "\r             \r");
-    std::fflush(stderr);
-    return true;
-  };
-}
-
 void run_brick(const BrickArgs& a) {
   io::VdbWriteOptions options;
   options.brick = a.brick;
   options.compression = *io::parse_vdb_compression(a.compression);  // checked by CLI11
   const io::VdbWriteReport r =
-      io::convert_to_vdb(a.input, read_options(a.volume), a.output, options, progress_bar(progress_enabled(a.quiet)));
+      io::convert_to_vdb(a.input, read_options(a.volume), a.output, options, progress_bar(progress_enabled(a.quiet), "bricking"));
   if (a.quiet) return;
   char line[400];
   std::snprintf(line, sizeof line,

@@ -70,21 +70,6 @@ std::string extension_of(const std::string& path) {
   return ext;
 }
 
-// A progress line on stderr, redrawn in place, once the work has taken a second (short
-// runs stay quiet).
-ProgressCallback progress_bar(bool enabled) {
-  if (!enabled) return {};
-  const auto start = std::chrono::steady_clock::now();
-  return [start, shown = false](double f) mutable {
-    if (!shown && std::chrono::steady_clock::now() - start < std::chrono::seconds(1)) return true;
-    shown = true;
-    std::fprintf(stderr, "\rextracting %3d%%", int(std::lround(100 * f)));
-    if (f >= 1.0) std::fprintf(stderr, "\r               \r");
-    std::fflush(stderr);
-    return true;
-  };
-}
-
 std::string edge_group_text(const EdgeGroupHistogram& h, Cell cell) {
   const std::string name = cell == Cell::Cube ? std::string("edge groups (0-7)")
                                               : std::string("edge groups (") + cell_name(cell) + " 0-" +
@@ -110,7 +95,7 @@ ExtractOptions extract_options(const ExtractArgs& a) {
   options.macet_max_move = a.macet_max_move;
   options.macet_strength = a.macet_strength;
   options.cell = a.cell == "kuhn" ? Cell::Kuhn : a.cell == "bcc" ? Cell::Bcc : Cell::Cube;
-  options.progress = progress_bar(progress_enabled(a.quiet));
+  options.progress = progress_bar(progress_enabled(a.quiet), "extracting");
   options.repair = a.repair;
   options.repair_threshold = a.repair_threshold;
   options.repair_passes = a.repair_passes;

@@ -1,15 +1,33 @@
 // The `edgegroups` executable: argument parsing and error reporting, nothing else.
 #include <unistd.h>
 
+#include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include "edgegroups/edgegroups.h"
 #include "tools/cli.h"
 
 namespace eg::cli {
 bool progress_enabled(bool quiet) { return !quiet && isatty(STDERR_FILENO); }
+
+ProgressCallback progress_bar(bool enabled, const char* label) {
+  if (!enabled) return {};
+  const auto start = std::chrono::steady_clock::now();
+  const std::string blank(std::strlen(label) + 6, ' ');
+  return [start, label, blank, shown = false](double f) mutable {
+    if (!shown && std::chrono::steady_clock::now() - start < std::chrono::seconds(1)) return true;
+    shown = true;
+    std::fprintf(stderr, "\r%s %3d%%", label, int(std::lround(100 * f)));
+    if (f >= 1.0) std::fprintf(stderr, "\r%s\r", blank.c_str());
+    std::fflush(stderr);
+    return true;
+  };
+}
 }  // namespace eg::cli
 
 int main(int argc, char** argv) {

@@ -38,11 +38,10 @@ void field_gradient(const Field& f, const std::int64_t p[3], double g[3]) {
 
 // -grad f at the cut parameter t of the edge from sample p along axis, as a unit
 // vector, by the given estimate (engine/cut_policy.h); false when the gradient vanishes
-// or is not finite there.
+// or is not finite there. g0 and g1 receive the gradients at the edge's two ends.
 template <class Field>
-bool edge_unit_normal(const Field& f, const std::int64_t p[3], int axis, double t, double n[3],
-                      NormalEstimate estimate = NormalEstimate::CentralDifferences) {
-  double g0[3], g1[3];
+bool edge_unit_normal(const Field& f, const std::int64_t p[3], int axis, double t, double n[3], double g0[3],
+                      double g1[3], NormalEstimate estimate = NormalEstimate::CentralDifferences) {
   std::int64_t q[3] = {p[0], p[1], p[2]};
   field_gradient(f, q, g0);
   q[axis] += 1;
@@ -65,24 +64,19 @@ struct PlacedVertex {
 
 // The part of place_vertex that needs the normal: Macet's projection.
 template <class Field>
-void place_by_normal(const Field& f, const std::int64_t p[3], int axis, double iso, double t, bool rising, const CutPolicy& cut,
-                     PlacedVertex& out, ExtractStats& tally) {
+void place_by_normal(const Field& f, const std::int64_t p[3], int axis, double iso, double f0, double f1, double t,
+                     const CutPolicy& cut, PlacedVertex& out, ExtractStats& tally) {
   const Vec3 spacing = f.spacing(), origin = f.origin();
   double* n = out.normal;
   double* v = out.position;  // the cut point on entry
-  const bool has_normal = edge_unit_normal(f, p, axis, t, n, cut.normal);
+  MacetTransformInput in{p, axis, iso, f0, f1, {}, {}, cut.strength, cut.max_move, cut.gain};
+  const bool has_normal = edge_unit_normal(f, p, axis, t, n, in.g0, in.g1, cut.normal);
   if (!has_normal) {
     ++tally.flat_gradients;
     n[0] = n[1] = n[2] = 0.0;
-    n[axis] = rising ? -1.0 : 1.0;  // flat field: point from the above end to the below end
+    n[axis] = f0 < f1 ? -1.0 : 1.0;  // flat field: point from the above end to the below end
   }
   if (cut.macet == Macet::Transform && has_normal) {
-    MacetTransformInput in{p, axis, iso, f.value(p[0], p[1], p[2]), 0.0, {}, {}, cut.strength, cut.max_move, cut.gain};
-    std::int64_t q[3] = {p[0], p[1], p[2]};
-    ++q[axis];
-    in.f1 = f.value(q[0], q[1], q[2]);
-    field_gradient(f, p, in.g0);
-    field_gradient(f, q, in.g1);
     double moved[3];
     if (macet_transform(f, in, moved, tally.moves_shortened))
       for (int a = 0; a < 3; ++a) v[a] = moved[a];
@@ -120,7 +114,7 @@ PlacedVertex place_vertex(const Field& f, const std::int64_t p[3], int axis, dou
   double* v = out.position;  // starts at the cut point, world units
   for (int a = 0; a < 3; ++a) v[a] = origin[a] + double(p[a]) * spacing[a];
   v[axis] += t * spacing[axis];
-  if (want_normal || cut.macet != Macet::None) place_by_normal(f, p, axis, iso, t, f0 < f1, cut, out, tally);
+  if (want_normal || cut.macet != Macet::None) place_by_normal(f, p, axis, iso, f0, f1, t, cut, out, tally);
   if (!track_moves) return out;
   // Displacement from the plain cut point, in cells.
   double d2 = 0;

@@ -11,7 +11,6 @@
 #include <vector>
 
 #include "accel/brick_grid.h"
-#include "accel/brick_ranges.h"
 #include "edgegroups/edgegroups.h"
 #include "support/test_support.h"
 
@@ -179,10 +178,22 @@ TEST(Pipeline, ReadsOnlyActiveBricks) {
   // The sphere (radius 9) meets only the bricks within about 9 cells of its centre.
   EXPECT_GT(stats.active_bricks, 20u);
   EXPECT_LT(stats.active_bricks, 100u);
-  // Brute force: a brick is active when its samples straddle the isovalue.
-  const BrickRanges ranges = compute_brick_ranges(*source, 8);
+  // Brute force over the samples themselves: a brick is active when its samples
+  // straddle the isovalue.
+  const BrickGrid grid(dims, 8);
   std::size_t expected = 0;
-  for (std::size_t b = 0; b < ranges.min.size(); ++b) expected += ranges.min[b] < 0.0 && 0.0 <= ranges.max[b];
+  for (std::int64_t b = 0; b < grid.size(); ++b) {
+    const BrickBox box = grid.box(b);
+    bool below = false, above = false;
+    for (std::int64_t z = box.lo[2]; z <= box.hi[2]; ++z)
+      for (std::int64_t y = box.lo[1]; y <= box.hi[1]; ++y)
+        for (std::int64_t x = box.lo[0]; x <= box.hi[0]; ++x) {
+          const float v = field[std::size_t(x + dims[0] * (y + dims[1] * z))];
+          below |= v < 0.0f;
+          above |= v >= 0.0f;
+        }
+    expected += below && above;
+  }
   EXPECT_EQ(stats.active_bricks, expected);
   EXPECT_EQ(measure_quality(m).boundary_edges, 0u);
 }
@@ -276,8 +287,9 @@ TEST(Pipeline, BrickGridCoversEveryCellOnce) {
       const BrickBox box = grid.box(b);
       for (std::int64_t x = box.lo[0]; x < box.hi[0]; ++x) ++cells[std::size_t(x)];
     }
-    if (dims[0] > 1)
+    if (dims[0] > 1) {
       for (int c : cells) EXPECT_EQ(c, 1);
+    }
   }
 }
 

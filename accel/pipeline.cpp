@@ -86,6 +86,7 @@ class Pipeline {
 
   void run(BrickStats* stats) {
     const auto start = std::chrono::steady_clock::now();
+    const std::uint64_t file_bytes_before = source_.file_bytes_read();
     std::optional<BrickRanges> ranges = source_.stored_ranges(grid_.brick());
     if (!ranges) ranges = compute_brick_ranges(source_, grid_.brick());
     if (ranges->counts != grid_.counts() || ranges->min.size() != std::size_t(grid_.size()))
@@ -105,6 +106,7 @@ class Pipeline {
       stats->bricks = std::size_t(grid_.size());
       stats->active_bricks = active_.size();
       stats->bytes_read = bytes_read_;
+      stats->file_bytes_read = source_.file_bytes_read() - file_bytes_before;
       stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
   }

@@ -15,24 +15,36 @@
 //   as 0.0; our uniformity test compares bits.
 // - The transform maps index (i, j, k) to origin + (i, j, k) * spacing (a uniform scale
 //   when the spacing is, else a scale map), so world positions match the source file.
-// - Grid metadata (every grid): edgegroups_format (int 1), edgegroups_dims (vec3i),
-//   edgegroups_voxel_type ("uint16", ...), edgegroups_spacing and edgegroups_origin
-//   (vec3d), edgegroups_brick (int), edgegroups_slabs (int: grids in the volume),
-//   edgegroups_slab (int: this grid's index), edgegroups_slab_z (vec2i: the samples
-//   z in [z0, z1) this grid holds). The last grid also carries edgegroups_brick_ranges:
-//   text, "min max" per brick (BrickGrid closed boxes, bricks x fastest, finite samples
-//   only, "nan nan" for a brick without any), each number printed so that it reads back
-//   exactly. It is on the last grid because it is known only once every slice was read.
+// - One grid per tile: the volume is cut into cubes of `tile` samples (whole bricks, at
+//   least 64: vdb::tile_edge), and tile (i, j, k) is the grid "density_i_j_k", in file
+//   order x fastest ("density" alone when the volume is one tile). Each grid also holds
+//   an apron: the first sample layer past its tile on the +x, +y and +z sides (tile i
+//   holds samples [i tile, i tile + tile], clipped to the volume), because a brick of
+//   Marching Cubes cells needs one sample past its last cell: with the apron a brick
+//   reads one tile instead of up to eight. Neighbouring grids so overlap by one sample,
+//   with equal values. Every grid is an ordinary grid in the same index space, so
+//   another tool can read any of them, or all of them as parts of one volume.
+// - Grid metadata. Every grid: edgegroups_format (int 2), edgegroups_box_min and
+//   edgegroups_box_max (vec3i: the samples it holds, apron included, inclusive). The first grid also:
+//   edgegroups_dims (vec3i), edgegroups_voxel_type ("uint16", ...), edgegroups_spacing
+//   and edgegroups_origin (vec3d), edgegroups_brick (int), edgegroups_tile (int: samples
+//   per tile edge), edgegroups_grids (int: tiles in the file). The last grid also
+//   carries edgegroups_brick_ranges: text, "min max" per brick (BrickGrid closed boxes,
+//   bricks x fastest, finite samples only, "nan nan" for a brick without any), each
+//   number printed so that it reads back exactly. It is on the last grid because it is
+//   known only once every slice was read.
 //
-// Bounded memory: OpenVDB writes a grid from a tree in memory, so a large volume is
-// written as several grids ("density_slab000", ...), one per z-slab of whole brick
-// layers, each built, written and freed before the next slab is read. The file stays a
-// standard single .vdb (one header, N grids; a subclass of io::Archive writes the grids
-// one at a time instead of from one vector), every grid is a valid grid in the same
-// index space, and VdbSource reads them back as one volume. A small volume is a single
-// plain grid named "density". Peak memory while converting is about one slab of input
-// samples plus its tree: slab depth = max(brick, whole brick layers holding at most
-// VdbWriteOptions::slab_voxels samples).
+// Why tiles. OpenVDB writes a grid from a tree in memory, and reads a grid either whole
+// or leaf by leaf through delayed loading (a memory map, a system call and an allocation
+// per leaf: it read at a third of in-core extraction speed). Small grids give both
+// bounded memory and fast reads: the writer builds, compresses (in parallel) and writes
+// a few tiles at a time while it streams a layer of tiles' input slices, and the reader
+// (VdbSource) reads a tile grid whole with one read and keeps the tiles it used last
+// in a cache of ReadOptions::cache_bytes. A subclass of io::Archive writes the grids one
+// at a time instead of from one vector; the file stays a standard single .vdb (one
+// header, N grids). Peak memory while converting is one tile layer of input samples
+// (plus one slice) and a few tiles' trees. Format 1 (one grid per z-slab of brick
+// layers) is refused with a message to convert again.
 #pragma once
 
 #include <cstdint>
@@ -52,9 +64,8 @@ std::optional<VdbCompression> parse_vdb_compression(std::string_view name) noexc
 struct VdbWriteOptions {
   std::int64_t brick = 64;  // samples per brick edge for the stored ranges: a multiple of 8
   VdbCompression compression = VdbCompression::Blosc;
-  // Samples per slab grid (rounded down to whole brick layers, at least one). A volume
-  // that fits in one slab is written as one grid. Lower it to force several slabs.
-  std::int64_t slab_voxels = std::int64_t(1) << 26;
+  // Samples per tile edge: a multiple of `brick` (0: vdb::tile_edge(brick), at least 64).
+  std::int64_t tile = 0;
 };
 
 // What convert_to_vdb did.
@@ -66,7 +77,8 @@ struct VdbWriteReport {
   double seconds = 0.0;
   double mb_per_second = 0.0;  // bytes_in / 1e6 / seconds
   std::int64_t bricks = 0;     // bricks of the stored ranges
-  std::int64_t slabs = 0;      // grids written
+  std::int64_t grids = 0;      // tile grids written
+  std::int64_t tile = 0;       // samples per tile edge
   std::int64_t leaves = 0;     // 8^3 leaf nodes stored
   std::int64_t tiles = 0;      // uniform tiles stored instead of leaves (8^3 or 128^3)
 };
@@ -87,8 +99,9 @@ VdbWriteReport convert_to_vdb(const std::string& input, const ReadOptions& read_
 // getValue (inactive voxels give their stored or background value); spacing and origin
 // come from the transform, which must be a scale and translation; no stored ranges.
 // ReadOptions spacing and origin override the file's. Leaf data is loaded on demand
-// (OpenVDB delayed loading): only the parts of the file a box touches are read, and
-// at most a few slab grids are kept in memory. Throws Error(InvalidInput) for a corrupt
+// (OpenVDB delayed loading) for a plain file; a converted file is read a tile grid at a
+// time, only the tiles a box touches, and the tiles used last are kept up to
+// ReadOptions::cache_bytes. Throws Error(InvalidInput) for a corrupt
 // or truncated file, Error(Unsupported) for a grid that is not scalar.
 std::unique_ptr<VolumeSource> open_vdb_source(const std::string& path, const ReadOptions& options = {});
 

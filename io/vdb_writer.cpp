@@ -1,9 +1,10 @@
-// convert_to_vdb: a volume file, read a z-slab at a time, written as one .vdb holding one
-// grid per slab (io/vdb_volume.h explains the layout and why).
+// convert_to_vdb: a volume file, read a layer of tiles at a time, written as one .vdb
+// holding one grid per tile (io/vdb_volume.h explains the layout and why).
 #include <openvdb/io/Archive.h>
 #include <openvdb/io/Compression.h>
 #include <openvdb/io/GridDescriptor.h>
 #include <openvdb/io/io.h>
+#include <tbb/info.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -14,6 +15,7 @@
 #include <limits>
 #include <memory>
 #include <ostream>
+#include <sstream>
 #include <streambuf>
 #include <vector>
 
@@ -83,7 +85,10 @@ class AtomicFileBuf : public std::streambuf {
 };
 
 // io::Archive::write takes every grid at once; this writes the same stream (header,
-// file metadata, grid count, grids) one grid at a time, so only one slab's tree exists.
+// file metadata, grid count, grids) one grid at a time, so only a few tiles' trees
+// exist at once. serialize() is Archive::writeGrid into memory, safe to run for several
+// grids in parallel (compression is most of the time); append() then copies the bytes
+// in, shifting the grid's three stream offsets by where it lands.
 class GridStreamWriter : public openvdb::io::Archive {
  public:
   GridStreamWriter(std::ostream& os, std::uint32_t compression, std::int32_t grid_count)
@@ -97,10 +102,35 @@ class GridStreamWriter : public openvdb::io::Archive {
     os_.write(reinterpret_cast<const char*>(&grid_count), sizeof grid_count);
   }
 
-  void append(const openvdb::GridBase::ConstPtr& grid) {
+  std::string serialize(const openvdb::GridBase::ConstPtr& grid) const {
+    std::ostringstream os(std::ios::binary);
+    auto metadata = std::make_shared<openvdb::io::StreamMetadata>(*stream_metadata_);
+    openvdb::io::setStreamMetadataPtr(os, metadata, /*transfer=*/false);
+    openvdb::io::setVersion(os, openvdb::io::getLibraryVersion(os_), openvdb::io::getFormatVersion(os_));
+    openvdb::io::setDataCompression(os, compression());
+    openvdb::io::setWriteGridStatsMetadata(os, isGridStatsMetadataEnabled());
     openvdb::io::GridDescriptor descriptor(grid->getName(), grid->type(), grid->saveFloatAsHalf());
-    writeGrid(descriptor, grid, os_, /*seekable=*/true);
-    openvdb::io::setDataCompression(os_, compression());  // writeGrid narrows it per grid
+    writeGrid(descriptor, grid, os, /*seekable=*/true);
+    return std::move(os).str();
+  }
+
+  void append(std::string bytes) {
+    // The descriptor: three length-prefixed strings (name, type, instance parent), then
+    // the grid, block and end offsets, here relative to the start of `bytes`.
+    std::size_t at = 0;
+    for (int i = 0; i < 3; ++i) {
+      std::uint32_t n = 0;
+      std::memcpy(&n, bytes.data() + at, sizeof n);
+      at += sizeof n + n;
+    }
+    const std::int64_t base = std::int64_t(os_.tellp());
+    for (int i = 0; i < 3; ++i) {
+      std::int64_t offset = 0;
+      std::memcpy(&offset, bytes.data() + at + 8 * i, sizeof offset);
+      offset += base;
+      std::memcpy(bytes.data() + at + 8 * i, &offset, sizeof offset);
+    }
+    os_.write(bytes.data(), std::streamsize(bytes.size()));
     ++written_;
   }
 
@@ -130,67 +160,83 @@ std::uint32_t compression_flags(VdbCompression c) {
   return COMPRESS_NONE;
 }
 
-// One 128^3 region of a slab (the extent of the lowest internal node): its leaves and
-// 8^3 tiles, or one tile for the whole region.
-template <class GridT>
-struct Region {
-  using ValueT = typename GridT::ValueType;
-  using LeafT = typename GridT::TreeType::LeafNodeType;
-  Coord origin;
-  std::vector<std::unique_ptr<LeafT>> leaves;  // released to the tree
-  std::vector<std::pair<Coord, ValueT>> tiles;
-  bool whole = false;  // one tile of tiles.front().second
-};
-
 template <class V>
 bool same_bits(const V& a, const V& b) {
   return std::memcmp(&a, &b, sizeof(V)) == 0;
 }
 
-// The samples z in [z0, z1) of `slices` (which start at z0) as 128^3 regions.
+// A box of samples [lo, hi) in global indices.
+struct Box {
+  Dims lo{0, 0, 0}, hi{0, 0, 0};
+};
+
+struct TileCounts {
+  std::int64_t leaves = 0, tiles = 0;
+};
+
+// The tree of one tile: the samples in `box` of `slices` (a slab of whole slices starting
+// at z = z0). Leaves where a block varies, 8^3 tiles where it is uniform, one tile per
+// 128^3 node region of a single value.
 template <class T, class GridT>
-void build_region(const T* slices, const Dims& dims, std::int64_t z0, std::int64_t z1, Region<GridT>& r) {
+typename GridT::Ptr build_tile(const T* slices, const Dims& dims, std::int64_t z0, const Box& box, TileCounts& counts) {
   using ValueT = typename GridT::ValueType;
   using LeafT = typename GridT::TreeType::LeafNodeType;
-  constexpr int kRegion = 128;
+  constexpr std::int64_t kRegion = 128;
   const std::int64_t X = dims[0], Y = dims[1];
-  const Coord& o = r.origin;
-  const bool region_full = o.x() + kRegion <= X && o.y() + kRegion <= Y && o.z() >= z0 && o.z() + kRegion <= z1;
-  bool all_tiles_equal = region_full;
+  typename GridT::Ptr grid = GridT::create(ValueT(0));
+  auto& tree = grid->tree();
+  std::vector<std::pair<Coord, ValueT>> tiles;
   ValueT block[512];
-  for (std::int64_t bz = std::max<std::int64_t>(o.z(), z0); bz < std::min<std::int64_t>(o.z() + kRegion, z1); bz += 8)
-    for (std::int64_t by = o.y(); by < std::min<std::int64_t>(o.y() + kRegion, Y); by += 8)
-      for (std::int64_t bx = o.x(); bx < std::min<std::int64_t>(o.x() + kRegion, X); bx += 8) {
-        const int nx = int(std::min<std::int64_t>(8, X - bx)), ny = int(std::min<std::int64_t>(8, Y - by)),
-                  nz = int(std::min<std::int64_t>(8, z1 - bz));
-        const bool full = nx == 8 && ny == 8 && nz == 8;
-        if (!full) std::fill(block, block + 512, ValueT(0));
-        for (int lz = 0; lz < nz; ++lz)
-          for (int ly = 0; ly < ny; ++ly) {
-            const T* row = slices + ((bz + lz - z0) * Y + (by + ly)) * X + bx;
-            for (int lx = 0; lx < nx; ++lx) block[(lx << 6) | (ly << 3) | lz] = ValueT(row[lx]);
-          }
-        const Coord c{int(bx), int(by), int(bz)};
-        bool uniform = full;
-        for (int i = 1; uniform && i < 512; ++i) uniform = same_bits(block[i], block[0]);
-        if (uniform) {
-          if (all_tiles_equal && !r.tiles.empty() && !same_bits(r.tiles.front().second, block[0])) all_tiles_equal = false;
-          r.tiles.emplace_back(c, block[0]);
+  for (std::int64_t rz = box.lo[2] / kRegion * kRegion; rz < box.hi[2]; rz += kRegion)
+    for (std::int64_t ry = box.lo[1] / kRegion * kRegion; ry < box.hi[1]; ry += kRegion)
+      for (std::int64_t rx = box.lo[0] / kRegion * kRegion; rx < box.hi[0]; rx += kRegion) {
+        const Dims lo{std::max(rx, box.lo[0]), std::max(ry, box.lo[1]), std::max(rz, box.lo[2])};
+        const Dims hi{std::min(rx + kRegion, box.hi[0]), std::min(ry + kRegion, box.hi[1]), std::min(rz + kRegion, box.hi[2])};
+        const bool region_full = lo == Dims{rx, ry, rz} && hi == Dims{rx + kRegion, ry + kRegion, rz + kRegion};
+        bool all_tiles_equal = region_full;
+        tiles.clear();
+        for (std::int64_t bz = lo[2]; bz < hi[2]; bz += 8)
+          for (std::int64_t by = lo[1]; by < hi[1]; by += 8)
+            for (std::int64_t bx = lo[0]; bx < hi[0]; bx += 8) {
+              const int nx = int(std::min<std::int64_t>(8, hi[0] - bx)), ny = int(std::min<std::int64_t>(8, hi[1] - by)),
+                        nz = int(std::min<std::int64_t>(8, hi[2] - bz));
+              const bool full = nx == 8 && ny == 8 && nz == 8;
+              if (!full) std::fill(block, block + 512, ValueT(0));
+              for (int lz = 0; lz < nz; ++lz)
+                for (int ly = 0; ly < ny; ++ly) {
+                  const T* row = slices + ((bz + lz - z0) * Y + (by + ly)) * X + bx;
+                  for (int lx = 0; lx < nx; ++lx) block[(lx << 6) | (ly << 3) | lz] = ValueT(row[lx]);
+                }
+              const Coord c{int(bx), int(by), int(bz)};
+              bool uniform = full;
+              for (int i = 1; uniform && i < 512; ++i) uniform = same_bits(block[i], block[0]);
+              if (uniform) {
+                if (all_tiles_equal && !tiles.empty() && !same_bits(tiles.front().second, block[0])) all_tiles_equal = false;
+                tiles.emplace_back(c, block[0]);
+                continue;
+              }
+              all_tiles_equal = false;
+              auto* leaf = new LeafT(c, ValueT(0), /*active=*/false);
+              std::memcpy(leaf->buffer().data(), block, sizeof block);
+              if (full) {
+                leaf->setValuesOn();
+              } else {
+                for (int lz = 0; lz < nz; ++lz)
+                  for (int ly = 0; ly < ny; ++ly)
+                    for (int lx = 0; lx < nx; ++lx) leaf->setActiveState(openvdb::Index((lx << 6) | (ly << 3) | lz), true);
+              }
+              tree.addLeaf(leaf);  // the tree owns it
+            }
+        if (all_tiles_equal && !tiles.empty()) {
+          tree.addTile(2, Coord(int(rx), int(ry), int(rz)), tiles.front().second, true);
+          ++counts.tiles;
           continue;
         }
-        all_tiles_equal = false;
-        auto leaf = std::make_unique<LeafT>(c, ValueT(0), /*active=*/false);
-        std::memcpy(leaf->buffer().data(), block, sizeof block);
-        if (full) {
-          leaf->setValuesOn();
-        } else {
-          for (int lz = 0; lz < nz; ++lz)
-            for (int ly = 0; ly < ny; ++ly)
-              for (int lx = 0; lx < nx; ++lx) leaf->setActiveState(openvdb::Index((lx << 6) | (ly << 3) | lz), true);
-        }
-        r.leaves.push_back(std::move(leaf));
+        counts.tiles += std::int64_t(tiles.size());
+        for (const auto& [c, v] : tiles) tree.addTile(1, c, v, true);
       }
-  r.whole = all_tiles_equal && !r.tiles.empty();
+  counts.leaves += std::int64_t(tree.leafCount());
+  return grid;
 }
 
 // Exact decimal text of the ranges: %.17g reads back to the same double.
@@ -220,35 +266,52 @@ openvdb::math::Transform::Ptr index_to_world(const VolumeInfo& info) {
   return xf;
 }
 
-struct SlabPlan {
-  std::int64_t depth = 0;  // samples per slab in z (whole brick layers, or all of z)
-  std::int64_t count = 0;
-};
-
-SlabPlan plan_slabs(const Dims& d, std::int64_t brick, std::int64_t slab_voxels) {
-  const std::int64_t layer = d[0] * d[1] * brick;
-  const std::int64_t layers = std::max<std::int64_t>(1, slab_voxels / std::max<std::int64_t>(1, layer));
-  SlabPlan p;
-  p.depth = layers > (d[2] + brick - 1) / brick ? d[2] : layers * brick;
-  p.count = (d[2] + p.depth - 1) / p.depth;
-  return p;
-}
-
 void check_options(const VdbWriteOptions& o) {
   if (o.brick < 8 || o.brick % 8 != 0 || o.brick > 4096)
     throw Error(ErrorCode::InvalidArgument,
                 "the brick size must be a multiple of 8 between 8 and 4096, got " + std::to_string(o.brick));
-  if (o.slab_voxels < 1) throw Error(ErrorCode::InvalidArgument, "the slab size must be at least one voxel");
+  if (o.tile != 0 && (o.tile < o.brick || o.tile % o.brick != 0 || o.tile > 4096))
+    throw Error(ErrorCode::InvalidArgument, "the tile size must be a multiple of the brick size (" +
+                                                std::to_string(o.brick) + ") up to 4096, got " + std::to_string(o.tile));
+}
+
+std::int64_t tile_size(const VdbWriteOptions& o) { return o.tile ? o.tile : vdb::tile_edge(o.brick); }
+
+Dims tile_counts(const Dims& d, std::int64_t tile) {
+  return {(d[0] + tile - 1) / tile, (d[1] + tile - 1) / tile, (d[2] + tile - 1) / tile};
+}
+
+template <class GridT>
+void set_metadata(GridT& grid, const Box& box) {
+  grid.insertMeta(vdb::kFormatKey, openvdb::Int32Metadata(vdb::kFormatVersion));
+  grid.insertMeta(vdb::kBoxMinKey, openvdb::Vec3IMetadata(openvdb::Vec3i(int(box.lo[0]), int(box.lo[1]), int(box.lo[2]))));
+  grid.insertMeta(vdb::kBoxMaxKey,
+                  openvdb::Vec3IMetadata(openvdb::Vec3i(int(box.hi[0] - 1), int(box.hi[1] - 1), int(box.hi[2] - 1))));
+}
+
+template <class GridT>
+void set_volume_metadata(GridT& grid, const VolumeInfo& info, const VdbWriteOptions& options, std::int64_t tile,
+                         std::int64_t grids) {
+  const Dims& d = info.dims;
+  grid.insertMeta(vdb::kDimsKey, openvdb::Vec3IMetadata(openvdb::Vec3i(int(d[0]), int(d[1]), int(d[2]))));
+  grid.insertMeta(vdb::kTypeKey, openvdb::StringMetadata(voxel_type_name(info.type)));
+  grid.insertMeta(vdb::kSpacingKey, openvdb::Vec3DMetadata(openvdb::Vec3d(info.spacing[0], info.spacing[1], info.spacing[2])));
+  grid.insertMeta(vdb::kOriginKey, openvdb::Vec3DMetadata(openvdb::Vec3d(info.origin[0], info.origin[1], info.origin[2])));
+  grid.insertMeta(vdb::kBrickKey, openvdb::Int32Metadata(int(options.brick)));
+  grid.insertMeta(vdb::kTileKey, openvdb::Int32Metadata(int(tile)));
+  grid.insertMeta(vdb::kGridsKey, openvdb::Int32Metadata(int(grids)));
 }
 
 template <class T>
-void write_slabs(SlabReader& reader, const VdbWriteOptions& options, GridStreamWriter& writer, VdbWriteReport& report,
+void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamWriter& writer, VdbWriteReport& report,
                  const ProgressCallback& progress) {
   using GridT = vdb::StorageGrid<T>;
   const VolumeInfo& info = reader.info();
   const Dims& d = info.dims;
   const BrickGrid bricks(d, options.brick);
-  const SlabPlan plan = plan_slabs(d, options.brick, options.slab_voxels);
+  const std::int64_t tile = tile_size(options);
+  const Dims tiles = tile_counts(d, tile);
+  const std::int64_t grid_count = tiles[0] * tiles[1] * tiles[2];
   BrickRanges ranges;
   ranges.brick = options.brick;
   ranges.counts = bricks.counts();
@@ -257,20 +320,24 @@ void write_slabs(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
   const std::int64_t layer_bricks = bricks.counts()[0] * bricks.counts()[1];
   const std::size_t slice = std::size_t(reader.slice_bytes());
   const auto transform = index_to_world(info);
+  // Tiles built and compressed at once: enough to keep every thread busy, few enough
+  // that their trees and bytes stay small next to the slab of input.
+  const std::size_t batch = std::size_t(4 * tbb::info::default_concurrency());
 
-  // Slices [z0, z1] of the slab: its own and the next slab's first, which the ranges of
-  // its last brick layer include. That slice stays for the next slab.
-  Buffer<unsigned char> slab(std::size_t(std::min(plan.depth + 1, d[2])) * slice);
+  // Slices [z0, z1] of a tile layer: its own and the next layer's first, which the
+  // ranges of its last brick layer include. That slice stays for the next layer.
+  Buffer<unsigned char> slab(std::size_t(std::min(tile + 1, d[2])) * slice);
   std::int64_t carried = 0;  // slices already at the front of `slab`
   std::int64_t layers_done = 0;
-  for (std::int64_t s = 0; s < plan.count; ++s) {
-    const std::int64_t z0 = s * plan.depth, z1 = std::min(z0 + plan.depth, d[2]);
+  std::int64_t written = 0;
+  for (std::int64_t k = 0; k < tiles[2]; ++k) {
+    const std::int64_t z0 = k * tile, z1 = std::min(z0 + tile, d[2]);
     const std::int64_t have = std::min(z1 + 1, d[2]) - z0;
     reader.read_slices(have - carried, slab.data() + std::size_t(carried) * slice);
     report.bytes_in += (have - carried) * std::int64_t(slice);
     const T* samples = reinterpret_cast<const T*>(slab.data());
 
-    // The ranges of the brick layers whose cells start in this slab.
+    // The ranges of the brick layers whose cells start in this tile layer.
     const std::int64_t layers = std::min(bricks.counts()[2] - layers_done, (have - 1 + options.brick - 1) / options.brick);
     if (layers > 0) {
       const VolumeView view{slab.data(), {d[0], d[1], have}, info.type, info.spacing, info.origin};
@@ -281,53 +348,43 @@ void write_slabs(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
       layers_done += layers;
     }
 
-    // The slab's tree, built region by region in parallel, assembled serially.
-    std::vector<Region<GridT>> regions;
-    for (std::int64_t rz = z0 / 128 * 128; rz < z1; rz += 128)
-      for (std::int64_t ry = 0; ry < d[1]; ry += 128)
-        for (std::int64_t rx = 0; rx < d[0]; rx += 128) regions.emplace_back().origin = Coord(int(rx), int(ry), int(rz));
-    tbb::parallel_for(std::size_t(0), regions.size(),
-                      [&](std::size_t i) { build_region<T, GridT>(samples, d, z0, z1, regions[i]); });
-    typename GridT::Ptr grid = GridT::create(typename GridT::ValueType(0));
-    auto& tree = grid->tree();
-    for (Region<GridT>& r : regions) {
-      if (r.whole) {
-        tree.addTile(2, r.origin, r.tiles.front().second, true);
-        ++report.tiles;
-        continue;
+    const std::int64_t layer_tiles = tiles[0] * tiles[1];
+    for (std::int64_t first = 0; first < layer_tiles; first += std::int64_t(batch)) {
+      const std::size_t n = std::size_t(std::min<std::int64_t>(std::int64_t(batch), layer_tiles - first));
+      std::vector<std::string> bytes(n);
+      std::vector<TileCounts> counts(n);
+      tbb::parallel_for(std::size_t(0), n, [&](std::size_t t) {
+        const std::int64_t i = (first + std::int64_t(t)) % tiles[0], j = (first + std::int64_t(t)) / tiles[0];
+        // The tile and its apron: the first sample past it on each axis, so that a brick
+        // of cells inside the tile (which needs one sample past its last cell) reads one
+        // tile. The slab holds that slice in z already, for the ranges.
+        const Box box{{i * tile, j * tile, z0},
+                      {std::min(i * tile + tile + 1, d[0]), std::min(j * tile + tile + 1, d[1]), z0 + have}};
+        typename GridT::Ptr grid = build_tile<T, GridT>(samples, d, z0, box, counts[t]);
+        const std::int64_t index = written + std::int64_t(t);
+        grid->setName(vdb::tile_grid_name(grid_count, i, j, k));
+        grid->setTransform(transform->copy());
+        set_metadata(*grid, box);
+        if (index == 0) set_volume_metadata(*grid, info, options, tile, grid_count);
+        if (index + 1 == grid_count)
+          grid->insertMeta(vdb::kRangesKey, openvdb::StringMetadata(ranges_text(ranges, 0, ranges.min.size())));
+        bytes[t] = writer.serialize(grid);
+      });
+      for (std::size_t t = 0; t < n; ++t) {
+        writer.append(std::move(bytes[t]));
+        report.leaves += counts[t].leaves;
+        report.tiles += counts[t].tiles;
       }
-      report.leaves += std::int64_t(r.leaves.size());
-      report.tiles += std::int64_t(r.tiles.size());
-      for (auto& leaf : r.leaves) tree.addLeaf(leaf.release());
-      r.leaves.clear();
-      for (const auto& [c, v] : r.tiles) tree.addTile(1, c, v, true);
+      written += std::int64_t(n);
     }
-    regions.clear();
-
-    char name[48];
-    std::snprintf(name, sizeof name, "density_slab%03lld", static_cast<long long>(s));
-    grid->setName(plan.count == 1 ? std::string("density") : std::string(name));
-    grid->setTransform(transform->copy());
-    grid->insertMeta(vdb::kFormatKey, openvdb::Int32Metadata(vdb::kFormatVersion));
-    grid->insertMeta(vdb::kDimsKey, openvdb::Vec3IMetadata(openvdb::Vec3i(int(d[0]), int(d[1]), int(d[2]))));
-    grid->insertMeta(vdb::kTypeKey, openvdb::StringMetadata(voxel_type_name(info.type)));
-    grid->insertMeta(vdb::kSpacingKey, openvdb::Vec3DMetadata(openvdb::Vec3d(info.spacing[0], info.spacing[1], info.spacing[2])));
-    grid->insertMeta(vdb::kOriginKey, openvdb::Vec3DMetadata(openvdb::Vec3d(info.origin[0], info.origin[1], info.origin[2])));
-    grid->insertMeta(vdb::kBrickKey, openvdb::Int32Metadata(int(options.brick)));
-    grid->insertMeta(vdb::kSlabsKey, openvdb::Int32Metadata(int(plan.count)));
-    grid->insertMeta(vdb::kSlabKey, openvdb::Int32Metadata(int(s)));
-    grid->insertMeta(vdb::kSlabZKey, openvdb::Vec2IMetadata(openvdb::Vec2i(int(z0), int(z1))));
-    if (s + 1 == plan.count)
-      grid->insertMeta(vdb::kRangesKey, openvdb::StringMetadata(ranges_text(ranges, 0, ranges.min.size())));
-    writer.append(grid);
-    grid.reset();  // freed before the next slab is read
 
     if (have > z1 - z0) std::memmove(slab.data(), slab.data() + std::size_t(z1 - z0) * slice, slice);
     carried = have - (z1 - z0);
     if (progress && !progress(double(z1) / double(d[2])))
       throw Error(ErrorCode::Cancelled, "conversion cancelled");
   }
-  report.slabs = plan.count;
+  report.grids = grid_count;
+  report.tile = tile;
   report.bricks = bricks.size();
 }
 
@@ -369,9 +426,13 @@ VdbWriteReport convert_to_vdb(const std::string& input, const ReadOptions& read_
   report.dims = info.dims;
   report.type = info.type;
   try {
-    GridStreamWriter writer(os, flags, std::int32_t(plan_slabs(info.dims, options.brick, options.slab_voxels).count));
+    const Dims tiles = tile_counts(info.dims, tile_size(options));
+    const std::int64_t grids = tiles[0] * tiles[1] * tiles[2];
+    if (grids > std::numeric_limits<std::int32_t>::max())
+      throw Error(ErrorCode::Unsupported, input + ": too many tiles for one OpenVDB file: use a larger --brick");
+    GridStreamWriter writer(os, flags, std::int32_t(grids));
     with_voxel_type(info.type, [&](auto tag) {
-      write_slabs<voxel_of<decltype(tag)>>(*reader, options, writer, report, progress);
+      write_tiles<voxel_of<decltype(tag)>>(*reader, options, writer, report, progress);
     });
     writer.finish();
   } catch (const openvdb::Exception& e) {

@@ -1,7 +1,7 @@
 // Bricked OpenVDB volumes (io/vdb_volume.h): convert_to_vdb keeps every voxel type
-// exactly, VdbSource reads any box back, stored ranges round-trip, several slab grids
-// read as one volume, plain .vdb files from OpenVDB itself open, bad files fail with
-// one line, and the `edgegroups brick` command.
+// exactly, VdbSource reads any box back, stored ranges round-trip, many tile grids read
+// as one volume (also through a cache too small to keep any), plain .vdb files from
+// OpenVDB itself open, bad files fail with one line, and the `edgegroups brick` command.
 #include <gtest/gtest.h>
 #include <openvdb/openvdb.h>
 
@@ -35,6 +35,20 @@ Converted convert(const TempDir& dir, const Dims& d, VoxelType t, io::VdbWriteOp
   return c;
 }
 
+void expect_error(const std::string& path, ErrorCode code, const std::string& part) {
+  try {
+    const auto source = open_volume_source(path);
+    Buffer<unsigned char> out;
+    const Dims& d = source->info().dims;
+    source->read_box({0, 0, 0}, {d[0] - 1, d[1] - 1, d[2] - 1}, out);
+    ADD_FAILURE() << path << ": no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), code) << e.what();
+    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+  }
+}
+
 TEST(VdbVolume, EveryVoxelTypeRoundTripsExactlyWithPartialBricks) {
   const Dims d{70, 33, 17};
   for (VoxelType t : kEveryType) {
@@ -43,7 +57,8 @@ TEST(VdbVolume, EveryVoxelTypeRoundTripsExactlyWithPartialBricks) {
     io::VdbWriteOptions options;
     options.brick = 32;
     const Converted c = convert(dir, d, t, options);
-    EXPECT_EQ(c.report.slabs, 1);
+    EXPECT_EQ(c.report.tile, 64);
+    EXPECT_EQ(c.report.grids, 2);  // x in [0, 64) and [64, 70)
     EXPECT_EQ(c.report.bytes_in, std::int64_t(c.bytes.size()));
     EXPECT_GT(c.report.tiles, 0);  // the uniform regions
     const auto source = open_volume_source(c.vdb);
@@ -57,36 +72,75 @@ TEST(VdbVolume, EveryVoxelTypeRoundTripsExactlyWithPartialBricks) {
   }
 }
 
-TEST(VdbVolume, SeveralSlabGridsReadAsOneVolume) {
+TEST(VdbVolume, ManyTileGridsReadAsOneVolume) {
   const Dims d{40, 20, 75};
   for (VoxelType t : {VoxelType::UInt16, VoxelType::Float64}) {
     SCOPED_TRACE(voxel_type_name(t));
     TempDir dir;
     io::VdbWriteOptions options;
-    options.brick = 32;
-    options.slab_voxels = 1;  // one brick layer per slab: z in [0,32), [32,64), [64,75)
+    options.brick = 8;
+    options.tile = 16;  // 3 x 2 x 5 tiles, partial ones on every axis
     const Converted c = convert(dir, d, t, options);
-    EXPECT_EQ(c.report.slabs, 3);
+    EXPECT_EQ(c.report.grids, 30);
     const auto source = open_volume_source(c.vdb);
     EXPECT_EQ(source->info().dims, d);
     expect_boxes_match(*source, c.bytes, 40);
-    expect_same_ranges(*source->stored_ranges(32), brute_force_ranges(c.bytes, d, t, 32));
-    // Each slab is an ordinary grid of the file.
+    expect_same_ranges(*source->stored_ranges(8), brute_force_ranges(c.bytes, d, t, 8));
+    EXPECT_GT(source->file_bytes_read(), 0u);
+    // Each tile is an ordinary grid of the file, holding its box's samples as active voxels.
     openvdb::io::File file(c.vdb);
     file.open();
-    EXPECT_EQ(file.getGrids()->size(), 3u);
+    const openvdb::GridPtrVecPtr grids = file.getGrids();
+    ASSERT_EQ(grids->size(), 30u);
+    const openvdb::GridBase& last = *(*grids)[29];
+    EXPECT_EQ(last.getName(), "density_2_1_4");
+    EXPECT_EQ(last.evalActiveVoxelBoundingBox(), openvdb::CoordBBox({32, 16, 64}, {39, 19, 74}));
+    // Tiles inside the volume hold one more sample on each + side: the apron.
+    EXPECT_EQ((*grids)[0]->evalActiveVoxelBoundingBox(), openvdb::CoordBBox({0, 0, 0}, {16, 16, 16}));
   }
 }
 
-TEST(VdbVolume, SlabsEndingOneSliceBeforeTheLastKeepAllRanges) {
-  // z = 33 with brick 32: the second slab holds the last sample layer only.
+TEST(VdbVolume, ATinyCacheReadsTilesAgainAndAgrees) {
+  TempDir dir;
+  io::VdbWriteOptions options;
+  options.brick = 8;
+  options.tile = 8;
+  const Dims d{30, 20, 25};
+  const Converted c = convert(dir, d, VoxelType::Float32, options);
+  ReadOptions tiny;
+  tiny.cache_bytes = 1;  // keeps only the tile just read
+  const auto source = open_volume_source(c.vdb, tiny);
+  expect_boxes_match(*source, c.bytes, 12);
+  const std::uint64_t once = source->file_bytes_read();
+  expect_boxes_match(*source, c.bytes, 12);
+  EXPECT_EQ(source->file_bytes_read(), 2 * once);  // nothing was kept
+  const auto roomy = open_volume_source(c.vdb);
+  expect_boxes_match(*roomy, c.bytes, 12);
+  const std::uint64_t all = roomy->file_bytes_read();
+  expect_boxes_match(*roomy, c.bytes, 12);
+  EXPECT_EQ(roomy->file_bytes_read(), all);  // everything was
+}
+
+TEST(VdbVolume, FilesOfTheSlabFormatAreRefusedWithAHint) {
+  openvdb::initialize();
+  TempDir dir;
+  auto grid = openvdb::FloatGrid::create(0.0f);
+  grid->setName("density");
+  grid->tree().setValue({1, 1, 1}, 1.0f);
+  grid->insertMeta("edgegroups_format", openvdb::Int32Metadata(1));
+  openvdb::io::File(dir.file("old.vdb")).write({grid});
+  expect_error(dir.file("old.vdb"), ErrorCode::Unsupported, "convert the volume again with `edgegroups brick`");
+}
+
+TEST(VdbVolume, TilesEndingOneSliceBeforeTheLastKeepAllRanges) {
+  // z = 33 with tiles of 32: the second tile layer holds the last sample layer only.
   TempDir dir;
   io::VdbWriteOptions options;
   options.brick = 32;
-  options.slab_voxels = 1;
+  options.tile = 32;
   const Dims d{9, 10, 33};
   const Converted c = convert(dir, d, VoxelType::Int8, options);
-  EXPECT_EQ(c.report.slabs, 2);
+  EXPECT_EQ(c.report.grids, 2);
   const auto source = open_volume_source(c.vdb);
   expect_boxes_match(*source, c.bytes, 20);
   expect_same_ranges(*source->stored_ranges(32), brute_force_ranges(c.bytes, d, VoxelType::Int8, 32));
@@ -98,9 +152,11 @@ TEST(VdbVolume, LargeUniformRegionsBecomeOneTile) {
   std::string bytes(std::size_t(d[0] * d[1] * d[2]), '\x05');
   bytes[bytes.size() - 1] = 9;
   write_file(dir.file("u.raw"), bytes);
-  const auto r = io::convert_to_vdb(dir.file("u.raw"), {d, VoxelType::UInt8, {}, {}}, dir.file("u.vdb"));
+  io::VdbWriteOptions options;
+  options.tile = 128;  // tiles of one node region (the default 64 are 8^3 tiles)
+  const auto r = io::convert_to_vdb(dir.file("u.raw"), {d, VoxelType::UInt8, {}, {}}, dir.file("u.vdb"), options);
   EXPECT_LT(r.tiles, 600);  // one 128^3 tile plus the 8^3 tiles of the edges
-  EXPECT_LT(r.bytes_out, 200000);
+  EXPECT_LT(r.bytes_out, 300000);  // most of it the aprons' leaves
   const auto source = open_volume_source(dir.file("u.vdb"));
   expect_boxes_match(*source, bytes, 10);
 }
@@ -141,11 +197,13 @@ TEST(VdbVolume, GeometryIsKeptInMetadataAndTransform) {
 TEST(VdbVolume, ConcurrentReadsAgree) {
   TempDir dir;
   io::VdbWriteOptions options;
-  options.brick = 32;
-  options.slab_voxels = 1;
-  const Dims d{50, 40, 140};  // 5 slabs: more than the reader caches
+  options.brick = 8;
+  options.tile = 16;
+  const Dims d{50, 40, 140};  // 4 x 3 x 9 tiles
   const Converted c = convert(dir, d, VoxelType::Int16, options);
-  const auto source = open_volume_source(c.vdb);
+  ReadOptions small;
+  small.cache_bytes = 200000;  // a few tiles: threads evict what others read
+  const auto source = open_volume_source(c.vdb, small);
   std::vector<std::thread> threads;
   std::vector<int> ok(4, 0);
   for (int t = 0; t < 4; ++t)
@@ -217,20 +275,6 @@ TEST(VdbVolume, PlainIntegerGridsOpen) {
   EXPECT_EQ(reinterpret_cast<const double*>(out.data())[0], -5.0);
 }
 
-void expect_error(const std::string& path, ErrorCode code, const std::string& part) {
-  try {
-    const auto source = open_volume_source(path);
-    Buffer<unsigned char> out;
-    const Dims& d = source->info().dims;
-    source->read_box({0, 0, 0}, {d[0] - 1, d[1] - 1, d[2] - 1}, out);
-    ADD_FAILURE() << path << ": no error";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), code) << e.what();
-    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
-    EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
-  }
-}
-
 TEST(VdbVolume, VectorGridsAreRefused) {
   openvdb::initialize();
   TempDir dir;
@@ -244,8 +288,8 @@ TEST(VdbVolume, VectorGridsAreRefused) {
 TEST(VdbVolume, TruncatedAndGarbageFilesFailWithOneLine) {
   TempDir dir;
   io::VdbWriteOptions options;
-  options.brick = 32;
-  options.slab_voxels = 1;
+  options.brick = 16;
+  options.tile = 16;
   const Converted c = convert(dir, {40, 30, 70}, VoxelType::Float32, options);
   const std::string whole = read_file(c.vdb);
   for (double f : {0.0, 0.001, 0.01, 0.05, 0.2, 0.4, 0.5, 0.7, 0.9, 0.99, 0.999}) {
@@ -268,6 +312,9 @@ TEST(VdbVolume, BadOptionsAndInputsFailBeforeWriting) {
   io::VdbWriteOptions bad;
   bad.brick = 12;
   EXPECT_THROW(io::convert_to_vdb(dir.file("v_4x4x4_uint8.raw"), {}, dir.file("o.vdb"), bad), Error);
+  bad.brick = 16;
+  bad.tile = 24;  // not whole bricks
+  EXPECT_THROW(io::convert_to_vdb(dir.file("v_4x4x4_uint8.raw"), {}, dir.file("o.vdb"), bad), Error);
   write_file(dir.file("short_4x4x4_uint8.raw"), std::string(60, '\1'));
   EXPECT_THROW(io::convert_to_vdb(dir.file("short_4x4x4_uint8.raw"), {}, dir.file("o.vdb")), Error);
   EXPECT_THROW(io::convert_to_vdb(dir.file("v_4x4x4_uint8.raw"), {}, dir.file("nodir/o.vdb")), Error);
@@ -279,7 +326,7 @@ TEST(VdbVolume, CancelLeavesNothing) {
   write_file(dir.file("v_16x16x40_uint8.raw"), random_volume({16, 16, 40}, VoxelType::UInt8));
   io::VdbWriteOptions options;
   options.brick = 8;
-  options.slab_voxels = 1;
+  options.tile = 8;
   try {
     io::convert_to_vdb(dir.file("v_16x16x40_uint8.raw"), {}, dir.file("o.vdb"), options, [](double f) { return f < 0.5; });
     ADD_FAILURE() << "not cancelled";

@@ -33,10 +33,10 @@ void run_brick(const BrickArgs& a) {
   char line[400];
   std::snprintf(line, sizeof line,
                 "wrote %s: %lld x %lld x %lld %s (%lld voxels), %lld bricks of %d, %lld leaves, %lld tiles, "
-                "%lld slab grid%s, %.2f MB in, %.2f MB out, %.2f s, %.1f MB/s\n",
+                "%lld tile grid%s of %lld, %.2f MB in, %.2f MB out, %.2f s, %.1f MB/s\n",
                 a.output.c_str(), (long long)r.dims[0], (long long)r.dims[1], (long long)r.dims[2],
                 voxel_type_name(r.type), (long long)(r.dims[0] * r.dims[1] * r.dims[2]), (long long)r.bricks, a.brick,
-                (long long)r.leaves, (long long)r.tiles, (long long)r.slabs, r.slabs == 1 ? "" : "s", r.bytes_in / 1e6,
+                (long long)r.leaves, (long long)r.tiles, (long long)r.grids, r.grids == 1 ? "" : "s", (long long)r.tile, r.bytes_in / 1e6,
                 r.bytes_out / 1e6, r.seconds, r.mb_per_second);
   std::cout << line;
 }
@@ -47,10 +47,11 @@ void add_brick_command(CLI::App& app) {
   auto args = std::make_shared<BrickArgs>();
   CLI::App* cmd = app.add_subcommand("brick", "Convert a volume into a bricked OpenVDB file for out-of-core extraction");
   cmd->footer(
-      "Reads any input extract reads, a few slices at a time (memory stays at one slab of bricks),\n"
+      "Reads any input extract reads, a few slices at a time (memory stays at one layer of tiles),\n"
       "and writes an OpenVDB file holding the exact voxel values (uint8..int16 and float32 as float\n"
       "grids, int32 as int32, uint32 as int64, float64 as double), uniform regions as tiles, and the\n"
       "[min, max] of every brick, so `extract` reads only the bricks the isosurface crosses.\n"
+      "Each tile of 64^3 samples (whole bricks) is its own grid, so a tile is read with one read.\n"
       "The output is written to a temporary file and renamed: a failure leaves nothing.\n"
       "Exit codes: 0 success, 2 usage or input error, 1 internal error.");
   cmd->add_option("input", args->input, "Volume file to read (.raw, .raw.gz, .nrrd, .nhdr, .mhd, .mha)")->required();

@@ -12,6 +12,7 @@
 #include "engine/isovalue_error.h"
 #include "engine/marching_tetrahedra.h"
 #include "io/atomic_file.h"
+#include "io/volume_header.h"
 #include "tools/cli.h"
 #include "tools/cli_byte_size.h"
 #include "tools/cli_report.h"
@@ -144,7 +145,11 @@ struct CountingSink : MeshSink {
 // keys of the report need the whole mesh in memory, which this path avoids: run
 // `edgegroups quality OUT` for them.
 void run_extract_bricked(const ExtractArgs& a, ExtractOptions options) {
-  const std::unique_ptr<VolumeSource> source = open_volume_source(a.input, read_options(a.volume));
+  const std::size_t memory_limit = a.memory_limit.empty() ? 0 : parse_byte_size(a.memory_limit);
+  ReadOptions read = read_options(a.volume);
+  // Half the limit for the tiles a .vdb source caches, half for the bricks in flight.
+  read.cache_bytes = memory_limit / 2;
+  const std::unique_ptr<VolumeSource> source = open_volume_source(a.input, read);
   BrickOptions bricks;
   bricks.brick = a.brick;
   // Without --brick, the brick size the file's ranges were stored for (edgegroups brick).
@@ -154,7 +159,8 @@ void run_extract_bricked(const ExtractArgs& a, ExtractOptions options) {
         bricks.brick = b;
         break;
       }
-  bricks.memory_limit = a.memory_limit.empty() ? 0 : parse_byte_size(a.memory_limit);
+  const bool caches_tiles = io::ends_with_nocase(a.input, ".vdb");
+  bricks.memory_limit = caches_tiles ? memory_limit - read.cache_bytes : memory_limit;
   options.face_groups = a.face_groups;  // no edge-group report out of core: write them only when asked
   ExtractStats guard;
   options.stats = &guard;
@@ -181,7 +187,9 @@ void run_extract_bricked(const ExtractArgs& a, ExtractOptions options) {
                          {"count", brick_stats.bricks},
                          {"active", brick_stats.active_bricks},
                          {"bytes_read", brick_stats.bytes_read},
-                         {"memory_limit", bricks.memory_limit}};
+                         {"file_bytes_read", brick_stats.file_bytes_read},
+                         {"memory_limit", memory_limit},
+                         {"tile_cache", caches_tiles ? read.cache_bytes : 0}};
       if (!a.stats.empty()) write_json_file(a.stats, stats);
       if (!a.quiet)
         std::cout << "wrote " << a.output << ": " << counted.vertices << " vertices, " << counted.triangles
@@ -203,7 +211,9 @@ void run_extract(const ExtractArgs& a) {
   ExtractOptions options = extract_options(a);
   if (a.bricked || extension_of(a.input) == ".vdb") return run_extract_bricked(a, options);
 
+  const auto read_start = std::chrono::steady_clock::now();
   const Volume volume = read_volume(a.input, read_options(a.volume));
+  const double read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - read_start).count();
   const VolumeView view = volume.view();
   warn_if_outside(a.iso, value_range(view));
   ExtractStats guard;
@@ -216,11 +226,17 @@ void run_extract(const ExtractArgs& a) {
       mesh, options.cell == Cell::Cube ? kEdgeGroupCount : lattice_group_count(options.cell));
   const IsovalueError iso_error = isovalue_error(mesh, view, a.iso);  // after the timing on purpose
   if (!a.face_groups) mesh.face_groups = {};
+  const auto write_start = std::chrono::steady_clock::now();
   write_mesh(a.output, mesh, MeshWriteOptions{a.draco_bits});
+  const double write_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
   const QualityReport report = measure_quality(mesh);
   nlohmann::json stats = quality_json(report);
+  // seconds: the extraction alone; reading the volume and writing the mesh are apart
+  // (out of core they overlap with it and count in its seconds).
   stats["timing"] = {{"seconds", seconds},
-                     {"mvoxels_per_second", seconds > 0 ? double(view.voxel_count()) / seconds / 1e6 : 0.0}};
+                     {"mvoxels_per_second", seconds > 0 ? double(view.voxel_count()) / seconds / 1e6 : 0.0},
+                     {"read_seconds", read_seconds},
+                     {"write_seconds", write_seconds}};
   stats["input"] = input_json(a.input, VolumeInfo{view.dims, view.type, view.spacing, view.origin});
   stats["isovalue"] = a.iso;
   stats["table"] = a.table;
@@ -302,7 +318,8 @@ void add_extract_command(CLI::App& app) {
   cmd->add_flag("-q,--quiet", args->quiet, "No progress and no report on stdout");
   cmd->add_option("--memory-limit", args->memory_limit,
                   "Extract out of core, brick by brick, keeping the bricks and mesh pieces in flight\n"
-                  "under this size (e.g. 512M, 2G); the mesh streams to OUT")
+                  "(and, for a .vdb, the tiles it caches: half of it) under this size (e.g. 512M, 2G);\n"
+                  "the mesh streams to OUT")
       ->check([](const std::string& s) { return valid_byte_size(s) ? std::string() : "expected a size like 512M or 2G"; });
   cmd->add_option("--brick", args->brick, "Cells per brick edge when out of core (.vdb inputs, --memory-limit)")
       ->check(CLI::Range(std::int64_t(4), std::int64_t(1024)))

@@ -132,6 +132,9 @@ struct ReadOptions {
   std::optional<VoxelType> type;
   std::optional<Vec3> spacing;  // overrides the file's spacing
   std::optional<Vec3> origin;   // overrides the file's origin
+  // Out-of-core sources of .vdb files (open_volume_source): bytes of decoded tiles kept
+  // in memory between box reads (0: 256 MiB). Tiles past it are read again when needed.
+  std::size_t cache_bytes = 0;
 };
 
 // Reads .raw, .raw.gz, .nrrd, .nhdr, .mhd, .mha. Throws Error (InvalidInput,
@@ -285,6 +288,8 @@ class VolumeSource {
   virtual void read_box(const Dims& lo, const Dims& hi, Buffer<unsigned char>& out) const = 0;
   // Ranges stored with the volume for this brick size, if any (a bricked .vdb).
   virtual std::optional<BrickRanges> stored_ranges(std::int64_t brick) const { return std::nullopt; }
+  // Bytes read from the file so far, compressed as stored (0 if the source cannot tell).
+  virtual std::uint64_t file_bytes_read() const { return 0; }
 };
 
 // Opens .vdb (OpenVDB; any scalar grid, metadata from `edgegroups brick` when present),
@@ -342,6 +347,7 @@ struct BrickStats {
   std::size_t bricks = 0;         // bricks in the grid
   std::size_t active_bricks = 0;  // bricks read and extracted
   std::size_t bytes_read = 0;     // voxel bytes read from the source, halos included
+  std::uint64_t file_bytes_read = 0;  // bytes the source read from its file meanwhile (0: cannot tell)
   double seconds = 0.0;
 };
 

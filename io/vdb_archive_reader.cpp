@@ -1,0 +1,128 @@
+#include "io/vdb_archive_reader.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <openvdb/io/Archive.h>
+#include <openvdb/io/io.h>
+
+#include <cerrno>
+#include <istream>
+
+#include "io/pread_streambuf.h"
+#include "io/volume_error.h"
+
+namespace eg::io::vdb {
+
+// Archive's stream set-up and grid reading are protected: this subclass opens a stream
+// the way io::File::open does (header, stream metadata, file metadata) and reads grids
+// the way io::File::readGrid does, from its own stream.
+class ArchiveReader::Stream final : public openvdb::io::Archive {
+ public:
+  Stream(int fd, std::int64_t size, const std::string& path) : buffer_(fd, size, path), in_(&buffer_) {
+    in_.exceptions(std::ios::badbit);  // rethrows a read error from the buffer
+    if (!readHeader(in_)) {}  // the return value only says whether the file is new to this archive
+    metadata_ = std::make_shared<openvdb::io::StreamMetadata>();
+    metadata_->setSeekable(true);
+    openvdb::io::setStreamMetadataPtr(in_, metadata_, /*transfer=*/false);
+    setFormatVersion(in_);
+    setLibraryVersion(in_);
+    setDataCompression(in_);
+    openvdb::MetaMap().readMeta(in_);  // file-level metadata: not used
+  }
+
+  std::vector<openvdb::io::GridDescriptor> read_descriptors() {
+    if (!inputHasGridOffsets())
+      OPENVDB_THROW(openvdb::IoError, "the file was written as a stream, without grid offsets");
+    const std::int32_t count = readGridCount(in_);
+    if (count < 0) OPENVDB_THROW(openvdb::IoError, "negative grid count");
+    std::vector<openvdb::io::GridDescriptor> grids(static_cast<std::size_t>(count));
+    for (auto& gd : grids) {
+      gd.read(in_);
+      gd.seekToEnd(in_);
+    }
+    return grids;
+  }
+
+  openvdb::GridBase::Ptr read(const openvdb::io::GridDescriptor& gd, bool whole) {
+    buffer_.window(gd.getGridPos(), whole ? gd.getEndPos() : gd.getBlockPos());
+    in_.clear();
+    gd.seekToGrid(in_);
+    openvdb::GridBase::Ptr grid = openvdb::GridBase::createGrid(gd.gridType());
+    grid->setSaveFloatAsHalf(gd.saveFloatAsHalf());
+    if (whole) {
+      Archive::readGrid(grid, gd, in_);
+    } else {
+      readGridCompression(in_);
+      grid->readMeta(in_);
+      grid->readTransform(in_);
+    }
+    return grid;
+  }
+
+ private:
+  PreadStreambuf buffer_;
+  std::istream in_;
+  openvdb::io::StreamMetadata::Ptr metadata_;
+};
+
+// A stream taken from the idle list for one read, given back after it.
+struct ArchiveReader::Borrowed {
+  const ArchiveReader* owner;
+  std::unique_ptr<Stream> stream;
+  ~Borrowed() {
+    if (!stream) return;
+    std::lock_guard<std::mutex> lock(owner->mutex_);
+    owner->idle_.push_back(std::move(stream));
+  }
+};
+
+ArchiveReader::ArchiveReader(const std::string& path) : path_(path) {
+  fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd_ < 0) fail(ErrorCode::IoError, path, "cannot open: " + errno_text(errno));
+  struct stat st {};
+  if (::fstat(fd_, &st) != 0) {
+    const int err = errno;
+    ::close(fd_);
+    fail(ErrorCode::IoError, path, "cannot read: " + errno_text(err));
+  }
+  size_ = std::int64_t(st.st_size);
+  try {
+    Borrowed b = borrow();
+    grids_ = b.stream->read_descriptors();
+  } catch (...) {
+    idle_.clear();
+    ::close(fd_);
+    throw;
+  }
+}
+
+ArchiveReader::~ArchiveReader() {
+  idle_.clear();
+  if (fd_ >= 0) ::close(fd_);
+}
+
+ArchiveReader::Borrowed ArchiveReader::borrow() const {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!idle_.empty()) {
+      std::unique_ptr<Stream> stream = std::move(idle_.back());
+      idle_.pop_back();
+      return Borrowed{this, std::move(stream)};
+    }
+  }
+  return Borrowed{this, std::make_unique<Stream>(fd_, size_, path_)};
+}
+
+openvdb::GridBase::Ptr ArchiveReader::read_metadata(std::size_t i) const {
+  Borrowed b = borrow();
+  return b.stream->read(grids_.at(i), /*whole=*/false);
+}
+
+openvdb::GridBase::Ptr ArchiveReader::read_grid(std::size_t i) const {
+  Borrowed b = borrow();
+  return b.stream->read(grids_.at(i), /*whole=*/true);
+}
+
+}  // namespace eg::io::vdb

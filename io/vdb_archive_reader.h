@@ -1,0 +1,54 @@
+// Reads the grids of a .vdb file through our own streams (io/pread_streambuf.h) instead
+// of io::File's std::ifstream: every thread reads with its own stream over one file
+// descriptor, a grid's bytes come in with one pread, and OpenVDB's many position queries
+// cost nothing. A grid is read whole (no delayed loading), so it owns its leaves and the
+// memory it takes is known. Includes OpenVDB: only for io/vdb_*.cpp.
+#pragma once
+
+#include <openvdb/io/GridDescriptor.h>
+#include <openvdb/openvdb.h>
+
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace eg::io::vdb {
+
+class ArchiveReader {
+ public:
+  // Opens `path` and reads its header and grid descriptors. The file's layout must have
+  // been checked against its size first (io/vdb_source.cpp): OpenVDB trusts the
+  // lengths and offsets it reads. Throws Error(IoError) if the file cannot be opened,
+  // openvdb exceptions for what OpenVDB refuses.
+  explicit ArchiveReader(const std::string& path);
+  ~ArchiveReader();
+  ArchiveReader(const ArchiveReader&) = delete;
+  ArchiveReader& operator=(const ArchiveReader&) = delete;
+
+  // The grids in file order.
+  const std::vector<openvdb::io::GridDescriptor>& grids() const { return grids_; }
+
+  // Grid i's metadata and transform, with an empty tree.
+  openvdb::GridBase::Ptr read_metadata(std::size_t i) const;
+  // Grid i, whole. Safe to call from several threads at once. (OpenVDB can also read a
+  // grid clipped to a box, decompressing only the leaves inside, but its clip visits
+  // every one of the 32^3 slots of the top internal node: slower than reading a
+  // 64^3 tile whole.)
+  openvdb::GridBase::Ptr read_grid(std::size_t i) const;
+
+ private:
+  class Stream;  // an io::Archive over its own PreadStreambuf
+  struct Borrowed;
+  Borrowed borrow() const;
+
+  std::string path_;
+  int fd_ = -1;
+  std::int64_t size_ = 0;
+  std::vector<openvdb::io::GridDescriptor> grids_;
+  mutable std::mutex mutex_;
+  mutable std::vector<std::unique_ptr<Stream>> idle_;  // streams not in use
+};
+
+}  // namespace eg::io::vdb

@@ -1,0 +1,85 @@
+// What both .vdb sources (io/vdb_tiled_source.cpp, io/vdb_plain_source.cpp) need: the
+// scalar grid types we read, and a box of samples copied out of a grid. Includes
+// OpenVDB: only for io/vdb_*.cpp.
+#pragma once
+
+#include <openvdb/openvdb.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <optional>
+
+#include "edgegroups/edgegroups.h"
+
+namespace eg::io::vdb {
+
+using openvdb::Coord;
+
+enum class GridKind { Float, Double, Int32, Int64 };
+
+inline std::optional<GridKind> kind_of(const openvdb::GridBase& g) {
+  if (g.isType<openvdb::FloatGrid>()) return GridKind::Float;
+  if (g.isType<openvdb::DoubleGrid>()) return GridKind::Double;
+  if (g.isType<openvdb::Int32Grid>()) return GridKind::Int32;
+  if (g.isType<openvdb::Int64Grid>()) return GridKind::Int64;
+  return std::nullopt;
+}
+
+template <class F>
+decltype(auto) with_grid_kind(GridKind kind, F&& f) {
+  switch (kind) {
+    case GridKind::Float: return f(static_cast<const openvdb::FloatGrid*>(nullptr));
+    case GridKind::Double: return f(static_cast<const openvdb::DoubleGrid*>(nullptr));
+    case GridKind::Int32: return f(static_cast<const openvdb::Int32Grid*>(nullptr));
+    case GridKind::Int64: return f(static_cast<const openvdb::Int64Grid*>(nullptr));
+  }
+  throw Error(ErrorCode::Internal, "unknown grid kind");
+}
+
+// Copies the index box [lo, lo + n) of `grid` into out (x fastest, rows of `row`
+// samples, slices of `slice` samples): leaf buffers where there are leaves (VDB leaves
+// are z fastest: a transpose), the tile or background value elsewhere.
+template <class GridT, class T>
+inline void copy_box(const GridT& grid, const Coord& lo, const Dims& n, T* out, std::int64_t row, std::int64_t slice) {
+  auto acc = grid.getConstAccessor();
+  const Coord hi(lo.x() + int(n[0]) - 1, lo.y() + int(n[1]) - 1, lo.z() + int(n[2]) - 1);
+  for (int bz = lo.z() & ~7; bz <= hi.z(); bz += 8)
+    for (int by = lo.y() & ~7; by <= hi.y(); by += 8)
+      for (int bx = lo.x() & ~7; bx <= hi.x(); bx += 8) {
+        const int x0 = std::max(bx, lo.x()), x1 = std::min(bx + 7, hi.x());
+        const int y0 = std::max(by, lo.y()), y1 = std::min(by + 7, hi.y());
+        const int z0 = std::max(bz, lo.z()), z1 = std::min(bz + 7, hi.z());
+        const Coord block(bx, by, bz);
+        if (const auto* leaf = acc.probeConstLeaf(block)) {
+          const auto* d = leaf->buffer().data();
+          if (x1 - x0 == 7 && y1 - y0 == 7 && z1 - z0 == 7) {  // the whole leaf: fixed bounds unroll
+            // Read in storage order (z fastest: 8 contiguous values convert together) and
+            // scatter to the 8 slices.
+            T* o = out + (bz - lo.z()) * slice + (by - lo.y()) * row + (bx - lo.x());
+            for (int x = 0; x < 8; ++x)
+              for (int y = 0; y < 8; ++y) {
+                const auto* column = d + (x << 6) + (y << 3);
+                T converted[8];
+                for (int z = 0; z < 8; ++z) converted[z] = static_cast<T>(column[z]);
+                T* line = o + y * row + x;
+                for (int z = 0; z < 8; ++z) line[z * slice] = converted[z];
+              }
+            continue;
+          }
+          for (int z = z0; z <= z1; ++z)
+            for (int y = y0; y <= y1; ++y) {
+              T* o = out + (z - lo.z()) * slice + (y - lo.y()) * row - lo.x();
+              for (int x = x0; x <= x1; ++x) o[x] = static_cast<T>(d[((x & 7) << 6) | ((y & 7) << 3) | (z & 7)]);
+            }
+        } else {
+          const T v = static_cast<T>(acc.getValue(block));
+          for (int z = z0; z <= z1; ++z)
+            for (int y = y0; y <= y1; ++y) {
+              T* o = out + (z - lo.z()) * slice + (y - lo.y()) * row - lo.x();
+              std::fill(o + x0, o + x1 + 1, v);
+            }
+        }
+      }
+}
+
+}  // namespace eg::io::vdb

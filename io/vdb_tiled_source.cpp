@@ -1,0 +1,230 @@
+// The source over a converted file (io/vdb_volume.h): a box is copied out of the tiles
+// it overlaps, each tile grid read whole on first use, decoded into a dense array of the
+// volume's voxel type and kept in a byte-bounded cache.
+#include <cstdlib>
+#include <cstring>
+#include <mutex>
+
+#include "accel/brick_grid.h"
+#include "engine/voxel_dispatch.h"
+#include "io/tile_cache.h"
+#include "io/vdb_box_copy.h"
+#include "io/vdb_sources.h"
+#include "io/volume_sources.h"
+
+namespace eg::io::vdb {
+
+namespace {
+
+template <class M>
+const M* meta(const openvdb::MetaMap& m, const char* key) {
+  return m.getMetadata<M>(key).get();
+}
+
+class TiledSource final : public VolumeSource {
+ public:
+  TiledSource(const std::string& path, const ReadOptions& options, std::shared_ptr<const ArchiveReader> reader,
+              const openvdb::GridBase& first)
+      : path_(path), reader_(std::move(reader)), cache_(options.cache_bytes ? options.cache_bytes : kDefaultCache) {
+    read_layout(first);
+    if (options.spacing) info_.spacing = *options.spacing;
+    if (options.origin) info_.origin = *options.origin;
+  }
+
+  const VolumeInfo& info() const override { return info_; }
+
+  std::optional<BrickRanges> stored_ranges(std::int64_t brick) const override {
+    if (!ranges_ || ranges_->brick != brick) return std::nullopt;
+    return ranges_;
+  }
+
+  std::uint64_t file_bytes_read() const override { return file_bytes_.load(); }
+
+  void read_box(const Dims& lo, const Dims& hi, Buffer<unsigned char>& out) const override {
+    const Dims n = checked_box(info_, lo, hi);
+    out.resize(std::size_t(n[0] * n[1] * n[2]) * voxel_size(info_.type));
+    // Tile i holds samples [i T, i T + T] (its apron is tile i + 1's first sample): the
+    // last tile needed on an axis is the one whose apron reaches hi.
+    Dims last{};
+    for (int a = 0; a < 3; ++a) last[a] = std::max(lo[a] / tile_, (hi[a] + tile_ - 1) / tile_ - 1);
+    reading(path_, [&] {
+      for (std::int64_t k = lo[2] / tile_; k <= last[2]; ++k)
+        for (std::int64_t j = lo[1] / tile_; j <= last[1]; ++j)
+          for (std::int64_t i = lo[0] / tile_; i <= last[0]; ++i) copy_from_tile({i, j, k}, lo, hi, n, last, out);
+    });
+  }
+
+ private:
+  static constexpr std::size_t kDefaultCache = std::size_t(256) << 20;
+
+  // A tile's samples, decoded into the volume's own voxel type (x fastest): a quarter of
+  // the grid's memory for 8-bit data, and a box copies out of it by rows.
+  struct DenseTile {
+    Dims lo{0, 0, 0}, n{0, 0, 0};
+    Buffer<unsigned char> samples;
+  };
+
+  // The part of box [lo, hi] (n samples) inside tile t, into out, from the cached tile.
+  // Only the last tile on an axis gives its apron (the others' is the next tile's start).
+  void copy_from_tile(const Dims& t, const Dims& lo, const Dims& hi, const Dims& n, const Dims& last,
+                      Buffer<unsigned char>& out) const {
+    Dims a{}, part{};
+    for (int axis = 0; axis < 3; ++axis) {
+      const std::int64_t t0 = t[axis] * tile_, t1 = t0 + tile_ - (t[axis] == last[axis] ? 0 : 1);
+      a[axis] = std::max(lo[axis], t0);
+      part[axis] = std::min(hi[axis], t1) - a[axis] + 1;
+    }
+    const std::size_t vs = voxel_size(info_.type);
+    unsigned char* dst = out.data() + std::size_t(((a[2] - lo[2]) * n[1] + (a[1] - lo[1])) * n[0] + (a[0] - lo[0])) * vs;
+    const std::shared_ptr<const DenseTile> tile = tile_samples(t);
+    const std::size_t row = std::size_t(part[0]) * vs;
+    for (std::int64_t z = 0; z < part[2]; ++z)
+      for (std::int64_t y = 0; y < part[1]; ++y) {
+        const std::int64_t from = ((a[2] + z - tile->lo[2]) * tile->n[1] + (a[1] + y - tile->lo[1])) * tile->n[0] +
+                                  (a[0] - tile->lo[0]);
+        std::memcpy(dst + std::size_t(z * n[0] * n[1] + y * n[0]) * vs, tile->samples.data() + std::size_t(from) * vs, row);
+      }
+  }
+
+  std::size_t tile_index(const Dims& t) const { return std::size_t((t[2] * tiles_[1] + t[1]) * tiles_[0] + t[0]); }
+
+  // Box [a, a + part) of `grid`, in the volume's voxel type, into dst (rows of `row`,
+  // slices of `slice` samples).
+  void copy_grid(const openvdb::GridBase& grid, const Dims& a, const Dims& part, unsigned char* dst, std::int64_t row,
+                 std::int64_t slice) const {
+    with_voxel_type(info_.type, [&](auto tag) {
+      using T = voxel_of<decltype(tag)>;
+      copy_box(static_cast<const StorageGrid<T>&>(grid), Coord(int(a[0]), int(a[1]), int(a[2])), part,
+               reinterpret_cast<T*>(dst), row, slice);
+    });
+  }
+
+  // Tile t's grid, with its box checked against the tile's.
+  openvdb::GridBase::Ptr load_grid(const Dims& t) const {
+    const std::size_t index = tile_index(t);
+    const openvdb::GridBase::Ptr grid = reader_->read_grid(index);
+    const auto& gd = reader_->grids()[index];
+    file_bytes_ += std::uint64_t(gd.getEndPos() - gd.getGridPos());
+    const auto* lo = meta<openvdb::Vec3IMetadata>(*grid, kBoxMinKey);
+    const auto* hi = meta<openvdb::Vec3IMetadata>(*grid, kBoxMaxKey);
+    for (int axis = 0; axis < 3; ++axis) {
+      const std::int64_t t0 = t[axis] * tile_, t1 = std::min(t0 + tile_, info_.dims[axis] - 1);  // with the apron
+      if (!lo || !hi || lo->value()[axis] != t0 || hi->value()[axis] != t1)
+        bad_metadata("grid '" + grid->getName() + "' does not hold the box of its tile");
+    }
+    return grid;
+  }
+
+  // Tile t, whole, from the cache or read into it.
+  std::shared_ptr<const DenseTile> tile_samples(const Dims& t) const {
+    return cache_.get(tile_index(t), [&] {
+      const openvdb::GridBase::Ptr grid = load_grid(t);
+      auto tile = std::make_shared<DenseTile>();
+      for (int axis = 0; axis < 3; ++axis) {
+        tile->lo[axis] = t[axis] * tile_;
+        tile->n[axis] = std::min(tile->lo[axis] + tile_ + 1, info_.dims[axis]) - tile->lo[axis];
+      }
+      const Dims& n = tile->n;
+      tile->samples.resize(std::size_t(n[0] * n[1] * n[2]) * voxel_size(info_.type));
+      copy_grid(*grid, tile->lo, n, tile->samples.data(), n[0], n[0] * n[1]);
+      const std::size_t bytes = tile->samples.size() + sizeof(DenseTile);
+      return std::make_pair(std::shared_ptr<const DenseTile>(std::move(tile)), bytes);
+    });
+  }
+
+  void read_layout(const openvdb::GridBase& first) {
+    const auto* version = meta<openvdb::Int32Metadata>(first, kFormatKey);
+    if (version->value() > kFormatVersion)
+      fail(ErrorCode::Unsupported, path_,
+           "written by a newer edgegroups (format " + std::to_string(version->value()) + ")");
+    if (version->value() < kFormatVersion)
+      fail(ErrorCode::Unsupported, path_,
+           "written by an older edgegroups (format " + std::to_string(version->value()) +
+               "): convert the volume again with `edgegroups brick`");
+    const auto* dims = meta<openvdb::Vec3IMetadata>(first, kDimsKey);
+    const auto* type = meta<openvdb::StringMetadata>(first, kTypeKey);
+    const auto* spacing = meta<openvdb::Vec3DMetadata>(first, kSpacingKey);
+    const auto* origin = meta<openvdb::Vec3DMetadata>(first, kOriginKey);
+    const auto* brick = meta<openvdb::Int32Metadata>(first, kBrickKey);
+    const auto* tile = meta<openvdb::Int32Metadata>(first, kTileKey);
+    const auto* count = meta<openvdb::Int32Metadata>(first, kGridsKey);
+    const auto voxel_type = type ? parse_voxel_type(type->value()) : std::nullopt;
+    if (!dims || !voxel_type || !spacing || !origin || !brick || !tile || !count || tile->value() < 8 ||
+        tile->value() % 8 != 0)
+      bad_metadata("missing or inconsistent edgegroups metadata");
+    tile_ = tile->value();
+    std::int64_t expected = 1;
+    for (int a = 0; a < 3; ++a) {
+      info_.dims[a] = dims->value()[a];
+      info_.spacing[a] = spacing->value()[a];
+      info_.origin[a] = origin->value()[a];
+      if (info_.dims[a] < 1) bad_metadata("bad edgegroups_dims");
+      tiles_[a] = (info_.dims[a] + tile_ - 1) / tile_;
+      expected *= tiles_[a];
+    }
+    info_.type = *voxel_type;
+    const auto& grids = reader_->grids();
+    if (count->value() != expected || std::int64_t(grids.size()) != expected)
+      bad_metadata("the file holds " + std::to_string(grids.size()) + " grids, its tiles need " +
+                   std::to_string(expected));
+    const std::string grid_type = with_voxel_type(info_.type, [](auto tag) {
+      return StorageGrid<voxel_of<decltype(tag)>>::gridType();
+    });
+    std::size_t g = 0;
+    for (std::int64_t k = 0; k < tiles_[2]; ++k)
+      for (std::int64_t j = 0; j < tiles_[1]; ++j)
+        for (std::int64_t i = 0; i < tiles_[0]; ++i, ++g) {
+          if (grids[g].gridName() != tile_grid_name(expected, i, j, k))
+            bad_metadata("grid " + std::to_string(g) + " is '" + grids[g].gridName() + "', not the grid of tile " +
+                         tile_grid_name(expected, i, j, k));
+          if (grids[g].gridType() != grid_type)
+            bad_metadata("grid '" + grids[g].gridName() + "' is not the grid type of " + type->value() + " voxels");
+        }
+    const openvdb::GridBase::Ptr last = reader_->read_metadata(grids.size() - 1);
+    if (const auto* text = meta<openvdb::StringMetadata>(*last, kRangesKey))
+      ranges_ = parse_ranges(text->value(), brick->value());
+  }
+
+  BrickRanges parse_ranges(const std::string& text, int brick) const {
+    if (brick < 1) bad_metadata("bad edgegroups_brick " + std::to_string(brick));
+    const BrickGrid grid(info_.dims, brick);
+    BrickRanges r;
+    r.brick = brick;
+    r.counts = grid.counts();
+    const std::size_t n = std::size_t(grid.size());
+    r.min.resize(n);
+    r.max.resize(n);
+    const char* p = text.c_str();
+    for (std::size_t i = 0; i < 2 * n; ++i) {
+      char* end = nullptr;
+      const double v = std::strtod(p, &end);
+      if (end == p) bad_metadata("edgegroups_brick_ranges holds fewer than " + std::to_string(2 * n) + " numbers");
+      (i % 2 ? r.max : r.min)[i / 2] = v;
+      p = end;
+    }
+    while (*p == ' ') ++p;
+    if (*p) bad_metadata("edgegroups_brick_ranges holds more than " + std::to_string(2 * n) + " numbers");
+    return r;
+  }
+
+  [[noreturn]] void bad_metadata(const std::string& problem) const { fail(ErrorCode::InvalidInput, path_, problem); }
+
+  std::string path_;
+  std::shared_ptr<const ArchiveReader> reader_;
+  VolumeInfo info_;
+  std::optional<BrickRanges> ranges_;
+  std::int64_t tile_ = 64;
+  Dims tiles_{1, 1, 1};
+  mutable TileCache<DenseTile> cache_;
+  mutable std::atomic<std::uint64_t> file_bytes_{0};
+};
+
+}  // namespace
+
+std::unique_ptr<VolumeSource> open_tiled_source(const std::string& path, const ReadOptions& options,
+                                                std::shared_ptr<const ArchiveReader> reader,
+                                                const openvdb::GridBase& first) {
+  return std::make_unique<TiledSource>(path, options, std::move(reader), first);
+}
+
+}  // namespace eg::io::vdb

@@ -30,7 +30,7 @@ for input in "$data"/*.raw.gz; do
   name=$(basename "$input" .raw.gz)
   for c in ${COMPRESSIONS:-blosc zip none}; do
     line=$("$cli" brick "$input" -o "$scratch/$name.vdb" --brick "$brick" --compression "$c")
-    # "wrote P: X x Y x Z T (N voxels), B bricks of S, L leaves, T tiles, G slab grid, I MB in, O MB out, S s, R MB/s"
+    # "wrote P: X x Y x Z T (N voxels), B bricks of S, L leaves, T tiles, G tile grids of E, I MB in, O MB out, S s, R MB/s"
     echo "$line" | awk -v name="${name%%_*}" -v c="$c" '{
       gsub(/[(),]/, "");
       for (i = 1; i <= NF; ++i) {

@@ -5,10 +5,14 @@
 #
 #   bench/out_of_core.sh BUILD_DIR            (SIZES="1024 2048" by default, LIMIT=512M)
 #
-# Reports per size: brick conversion MB/s; in-core and out-of-core seconds and peak RSS
-# (/usr/bin/time -v); the out-of-core/in-core throughput ratio; active-brick fraction;
-# and with the page cache dropped (root only), the cold extraction time against the
-# time to read the .vdb file once (cat). Volumes go to $EG_BENCH_SCRATCH
+# Reports per size: brick conversion MB/s and peak RSS; in-core read, extraction and
+# write seconds (--stats) and peak RSS (/usr/bin/time -v); the out-of-core extraction
+# from .vdb (its --stats seconds include reading the tiles and writing the mesh) and its
+# peak RSS; the throughput ratio against in-core extraction + write (the same work once
+# the volume is in memory) and against in-core extraction alone; the raw file read in
+# place; and with the page cache dropped (root only), the cold extraction against the
+# time to read the tiles it read once (cat of the whole file, scaled by the share of the
+# file it read: bricks.file_bytes_read). Volumes go to $EG_BENCH_SCRATCH
 # (default /tmp/edgegroups-bench): 1 GiB and 8 GiB of raw, plus their .vdb files.
 set -euo pipefail
 build=${1:?usage: bench/out_of_core.sh BUILD_DIR}
@@ -41,35 +45,48 @@ drop_caches() {
   return 1
 }
 
-echo "| N | raw GiB | brick s (MB/s) | vdb MiB | active bricks | in-core s | in-core RSS MiB | out-of-core s | RSS MiB (limit $limit) | ooc/in-core throughput | raw streaming s / RSS MiB | cold: extract s / cat vdb s |"
-echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
+# A value of a --stats JSON file, by jq path (e.g. .timing.seconds).
+json() { jq -r "$2" "$1"; }
+
+echo "| N | raw GiB | brick s (MB/s), RSS MiB | vdb MiB | active bricks | in core: read / extract / write s, RSS MiB | .vdb out of core: extract s (wall), RSS MiB | throughput vs in core: extract+write / extract only | raw in place: s, RSS MiB | cold .vdb: extract s / read the tiles it read once s |"
+echo "|---|---|---|---|---|---|---|---|---|---|"
 for n in $sizes; do
   raw=$scratch/gauss${n}_${n}x${n}x${n}_uint8.raw
   vdb=$scratch/gauss${n}.vdb
   [ -f "$raw" ] || "$gen" --size "$n" -o "$raw"
-  read -r brick_s _ < <(measure "$cli" brick "$raw" -o "$vdb" -q)
+  read -r brick_s brick_rss < <(measure "$cli" brick "$raw" -o "$vdb" -q)
   raw_mb=$(( $(stat -c %s "$raw") / 1000000 ))
-  vdb_mib=$(( $(stat -c %s "$vdb") / 1048576 ))
+  vdb_bytes=$(stat -c %s "$vdb")
   out=$scratch/out_${n}.ply
-  "$cli" extract "$vdb" -o "$out" --iso "$iso" --plain -q --memory-limit "$limit" --stats "$scratch/ooc_${n}.json"
-  active=$(jq -r '"\(.bricks.active)/\(.bricks.count)"' "$scratch/ooc_${n}.json")
-  if [ "$n" -le 1024 ]; then
-    read -r in_s in_rss < <(measure "$cli" extract "$raw" -o "$out" --iso "$iso" --plain -q)
-  else
-    in_s="-"; in_rss="- (does not fit the limit)"
-  fi
-  read -r ooc_s ooc_rss < <(measure "$cli" extract "$vdb" -o "$out" --iso "$iso" --plain -q --memory-limit "$limit")
-  read -r stream_s stream_rss < <(measure "$cli" extract "$raw" -o "$out" --iso "$iso" --plain -q --memory-limit "$limit")
+  ooc_json=$scratch/ooc_${n}.json
+  "$cli" extract "$vdb" -o "$out" --iso "$iso" --plain -q --memory-limit "$limit" --stats "$ooc_json"  # warm the page cache
+  read -r ooc_wall ooc_rss < <(measure "$cli" extract "$vdb" -o "$out" --iso "$iso" --plain -q --memory-limit "$limit" --stats "$ooc_json")
+  ooc_s=$(json "$ooc_json" .timing.seconds)
+  active=$(json "$ooc_json" '"\(.bricks.active)/\(.bricks.count)"')
+  in_cell="- (does not fit the limit)"
   ratio="-"
-  [ "$in_s" != "-" ] && ratio=$(awk -v a="$in_s" -v b="$ooc_s" 'BEGIN { printf "%.2f", a / b }')
-  cold="-"
+  if [ "$n" -le 1024 ]; then
+    in_json=$scratch/in_${n}.json
+    read -r _ in_rss < <(measure "$cli" extract "$raw" -o "$out" --iso "$iso" --plain -q --stats "$in_json")
+    in_read=$(json "$in_json" .timing.read_seconds)
+    in_s=$(json "$in_json" .timing.seconds)
+    in_write=$(json "$in_json" .timing.write_seconds)
+    in_cell=$(awk -v r="$in_read" -v e="$in_s" -v w="$in_write" -v m="$in_rss" 'BEGIN { printf "%.2f / %.2f / %.2f, %s", r, e, w, m }')
+    ratio=$(awk -v e="$in_s" -v w="$in_write" -v o="$ooc_s" 'BEGIN { printf "%.2f / %.2f", (e + w) / o, e / o }')
+  fi
+  read -r stream_s stream_rss < <(measure "$cli" extract "$raw" -o "$out" --iso "$iso" --plain -q --memory-limit "$limit")
+  cold="- (needs root)"
   if drop_caches; then
-    read -r cold_s _ < <(measure "$cli" extract "$vdb" -o "$out" --iso "$iso" --plain -q --memory-limit "$limit")
+    cold_json=$scratch/cold_${n}.json
+    "$cli" extract "$vdb" -o "$out" --iso "$iso" --plain -q --memory-limit "$limit" --stats "$cold_json"
     drop_caches
     read -r cat_s _ < <(measure cat "$vdb")
-    cold="$cold_s / $cat_s"
+    # The tiles an extraction reads are a share of the file: their cold read time is that
+    # share of reading the whole file once.
+    cold=$(awk -v e="$(json "$cold_json" .timing.seconds)" -v c="$cat_s" -v b="$(json "$cold_json" .bricks.file_bytes_read)" \
+      -v f="$vdb_bytes" 'BEGIN { t = c * b / f; printf "%.2f / %.2f (ratio %.1f)", e, t, e / t }')
   fi
   brick_mbs=$(awk -v b="$raw_mb" -v s="$brick_s" 'BEGIN { printf "%.0f", b / s }')
-  echo "| $n | $(awk -v b="$raw_mb" 'BEGIN { printf "%.1f", b / 1073.741824 }') | $brick_s ($brick_mbs) | $vdb_mib | $active | $in_s | $in_rss | $ooc_s | $ooc_rss | $ratio | $stream_s / $stream_rss | $cold |"
+  echo "| $n | $(awk -v b="$raw_mb" 'BEGIN { printf "%.1f", b / 1073.741824 }') | $brick_s ($brick_mbs), $brick_rss | $(( vdb_bytes / 1048576 )) | $active | $in_cell | $(printf '%.2f' "$ooc_s") ($ooc_wall), $ooc_rss | $ratio | $stream_s, $stream_rss | $cold |"
   rm -f "$out"
 done

@@ -121,6 +121,46 @@ TEST(VdbVolume, ATinyCacheReadsTilesAgainAndAgrees) {
   EXPECT_EQ(roomy->file_bytes_read(), all);  // everything was
 }
 
+// A converted file whose tile grids were tampered with by another tool: each way is
+// refused with one line naming the problem, at open or at the first read of that tile.
+TEST(VdbVolume, TamperedTileGridsAreRefused) {
+  openvdb::initialize();
+  TempDir dir;
+  io::VdbWriteOptions options;
+  options.brick = 8;
+  options.tile = 8;
+  const Converted c = convert(dir, {20, 12, 9}, VoxelType::Float32, options);  // 3 x 2 x 2 tiles
+  openvdb::io::File in(c.vdb);
+  in.open();
+  const openvdb::GridPtrVecPtr by_name = in.getGrids();  // in name order, not file order
+  in.close();
+  ASSERT_EQ(by_name->size(), 12u);
+  openvdb::GridPtrVec grids;  // in file order: tiles x fastest
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 3; ++i)
+        for (const auto& g : *by_name)
+          if (g->getName() == "density_" + std::to_string(i) + "_" + std::to_string(j) + "_" + std::to_string(k))
+            grids.push_back(g);
+  ASSERT_EQ(grids.size(), 12u);
+  const auto rewrite = [&](const std::string& name, auto&& change) {
+    openvdb::GridPtrVec copy;
+    for (const auto& g : grids) copy.push_back(g->deepCopyGrid());
+    change(copy);
+    openvdb::io::File(dir.file(name)).write(copy);
+    return dir.file(name);
+  };
+  expect_error(rewrite("dropped.vdb", [](openvdb::GridPtrVec& g) { g.pop_back(); }), ErrorCode::InvalidInput,
+               "the file holds 11 grids, its tiles need 12");
+  expect_error(rewrite("swapped.vdb", [](openvdb::GridPtrVec& g) { std::swap(g[1], g[2]); }), ErrorCode::InvalidInput,
+               "not the grid of tile density_1_0_0");
+  expect_error(rewrite("moved.vdb",
+                       [](openvdb::GridPtrVec& g) {
+                         g[5]->insertMeta("edgegroups_box_min", openvdb::Vec3IMetadata(openvdb::Vec3i(0, 0, 0)));
+                       }),
+               ErrorCode::InvalidInput, "does not hold the box of its tile");
+}
+
 TEST(VdbVolume, FilesOfTheSlabFormatAreRefusedWithAHint) {
   openvdb::initialize();
   TempDir dir;

@@ -338,7 +338,9 @@ std::unique_ptr<MeshSink> mesh_memory_sink(Mesh& mesh);
 struct BrickOptions {
   std::int64_t brick = 64;  // cells per brick edge
   // Bricks and mesh pieces in flight are kept under this many bytes (0: no limit). A
-  // limit below what one brick needs throws Error(InvalidArgument).
+  // limit below what one brick needs throws Error(InvalidArgument). A .vdb source's tile
+  // cache (ReadOptions::cache_bytes) comes on top: the CLI gives it half of
+  // --memory-limit and this the other half.
   std::size_t memory_limit = 0;
 };
 

@@ -22,7 +22,7 @@ class ArchiveReader::Stream final : public openvdb::io::Archive {
  public:
   Stream(int fd, std::int64_t size, const std::string& path) : buffer_(fd, size, path), in_(&buffer_) {
     in_.exceptions(std::ios::badbit);  // rethrows a read error from the buffer
-    if (!readHeader(in_)) {}  // the return value only says whether the file is new to this archive
+    (void)readHeader(in_);  // returns whether the file is new to this archive: always, here
     metadata_ = std::make_shared<openvdb::io::StreamMetadata>();
     metadata_->setSeekable(true);
     openvdb::io::setStreamMetadataPtr(in_, metadata_, /*transfer=*/false);

@@ -14,8 +14,6 @@ namespace eg::io {
 
 namespace {
 
-using openvdb::Coord;
-
 // OpenVDB trusts the offsets and string lengths in a file: a truncated file can make it
 // allocate and copy gigabytes or read past the end. So the file's layout (header,
 // file metadata, grid descriptors and their byte ranges) is checked against its size
@@ -98,9 +96,7 @@ std::unique_ptr<VolumeSource> open_vdb_source(const std::string& path, const Rea
     throw;
   } catch (const std::bad_alloc&) {
     throw;
-  } catch (const openvdb::Exception& e) {
-    fail(ErrorCode::InvalidInput, path, "not a valid OpenVDB file: " + vdb::one_line(e.what()));
-  } catch (const std::exception& e) {
+  } catch (const std::exception& e) {  // openvdb::Exception and what the standard library throws
     fail(ErrorCode::InvalidInput, path, "not a valid OpenVDB file: " + vdb::one_line(e.what()));
   }
 }

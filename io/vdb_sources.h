@@ -8,6 +8,8 @@
 
 #include "edgegroups/edgegroups.h"
 #include "io/vdb_archive_reader.h"
+#include "io/vdb_grid.h"
+#include "io/volume_error.h"
 
 namespace eg::io::vdb {
 
@@ -23,15 +25,7 @@ std::unique_ptr<VolumeSource> open_plain_source(const std::string& path, const R
 
 // Runs f, turning what OpenVDB throws while reading `path` into Error(InvalidInput).
 template <class F>
-decltype(auto) reading(const std::string& path, F&& f);
-
-}  // namespace eg::io::vdb
-
-#include "io/vdb_grid.h"
-#include "io/volume_error.h"
-
-template <class F>
-decltype(auto) eg::io::vdb::reading(const std::string& path, F&& f) {
+decltype(auto) reading(const std::string& path, F&& f) {
   try {
     return f();
   } catch (const Error&) {
@@ -42,3 +36,5 @@ decltype(auto) eg::io::vdb::reading(const std::string& path, F&& f) {
     fail(ErrorCode::InvalidInput, path, "corrupt OpenVDB data: " + one_line(e.what()));
   }
 }
+
+}  // namespace eg::io::vdb

@@ -64,8 +64,17 @@ class Error : public std::runtime_error {
 
 // ---------------------------------------------------------------------------------------
 // Buffers: std::vector whose resize() does not zero-fill, so large outputs are first
-// touched by the threads that write them (page faults are expensive).
+// touched by the threads that write them (page faults are expensive), and whose large
+// blocks ask for transparent huge pages (one fault per 2 MiB instead of per 4 KiB).
 // ---------------------------------------------------------------------------------------
+namespace detail {
+// Blocks of at least kHugeBlockBytes are 2 MiB-aligned and advised MADV_HUGEPAGE (Linux;
+// a hint the kernel may ignore); smaller ones come from operator new.
+inline constexpr std::size_t kHugeBlockBytes = std::size_t(16) << 20;
+void* allocate_buffer(std::size_t bytes);
+void deallocate_buffer(void* p, std::size_t bytes) noexcept;
+}  // namespace detail
+
 template <class T>
 struct DefaultInitAllocator : std::allocator<T> {
   template <class U>
@@ -75,6 +84,11 @@ struct DefaultInitAllocator : std::allocator<T> {
   DefaultInitAllocator() = default;
   template <class U>
   DefaultInitAllocator(const DefaultInitAllocator<U>&) noexcept {}
+  T* allocate(std::size_t n) {
+    if (n > std::size_t(-1) / sizeof(T)) throw std::bad_array_new_length();
+    return static_cast<T*>(detail::allocate_buffer(n * sizeof(T)));
+  }
+  void deallocate(T* p, std::size_t n) noexcept { detail::deallocate_buffer(p, n * sizeof(T)); }
   template <class U>
   void construct(U* p) noexcept(noexcept(::new(static_cast<void*>(p)) U)) {
     ::new (static_cast<void*>(p)) U;

@@ -1,40 +1,18 @@
-// What both .vdb sources (io/vdb_tiled_source.cpp, io/vdb_plain_source.cpp) need: the
-// scalar grid types we read, and a box of samples copied out of a grid. Includes
-// OpenVDB: only for io/vdb_*.cpp.
+// A box of samples copied out of an OpenVDB scalar grid, for both .vdb sources
+// (io/vdb_tiled_source.cpp, io/vdb_plain_source.cpp). Includes OpenVDB: only for
+// io/vdb_*.cpp.
 #pragma once
 
 #include <openvdb/openvdb.h>
 
 #include <algorithm>
 #include <cstdint>
-#include <optional>
 
 #include "edgegroups/edgegroups.h"
 
 namespace eg::io::vdb {
 
 using openvdb::Coord;
-
-enum class GridKind { Float, Double, Int32, Int64 };
-
-inline std::optional<GridKind> kind_of(const openvdb::GridBase& g) {
-  if (g.isType<openvdb::FloatGrid>()) return GridKind::Float;
-  if (g.isType<openvdb::DoubleGrid>()) return GridKind::Double;
-  if (g.isType<openvdb::Int32Grid>()) return GridKind::Int32;
-  if (g.isType<openvdb::Int64Grid>()) return GridKind::Int64;
-  return std::nullopt;
-}
-
-template <class F>
-decltype(auto) with_grid_kind(GridKind kind, F&& f) {
-  switch (kind) {
-    case GridKind::Float: return f(static_cast<const openvdb::FloatGrid*>(nullptr));
-    case GridKind::Double: return f(static_cast<const openvdb::DoubleGrid*>(nullptr));
-    case GridKind::Int32: return f(static_cast<const openvdb::Int32Grid*>(nullptr));
-    case GridKind::Int64: return f(static_cast<const openvdb::Int64Grid*>(nullptr));
-  }
-  throw Error(ErrorCode::Internal, "unknown grid kind");
-}
 
 // Copies the index box [lo, lo + n) of `grid` into out (x fastest, rows of `row`
 // samples, slices of `slice` samples): leaf buffers where there are leaves (VDB leaves

@@ -4,6 +4,7 @@
 #include <openvdb/io/File.h>
 
 #include <cmath>
+#include <optional>
 
 #include "engine/voxel_dispatch.h"
 #include "io/vdb_box_copy.h"
@@ -13,6 +14,28 @@
 namespace eg::io::vdb {
 
 namespace {
+
+// The scalar grid types read from other tools' files.
+enum class GridKind { Float, Double, Int32, Int64 };
+
+std::optional<GridKind> kind_of(const openvdb::GridBase& g) {
+  if (g.isType<openvdb::FloatGrid>()) return GridKind::Float;
+  if (g.isType<openvdb::DoubleGrid>()) return GridKind::Double;
+  if (g.isType<openvdb::Int32Grid>()) return GridKind::Int32;
+  if (g.isType<openvdb::Int64Grid>()) return GridKind::Int64;
+  return std::nullopt;
+}
+
+template <class F>
+decltype(auto) with_grid_kind(GridKind kind, F&& f) {
+  switch (kind) {
+    case GridKind::Float: return f(static_cast<const openvdb::FloatGrid*>(nullptr));
+    case GridKind::Double: return f(static_cast<const openvdb::DoubleGrid*>(nullptr));
+    case GridKind::Int32: return f(static_cast<const openvdb::Int32Grid*>(nullptr));
+    case GridKind::Int64: return f(static_cast<const openvdb::Int64Grid*>(nullptr));
+  }
+  throw Error(ErrorCode::Internal, "unknown grid kind");
+}
 
 class PlainSource final : public VolumeSource {
  public:

@@ -17,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include "edgegroups/edgegroups.h"
+#include "support/error_of.h"
 #include "support/mesh_pieces.h"
 #include "support/test_support.h"
 
@@ -25,6 +26,7 @@ namespace {
 
 using ::testing::HasSubstr;
 using ::testing::IsEmpty;
+using test::error_of;
 
 // A sphere of radius 20 on a 48^3 grid with spacing 0.5: about 20k triangles.
 Mesh sphere_mesh(bool normals = true, bool face_groups = true) {
@@ -34,18 +36,6 @@ Mesh sphere_mesh(bool normals = true, bool face_groups = true) {
   options.normals = normals;
   options.face_groups = face_groups;
   return extract(test::view_of(field, dims, {0.5, 0.5, 0.5}, {-3, 1, 2}), options);
-}
-
-template <class F>
-std::string error_of(F&& f, ErrorCode code) {
-  try {
-    f();
-  } catch (const Error& e) {
-    EXPECT_EQ(static_cast<int>(e.code()), static_cast<int>(code)) << e.what();
-    return e.what();
-  }
-  ADD_FAILURE() << "no eg::Error thrown";
-  return "";
 }
 
 // Half a quantization step: Draco quantizes all axes in one cube whose side is the

@@ -15,6 +15,7 @@
 
 #include "edgegroups/edgegroups.h"
 #include "io/atomic_file.h"
+#include "support/error_of.h"
 #include "support/test_support.h"
 
 namespace eg {
@@ -23,6 +24,7 @@ namespace {
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 using ::testing::IsEmpty;
+using test::error_of;
 using ::testing::UnorderedElementsAre;
 
 // An n x n grid of quads (two triangles each) on a bumpy surface, vertices numbered in
@@ -69,19 +71,6 @@ void expect_same_mesh(const Mesh& expected, const Mesh& actual) {
   EXPECT_TRUE(same_bits(expected.positions, actual.positions));
   EXPECT_TRUE(same_bits(expected.normals, actual.normals));
   EXPECT_TRUE(expected.triangles == actual.triangles);
-}
-
-// Runs f, expecting eg::Error with this code; returns its message.
-template <class F>
-std::string error_of(F&& f, ErrorCode code) {
-  try {
-    f();
-  } catch (const Error& e) {
-    EXPECT_EQ(static_cast<int>(e.code()), static_cast<int>(code)) << e.what();
-    return e.what();
-  }
-  ADD_FAILURE() << "no eg::Error thrown";
-  return "";
 }
 
 // A big-endian PLY body value.

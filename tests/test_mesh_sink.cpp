@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "edgegroups/edgegroups.h"
+#include "support/error_of.h"
 #include "support/mesh_pieces.h"
 #include "support/test_support.h"
 
@@ -19,6 +20,7 @@ namespace {
 
 using ::testing::HasSubstr;
 using ::testing::IsEmpty;
+using test::error_of;
 
 // A closed surface of a few thousand triangles: a torus, so vertex ids of the
 // pieces' triangles reach far back into earlier pieces.
@@ -29,18 +31,6 @@ Mesh torus_mesh(bool normals, bool face_groups) {
   options.normals = normals;
   options.face_groups = face_groups;
   return extract(test::view_of(field, dims), options);
-}
-
-template <class F>
-std::string error_of(F&& f, ErrorCode code) {
-  try {
-    f();
-  } catch (const Error& e) {
-    EXPECT_EQ(static_cast<int>(e.code()), static_cast<int>(code)) << e.what();
-    return e.what();
-  }
-  ADD_FAILURE() << "no eg::Error thrown";
-  return "";
 }
 
 struct Layout {

@@ -14,6 +14,7 @@
 
 #include "edgegroups/edgegroups.h"
 #include "support/test_support.h"
+#include "support/volume_files.h"
 
 namespace eg::test {
 namespace {
@@ -32,25 +33,6 @@ std::string random_bytes(std::size_t n, unsigned seed = 1) {
   return s;
 }
 
-std::string byte_swapped(std::string s, std::size_t element) {
-  for (std::size_t i = 0; i + element <= s.size(); i += element)
-    std::reverse(s.begin() + long(i), s.begin() + long(i + element));
-  return s;
-}
-
-void write_gzip(const std::string& path, const std::string& bytes, const char* mode = "wb6") {
-  gzFile f = gzopen(path.c_str(), mode);
-  ASSERT_NE(f, nullptr);
-  ASSERT_EQ(gzwrite(f, bytes.data(), unsigned(bytes.size())), int(bytes.size()));
-  ASSERT_EQ(gzclose(f), Z_OK);
-}
-
-std::string gzip_bytes(const std::string& bytes) {
-  TempDir tmp;
-  write_gzip(tmp.file("x.gz"), bytes);
-  return read_file(tmp.file("x.gz"));
-}
-
 std::string zlib_bytes(const std::string& bytes) {  // a bare zlib stream (MetaImage)
   uLongf n = compressBound(uLong(bytes.size()));
   std::string out(n, '\0');
@@ -63,20 +45,6 @@ std::string zlib_bytes(const std::string& bytes) {  // a bare zlib stream (MetaI
 
 std::string sizes_text(const Dims& d) {
   return std::to_string(d[0]) + " " + std::to_string(d[1]) + " " + std::to_string(d[2]);
-}
-
-const char* nrrd_type(VoxelType t) {
-  switch (t) {
-    case VoxelType::UInt8: return "uchar";
-    case VoxelType::Int8: return "signed char";
-    case VoxelType::UInt16: return "ushort";
-    case VoxelType::Int16: return "short";
-    case VoxelType::UInt32: return "uint";
-    case VoxelType::Int32: return "int";
-    case VoxelType::Float32: return "float";
-    case VoxelType::Float64: return "double";
-  }
-  return "?";
 }
 
 const char* met_type(VoxelType t) {

@@ -3,44 +3,16 @@
 // and caller memory give the same boxes as the in-memory volume; every format streams
 // slice by slice to the same bytes read_volume reads; bad files fail with one line.
 #include <gtest/gtest.h>
-#include <zlib.h>
 
 #include <algorithm>
 
 #include "io/volume_slabs.h"
 #include "support/test_support.h"
+#include "support/volume_files.h"
 #include "support/volume_samples.h"
 
 namespace eg::test {
 namespace {
-
-std::string swapped(std::string s, std::size_t element) {
-  for (std::size_t i = 0; i + element <= s.size(); i += element)
-    std::reverse(s.begin() + long(i), s.begin() + long(i + element));
-  return s;
-}
-
-std::string gzipped(const std::string& bytes) {
-  TempDir tmp;
-  gzFile f = gzopen(tmp.file("x.gz").c_str(), "wb1");
-  gzwrite(f, bytes.data(), unsigned(bytes.size()));
-  gzclose(f);
-  return read_file(tmp.file("x.gz"));
-}
-
-const char* nrrd_type(VoxelType t) {
-  switch (t) {
-    case VoxelType::UInt8: return "uchar";
-    case VoxelType::Int8: return "signed char";
-    case VoxelType::UInt16: return "ushort";
-    case VoxelType::Int16: return "short";
-    case VoxelType::UInt32: return "uint";
-    case VoxelType::Int32: return "int";
-    case VoxelType::Float32: return "float";
-    case VoxelType::Float64: return "double";
-  }
-  return "?";
-}
 
 std::string nrrd_header(const Dims& d, VoxelType t, const std::string& encoding, bool big) {
   return std::string("NRRD0004\ntype: ") + nrrd_type(t) + "\ndimension: 3\nsizes: " + std::to_string(d[0]) + " " +
@@ -83,7 +55,7 @@ TEST(VolumeSource, BigEndianNrrdAndMetaImageAreSwapped) {
   for (VoxelType t : {VoxelType::UInt16, VoxelType::Int32, VoxelType::Float32, VoxelType::Float64}) {
     SCOPED_TRACE(voxel_type_name(t));
     const std::string bytes = random_volume(kDims, t);
-    const std::string big = swapped(bytes, voxel_size(t));
+    const std::string big = byte_swapped(bytes, voxel_size(t));
     write_file(dir.file("a.nrrd"), nrrd_header(kDims, t, "raw", true) + "\n" + big);
     expect_boxes_match(*open_volume_source(dir.file("a.nrrd")), bytes, 15);
     write_file(dir.file("d.raw"), "skip" + big);
@@ -100,8 +72,8 @@ TEST(VolumeSource, BigEndianNrrdAndMetaImageAreSwapped) {
 TEST(VolumeSource, CompressedAndTruncatedFilesAreRefused) {
   TempDir dir;
   const std::string bytes = random_volume(kDims, VoxelType::UInt8);
-  write_file(dir.file("v_23x17x19_uint8.raw.gz"), gzipped(bytes));
-  write_file(dir.file("g.nrrd"), nrrd_header(kDims, VoxelType::UInt8, "gzip", false) + "\n" + gzipped(bytes));
+  write_file(dir.file("v_23x17x19_uint8.raw.gz"), gzip_bytes(bytes));
+  write_file(dir.file("g.nrrd"), nrrd_header(kDims, VoxelType::UInt8, "gzip", false) + "\n" + gzip_bytes(bytes));
   for (const char* name : {"v_23x17x19_uint8.raw.gz", "g.nrrd"}) {
     try {
       open_volume_source(dir.file(name));
@@ -146,10 +118,10 @@ TEST(SlabReader, EveryFormatStreamsTheSameBytes) {
   TempDir dir;
   const VoxelType t = VoxelType::Int16;
   const std::string bytes = random_volume(kDims, t);
-  const std::string big = swapped(bytes, 2);
+  const std::string big = byte_swapped(bytes, 2);
   write_file(dir.file("v_23x17x19_int16.raw"), bytes);
-  write_file(dir.file("v_23x17x19_int16.raw.gz"), gzipped(bytes));
-  write_file(dir.file("a.nrrd"), nrrd_header(kDims, t, "gzip", true) + "\n" + gzipped(big));
+  write_file(dir.file("v_23x17x19_int16.raw.gz"), gzip_bytes(bytes));
+  write_file(dir.file("a.nrrd"), nrrd_header(kDims, t, "gzip", true) + "\n" + gzip_bytes(big));
   write_file(dir.file("b.nrrd"), nrrd_header(kDims, t, "raw", true) + "\n" + big);
   uLongf n = compressBound(uLong(bytes.size()));
   std::string z(n, '\0');
@@ -164,7 +136,7 @@ TEST(SlabReader, EveryFormatStreamsTheSameBytes) {
 TEST(SlabReader, TruncatedCompressedDataNamesTheFile) {
   TempDir dir;
   const std::string bytes = random_volume(kDims, VoxelType::UInt8);
-  const std::string gz = gzipped(bytes);
+  const std::string gz = gzip_bytes(bytes);
   write_file(dir.file("v_23x17x19_uint8.raw.gz"), gz.substr(0, gz.size() / 2));
   const auto reader = io::SlabReader::open(dir.file("v_23x17x19_uint8.raw.gz"));
   Buffer<unsigned char> out;

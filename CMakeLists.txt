@@ -5,6 +5,9 @@ project(edgegroups VERSION 0.1.0 LANGUAGES CXX)
 option(EG_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EG_BUILD_BENCH "Build the benchmarks (bench/)" ON)
 option(EG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# The libFuzzer build (`make fuzz`, tests/fuzz/): clang only; the library and the fuzz
+# harnesses instrumented for libFuzzer, ASan and UBSan; no tests, benchmarks or CLI.
+option(EG_FUZZ "Build the libFuzzer harnesses of tests/fuzz (needs clang)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -22,6 +25,16 @@ if(EG_SANITIZE)
   # check reports as a downcast to an invalid vptr; the runtime cannot suppress a report
   # whose object has no valid vptr, and GCC has no ignore-list.
   add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize=vptr)
+endif()
+
+if(EG_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "EG_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # vptr off as for EG_SANITIZE (oneTBB's flow graph).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize=vptr -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined -fno-sanitize=vptr)
 endif()
 
@@ -58,6 +71,11 @@ target_compile_definitions(edgegroups PRIVATE EG_VERSION="${PROJECT_VERSION}")
 add_library(edgegroups_internal INTERFACE)
 target_include_directories(edgegroups_internal INTERFACE ${PROJECT_SOURCE_DIR})
 target_link_libraries(edgegroups_internal INTERFACE edgegroups TBB::tbb ZLIB::ZLIB OpenVDB::openvdb)
+
+if(EG_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 
 # ---- the CLI -----------------------------------------------------------------------
 file(GLOB EG_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tools/cli_*.cpp)

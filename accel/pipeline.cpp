@@ -26,6 +26,7 @@
 #include "edgegroups/edgegroups.h"
 #include "engine/extract_params.h"
 #include "engine/marching_cubes.h"
+#include "engine/orientation.h"
 #include "engine/progress.h"
 #include "engine/repair.h"
 
@@ -245,7 +246,9 @@ void extract_bricked(const VolumeSource& source, const ExtractOptions& options, 
                      MeshSink& sink, BrickStats* stats) {
   const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
   tbb::task_arena arena(threads);
-  arena.execute([&] { Pipeline(source, options, bricks, sink).run(stats); });
+  // orientation: the pieces go to world space, outward for a level set (engine/orientation.h)
+  const auto oriented = oriented_sink(sink, Orientation(source.info().origin, source.info().direction, source.info().level_set));
+  arena.execute([&] { Pipeline(source, options, bricks, *oriented).run(stats); });
 }
 
 Mesh extract_bricked(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,

@@ -6,6 +6,7 @@
 #include "engine/extract_params.h"
 #include "engine/marching_cubes.h"
 #include "engine/marching_tetrahedra.h"
+#include "engine/orientation.h"
 #include "engine/repair.h"
 #include "engine/sample_field.h"
 
@@ -34,7 +35,10 @@ MarchingCubesParams kernel_params(const ExtractOptions& options) {
   return params;
 }
 
-Mesh extract(const VolumeView& volume, const ExtractOptions& options) {
+namespace {
+
+// The mesh in the volume's axis-aligned frame, origin + index * spacing.
+Mesh extract_in_frame(const VolumeView& volume, const ExtractOptions& options) {
   MarchingCubesParams params = kernel_params(options);
   const RepairParams repair = repair_params(options);
   if (options.cell != Cell::Cube)  // Marching Tetrahedra (engine/marching_tetrahedra.h)
@@ -48,6 +52,14 @@ Mesh extract(const VolumeView& volume, const ExtractOptions& options) {
   const ExtractStats::Repair done = repair_mesh(mesh, vertex_edges, triangle_cells, *params.table, params.isovalue,
                                                 params.cut, *view_sample_field(volume), repair);
   if (params.stats) params.stats->repair = done;
+  return mesh;
+}
+
+}  // namespace
+
+Mesh extract(const VolumeView& volume, const ExtractOptions& options) {
+  Mesh mesh = extract_in_frame(volume, options);
+  Orientation(volume.origin, volume.direction, /*reverse=*/false).apply(mesh);  // orientation: to world space
   return mesh;
 }
 

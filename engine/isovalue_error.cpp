@@ -3,6 +3,7 @@
 #include "engine/isovalue_error.h"
 
 #include "engine/mesh_check.h"
+#include "engine/orientation.h"
 #include "engine/voxel_dispatch.h"
 
 #include <algorithm>
@@ -81,6 +82,7 @@ struct Accumulator {
 template <class T>
 Accumulator accumulate(const Mesh& mesh, const VolumeView& volume, double iso, int k) {
   const Trilinear<T> field(volume);
+  const WorldToIndex to_index(volume);
   double box[3];
   for (int a = 0; a < 3; ++a) box[a] = double(volume.dims[a] - 1);
   const double inv_k = 1.0 / k;
@@ -94,9 +96,9 @@ Accumulator accumulate(const Mesh& mesh, const VolumeView& volume, double iso, i
           double c[3][3];
           for (int v = 0; v < 3; ++v) {
             const std::size_t id = mesh.triangles[3 * t + v];
-            const float* p = mesh.positions.data() + 3 * id;
+            const Vec3 index = to_index(mesh.positions.data() + 3 * id);
             for (int a = 0; a < 3; ++a) {
-              const double u = (double(p[a]) - volume.origin[a]) / volume.spacing[a];
+              const double u = index[a];
               // Written so that NaN counts as outside.
               if (!(u >= -kOutsideTolerance && u <= box[a] + kOutsideTolerance)) acc.outside = std::min(acc.outside, id);
               c[v][a] = u;

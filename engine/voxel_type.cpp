@@ -11,6 +11,7 @@
 #include <type_traits>
 
 #include "edgegroups/edgegroups.h"
+#include "engine/orientation.h"
 #include "engine/voxel_dispatch.h"
 
 namespace eg {
@@ -105,15 +106,12 @@ void VolumeView::validate() const {
   if (dims[0] <= 0 || dims[1] <= 0 || dims[2] <= 0)
     fail("dims must be positive, got " + std::to_string(dims[0]) + " x " + std::to_string(dims[1]) + " x " +
          std::to_string(dims[2]));
-  for (double s : spacing)
-    if (!std::isfinite(s) || s <= 0) fail("spacing must be finite and positive, got " + std::to_string(s));
-  for (double o : origin)
-    if (!std::isfinite(o)) fail("origin must be finite");
   // The byte count must fit too: every index computation is done in bytes somewhere.
   std::int64_t n = 0;
   if (__builtin_mul_overflow(dims[0], dims[1], &n) || __builtin_mul_overflow(n, dims[2], &n) ||
       __builtin_mul_overflow(n, static_cast<std::int64_t>(voxel_size(type)), &n))
     fail("voxel count overflows");
+  if (const auto problem = placement_problem(dims, spacing, origin, direction)) fail(*problem);
   if (data == nullptr) fail("data is null");
 }
 

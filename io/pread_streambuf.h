@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <streambuf>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace eg::io {
@@ -22,6 +23,8 @@ class PreadStreambuf : public std::streambuf {
   // the next one. window(0, file_size) makes the whole file readable again, a chunk at
   // a time.
   void window(std::int64_t begin, std::int64_t end);
+  // The bytes the last window() read (fewer than asked only if the file shrank).
+  std::string_view bytes() const { return {buffer_.data(), buffer_.size()}; }
 
  protected:
   int_type underflow() override;

@@ -20,7 +20,7 @@ namespace eg::io::vdb {
 // the way io::File::readGrid does, from its own stream.
 class ArchiveReader::Stream final : public openvdb::io::Archive {
  public:
-  Stream(int fd, std::int64_t size, const std::string& path) : buffer_(fd, size, path), in_(&buffer_) {
+  Stream(int fd, std::int64_t size, const std::string& path) : path_(path), buffer_(fd, size, path), in_(&buffer_) {
     in_.exceptions(std::ios::badbit);  // rethrows a read error from the buffer
     (void)readHeader(in_);  // returns whether the file is new to this archive: always, here
     metadata_ = std::make_shared<openvdb::io::StreamMetadata>();
@@ -45,8 +45,15 @@ class ArchiveReader::Stream final : public openvdb::io::Archive {
     return grids;
   }
 
-  openvdb::GridBase::Ptr read(const openvdb::io::GridDescriptor& gd, bool whole) {
+  // Grid `gd` (whole, or its metadata and transform), after checking its bytes as
+  // `entry` describes them.
+  openvdb::GridBase::Ptr read(const openvdb::io::GridDescriptor& gd, const GridEntry& entry, bool whole,
+                              const std::optional<IndexBox>& within) {
     buffer_.window(gd.getGridPos(), whole ? gd.getEndPos() : gd.getBlockPos());
+    if (whole)
+      check_grid(path_, entry, buffer_.bytes(), within);
+    else
+      check_grid_header(path_, entry, buffer_.bytes());
     in_.clear();
     gd.seekToGrid(in_);
     openvdb::GridBase::Ptr grid = openvdb::GridBase::createGrid(gd.gridType());
@@ -62,6 +69,7 @@ class ArchiveReader::Stream final : public openvdb::io::Archive {
   }
 
  private:
+  std::string path_;
   PreadStreambuf buffer_;
   std::istream in_;
   openvdb::io::StreamMetadata::Ptr metadata_;
@@ -89,8 +97,11 @@ ArchiveReader::ArchiveReader(const std::string& path) : path_(path) {
   }
   size_ = std::int64_t(st.st_size);
   try {
+    layout_ = check_file(path_, FileByteReader(fd_, size_, path_));
     Borrowed b = borrow();
     grids_ = b.stream->read_descriptors();
+    if (grids_.size() != layout_.grids.size())
+      throw Error(ErrorCode::Internal, path_ + ": OpenVDB and the layout check read different grid counts");
   } catch (...) {
     idle_.clear();
     ::close(fd_);
@@ -117,12 +128,16 @@ ArchiveReader::Borrowed ArchiveReader::borrow() const {
 
 openvdb::GridBase::Ptr ArchiveReader::read_metadata(std::size_t i) const {
   Borrowed b = borrow();
-  return b.stream->read(grids_.at(i), /*whole=*/false);
+  return b.stream->read(grids_.at(i), layout_.grids.at(i), /*whole=*/false, std::nullopt);
 }
 
-openvdb::GridBase::Ptr ArchiveReader::read_grid(std::size_t i) const {
+openvdb::GridBase::Ptr ArchiveReader::read_grid(std::size_t i, const std::optional<IndexBox>& within) const {
   Borrowed b = borrow();
-  return b.stream->read(grids_.at(i), /*whole=*/true);
+  return b.stream->read(grids_.at(i), layout_.grids.at(i), /*whole=*/true, within);
+}
+
+void ArchiveReader::check_tree(std::size_t i) const {
+  check_grid(path_, layout_.grids.at(i), FileByteReader(fd_, size_, path_));
 }
 
 }  // namespace eg::io::vdb

@@ -11,32 +11,41 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "io/vdb_validate.h"
 
 namespace eg::io::vdb {
 
 class ArchiveReader {
  public:
-  // Opens `path` and reads its header and grid descriptors. The file's layout must have
-  // been checked against its size first (io/vdb_source.cpp): OpenVDB trusts the
-  // lengths and offsets it reads. Throws Error(IoError) if the file cannot be opened,
-  // openvdb exceptions for what OpenVDB refuses.
+  // Opens `path`, checks its layout (io/vdb_validate.h: OpenVDB trusts the lengths and
+  // offsets it reads) and reads its header and grid descriptors. Throws
+  // Error(InvalidInput, Unsupported) for what the check refuses, Error(IoError) if the
+  // file cannot be read, openvdb exceptions for what OpenVDB refuses.
   explicit ArchiveReader(const std::string& path);
   ~ArchiveReader();
   ArchiveReader(const ArchiveReader&) = delete;
   ArchiveReader& operator=(const ArchiveReader&) = delete;
 
-  // The grids in file order.
+  // The grids in file order, as OpenVDB and as the layout check read them.
   const std::vector<openvdb::io::GridDescriptor>& grids() const { return grids_; }
+  const std::vector<GridEntry>& entries() const { return layout_.grids; }
+  const std::string& path() const { return path_; }
 
-  // Grid i's metadata and transform, with an empty tree.
+  // Grid i's metadata and transform, with an empty tree (both checked first).
   openvdb::GridBase::Ptr read_metadata(std::size_t i) const;
-  // Grid i, whole. Safe to call from several threads at once. (OpenVDB can also read a
-  // grid clipped to a box, decompressing only the leaves inside, but its clip visits
+  // Grid i, whole, after check_grid on its bytes (a scalar grid; with `within`, every
+  // node inside it). Safe to call from several threads at once. (OpenVDB can also read
+  // a grid clipped to a box, decompressing only the leaves inside, but its clip visits
   // every one of the 32^3 slots of the top internal node: slower than reading a
   // 64^3 tile whole.)
-  openvdb::GridBase::Ptr read_grid(std::size_t i) const;
+  openvdb::GridBase::Ptr read_grid(std::size_t i, const std::optional<IndexBox>& within = std::nullopt) const;
+  // Checks grid i's tree reading the file in pieces (for a grid read by other means,
+  // such as OpenVDB's delayed loading).
+  void check_tree(std::size_t i) const;
 
  private:
   class Stream;  // an io::Archive over its own PreadStreambuf
@@ -46,6 +55,7 @@ class ArchiveReader {
   std::string path_;
   int fd_ = -1;
   std::int64_t size_ = 0;
+  FileLayout layout_;
   std::vector<openvdb::io::GridDescriptor> grids_;
   mutable std::mutex mutex_;
   mutable std::vector<std::unique_ptr<Stream>> idle_;  // streams not in use

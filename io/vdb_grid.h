@@ -4,6 +4,7 @@
 // io/vdb_*.cpp.
 #pragma once
 
+#include <openvdb/io/DelayedLoadMetadata.h>
 #include <openvdb/openvdb.h>
 
 #include <cstdint>
@@ -29,6 +30,7 @@ inline constexpr const char* kDimsKey = "edgegroups_dims";
 inline constexpr const char* kTypeKey = "edgegroups_voxel_type";
 inline constexpr const char* kSpacingKey = "edgegroups_spacing";
 inline constexpr const char* kOriginKey = "edgegroups_origin";
+inline constexpr const char* kDirectionKey = "edgegroups_direction";  // mat4d, the 3x3 direction top left
 inline constexpr const char* kBrickKey = "edgegroups_brick";
 inline constexpr const char* kTileKey = "edgegroups_tile";
 inline constexpr const char* kGridsKey = "edgegroups_grids";
@@ -45,6 +47,15 @@ inline std::string tile_grid_name(std::int64_t tiles, std::int64_t i, std::int64
   return "density_" + std::to_string(i) + "_" + std::to_string(j) + "_" + std::to_string(k);
 }
 inline constexpr const char* kRangesKey = "edgegroups_brick_ranges";
+
+// openvdb::initialize(), then the "__delayedload" metadata type unregistered: files
+// then read it as opaque bytes and drop it (a temporary "__" type), so OpenVDB never
+// trusts its leaf counts and sizes, which nothing checks against the tree (a corrupt
+// one indexed past its arrays). It only speeds up partial reads; writing still adds it.
+inline void initialize() {
+  openvdb::initialize();
+  if (openvdb::io::DelayedLoadMetadata::isRegisteredType()) openvdb::io::DelayedLoadMetadata::unregisterType();
+}
 
 // OpenVDB's message as one line (its texts may hold newlines).
 inline std::string one_line(std::string s) {

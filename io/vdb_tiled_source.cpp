@@ -10,6 +10,7 @@
 #include "io/tile_cache.h"
 #include "io/vdb_box_copy.h"
 #include "io/vdb_sources.h"
+#include "io/volume_payload.h"
 #include "io/volume_sources.h"
 
 namespace eg::io::vdb {
@@ -102,7 +103,12 @@ class TiledSource final : public VolumeSource {
   // Tile t's grid, with its box checked against the tile's.
   openvdb::GridBase::Ptr load_grid(const Dims& t) const {
     const std::size_t index = tile_index(t);
-    const openvdb::GridBase::Ptr grid = reader_->read_grid(index);
+    IndexBox box;  // the samples the tile holds, apron included: its nodes must be there
+    for (int axis = 0; axis < 3; ++axis) {
+      box.lo[axis] = t[axis] * tile_;
+      box.hi[axis] = std::min(box.lo[axis] + tile_, info_.dims[axis] - 1);
+    }
+    const openvdb::GridBase::Ptr grid = reader_->read_grid(index, box);
     const auto& gd = reader_->grids()[index];
     file_bytes_ += std::uint64_t(gd.getEndPos() - gd.getGridPos());
     const auto* lo = meta<openvdb::Vec3IMetadata>(*grid, kBoxMinKey);
@@ -160,9 +166,13 @@ class TiledSource final : public VolumeSource {
       info_.origin[a] = origin->value()[a];
       if (info_.dims[a] < 1) bad_metadata("bad edgegroups_dims");
       tiles_[a] = (info_.dims[a] + tile_ - 1) / tile_;
-      expected *= tiles_[a];
+      if (__builtin_mul_overflow(expected, tiles_[a], &expected)) bad_metadata("bad edgegroups_dims");
     }
     info_.type = *voxel_type;
+    volume_bytes(path_, info_.dims, info_.type);  // the byte count must not overflow
+    if (const auto* direction = meta<openvdb::Mat4DMetadata>(first, kDirectionKey))  // absent: axis-aligned
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) info_.direction[3 * r + c] = direction->value()(r, c);
     const auto& grids = reader_->grids();
     if (count->value() != expected || std::int64_t(grids.size()) != expected)
       bad_metadata("the file holds " + std::to_string(grids.size()) + " grids, its tiles need " +

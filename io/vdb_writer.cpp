@@ -255,7 +255,13 @@ std::string ranges_text(const BrickRanges& r, std::size_t first, std::size_t cou
 openvdb::math::Transform::Ptr index_to_world(const VolumeInfo& info) {
   const Vec3& s = info.spacing;
   openvdb::math::Transform::Ptr xf;
-  if (s[0] == s[1] && s[1] == s[2]) {
+  if (info.direction != kIdentity) {
+    // OpenVDB multiplies row vectors: row a is where index axis a goes, direction * spacing.
+    openvdb::Mat4d m = openvdb::Mat4d::identity();
+    for (int a = 0; a < 3; ++a)
+      for (int r = 0; r < 3; ++r) m(a, r) = info.direction[3 * r + a] * s[a];
+    xf = openvdb::math::Transform::createLinearTransform(m);
+  } else if (s[0] == s[1] && s[1] == s[2]) {
     xf = openvdb::math::Transform::createLinearTransform(s[0]);
   } else {
     openvdb::Mat4d m = openvdb::Mat4d::identity();
@@ -297,6 +303,10 @@ void set_volume_metadata(GridT& grid, const VolumeInfo& info, const VdbWriteOpti
   grid.insertMeta(vdb::kTypeKey, openvdb::StringMetadata(voxel_type_name(info.type)));
   grid.insertMeta(vdb::kSpacingKey, openvdb::Vec3DMetadata(openvdb::Vec3d(info.spacing[0], info.spacing[1], info.spacing[2])));
   grid.insertMeta(vdb::kOriginKey, openvdb::Vec3DMetadata(openvdb::Vec3d(info.origin[0], info.origin[1], info.origin[2])));
+  openvdb::Mat4d direction = openvdb::Mat4d::identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) direction(r, c) = info.direction[3 * r + c];
+  grid.insertMeta(vdb::kDirectionKey, openvdb::Mat4DMetadata(direction));
   grid.insertMeta(vdb::kBrickKey, openvdb::Int32Metadata(int(options.brick)));
   grid.insertMeta(vdb::kTileKey, openvdb::Int32Metadata(int(tile)));
   grid.insertMeta(vdb::kGridsKey, openvdb::Int32Metadata(int(grids)));
@@ -409,7 +419,7 @@ VdbWriteReport convert_to_vdb(const std::string& input, const ReadOptions& read_
                               const VdbWriteOptions& options, const ProgressCallback& progress) {
   check_options(options);
   const auto start = std::chrono::steady_clock::now();
-  openvdb::initialize();
+  vdb::initialize();
   const std::uint32_t flags = compression_flags(options.compression);
   const std::unique_ptr<SlabReader> reader = SlabReader::open(input, read_options);
   const VolumeInfo& info = reader->info();

@@ -19,10 +19,10 @@ struct VolumeFile {
 
 // Headerless .raw / .raw.gz: dims and type from options, else from the file name.
 VolumeFile describe_raw_volume(const std::string& path, const ReadOptions& options, Compression compression);
-// .nrrd (attached) and .nhdr (detached).
-VolumeFile describe_nrrd_volume(const std::string& path);
+// .nrrd (attached) and .nhdr (detached); options.allow_external_data as in ReadOptions.
+VolumeFile describe_nrrd_volume(const std::string& path, const ReadOptions& options);
 // .mhd and .mha (MetaImage).
-VolumeFile describe_mhd_volume(const std::string& path);
+VolumeFile describe_mhd_volume(const std::string& path, const ReadOptions& options);
 
 // Picks the format by extension (.raw, .raw.gz, .nrrd, .nhdr, .mhd, .mha), applies the
 // caller's spacing and origin overrides and checks the geometry: everything read_volume

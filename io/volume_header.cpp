@@ -2,6 +2,7 @@
 
 #include <cctype>
 #include <cerrno>
+#include <algorithm>
 #include <charconv>
 
 #include "io/volume_error.h"
@@ -37,13 +38,6 @@ std::string trim(std::string_view s) {
   while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
   while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
   return std::string(s.substr(b, e - b));
-}
-
-std::string excerpt(std::string_view s) {
-  std::string r(s.substr(0, s.size() <= 60 ? s.size() : 57));
-  for (char& c : r)
-    if (!std::isprint(static_cast<unsigned char>(c))) c = '?';
-  return s.size() <= 60 ? r : r + "...";
 }
 
 std::string to_lower(std::string_view s) {
@@ -96,8 +90,33 @@ std::optional<std::vector<double>> parse_doubles(std::string_view s) {
   return values;
 }
 
-std::string data_file_path(const std::string& header_path, const std::string& name) {
-  if (!name.empty() && name.front() == '/') return name;
+namespace {
+// Whether a relative name stays inside its directory, component by component.
+bool stays_inside(std::string_view name) {
+  int depth = 0;
+  std::size_t i = 0;
+  while (i <= name.size()) {
+    const std::size_t slash = std::min(name.find('/', i), name.size());
+    const std::string_view part = name.substr(i, slash - i);
+    if (part == "..") {
+      if (--depth < 0) return false;
+    } else if (!part.empty() && part != ".") {
+      ++depth;
+    }
+    i = slash + 1;
+  }
+  return true;
+}
+}  // namespace
+
+std::string data_file_path(const std::string& header_path, const std::string& name, bool allow_external,
+                           const char* field) {
+  const bool absolute = !name.empty() && name.front() == '/';
+  if (!allow_external && (absolute || !stays_inside(name)))
+    fail(ErrorCode::InvalidInput, header_path,
+         std::string(field) + " '" + excerpt(name) + "' is " + (absolute ? "an absolute path" : "outside the header's directory") +
+             " (pass --allow-external-data to read it)");
+  if (absolute) return name;
   const std::size_t slash = header_path.rfind('/');
   return slash == std::string::npos ? name : header_path.substr(0, slash + 1) + name;
 }

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "edgegroups/edgegroups.h"
+#include "io/text_excerpt.h"  // excerpt(): header text in messages
 
 namespace eg::io {
 
@@ -37,8 +38,6 @@ class HeaderReader {
 };
 
 std::string trim(std::string_view s);
-// Header text fit for a one-line message: at most 60 characters, unprintable bytes as '?'.
-std::string excerpt(std::string_view s);
 std::string to_lower(std::string_view s);
 bool ends_with_nocase(std::string_view s, std::string_view suffix);
 std::vector<std::string> split_words(std::string_view s);  // on blanks
@@ -48,8 +47,14 @@ std::optional<double> parse_double(std::string_view s);  // accepts nan and inf
 // Blank-separated numbers ("1 0.5 2"), or nullopt if any word is not a number.
 std::optional<std::vector<double>> parse_doubles(std::string_view s);
 
-// A data file named in a header: a relative name is relative to the header's directory.
-std::string data_file_path(const std::string& header_path, const std::string& name);
+// A data file named in a header (`field` names the header field, for messages): a
+// relative name is relative to the header's directory. An absolute name, or one whose
+// ".." components leave that directory, throws Error(InvalidInput) unless
+// allow_external is set (ReadOptions::allow_external_data): a header must not make us
+// read any file it likes. The check is on the name (a symlink in the directory is
+// followed).
+std::string data_file_path(const std::string& header_path, const std::string& name, bool allow_external,
+                           const char* field);
 
 // parse_voxel_type, else throws naming `path`: Unsupported for valid types we lack (64-bit
 // integers, NRRD "block"), InvalidInput for names nobody knows.

@@ -1,5 +1,6 @@
 // MetaImage volumes (ITK): "Key = Value" header lines ending with ElementDataFile, which
 // is LOCAL (data follows the header, usually .mha) or a file name (usually .mhd).
+#include <cmath>
 #include <map>
 #include <optional>
 
@@ -106,7 +107,7 @@ VoxelType element_type(const std::string& path, const std::string& name) {
 }
 
 // Valid MetaImage features we do not read: other objects, other ranks, vector voxels,
-// ASCII data, rotations (we keep no orientation: only a diagonal matrix passes).
+// ASCII data.
 void check_supported(const std::string& path, const MhdHeader& h) {
   if (const std::string* v = find(h, "objecttype"); v && to_lower(*v) != "image")
     fail(ErrorCode::Unsupported, path, "ObjectType '" + excerpt(*v) + "' is not an image");
@@ -117,19 +118,28 @@ void check_supported(const std::string& path, const MhdHeader& h) {
          "ElementNumberOfChannels " + excerpt(*v) + " (only scalar volumes are supported)");
   if (!bool_field(path, h, {"binarydata"}, true))
     fail(ErrorCode::Unsupported, path, "ASCII data (BinaryData = False) is not supported");
-  if (const std::string* v = find_any(h, {"transformmatrix", "rotation", "orientation"})) {
-    const std::vector<double> m = numbers(path, *v, "TransformMatrix", 9);
-    for (std::size_t i = 0; i < 9; ++i)
-      if (i % 4 != 0 && m[i] != 0.0)
-        fail(ErrorCode::Unsupported, path,
-             "rotated volumes (non-diagonal TransformMatrix) are not supported");
-  }
 }
 
+// Spacing, origin and direction as ITK's MetaImageIO reads them: TransformMatrix holds
+// the direction of index axis a in its numbers 3a..3a+2 (a column of the direction
+// matrix); a direction that is not of unit length scales its axis, as it does in ITK's
+// index-to-physical map. AnatomicalOrientation is only a label (ITK and VTK ignore it).
 void parse_geometry(const std::string& path, const MhdHeader& h, VolumeInfo& v) {
   if (const std::string* s = find_any(h, {"elementspacing", "elementsize"})) {
     const auto x = numbers(path, *s, "ElementSpacing", 3);
     v.spacing = {x[0], x[1], x[2]};
+  }
+  if (const std::string* s = find_any(h, {"transformmatrix", "rotation", "orientation"})) {
+    const std::vector<double> m = numbers(path, *s, "TransformMatrix", 9);
+    for (std::size_t axis = 0; axis < 3; ++axis) {
+      const double* d = &m[3 * axis];
+      const double length = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+      if (!(length > 0) || !std::isfinite(length))
+        fail(ErrorCode::InvalidInput, path,
+             "TransformMatrix '" + excerpt(*s) + "' has a zero or non-finite direction for axis " + std::to_string(axis));
+      v.spacing[axis] *= length;
+      for (std::size_t r = 0; r < 3; ++r) v.direction[3 * r + axis] = d[r] / length;
+    }
   }
   if (const std::string* s = find_any(h, {"offset", "origin", "position"})) {
     const auto x = numbers(path, *s, "Offset", 3);
@@ -138,7 +148,7 @@ void parse_geometry(const std::string& path, const MhdHeader& h, VolumeInfo& v) 
 }
 
 // Where the voxels are and how they are stored: data file, compression, byte order.
-Payload parse_payload(const std::string& path, const MhdHeader& h) {
+Payload parse_payload(const std::string& path, const MhdHeader& h, const ReadOptions& options) {
   Payload payload;
   payload.compression = bool_field(path, h, {"compresseddata"}) ? Compression::Deflate : Compression::None;
   payload.big_endian = bool_field(path, h, {"binarydatabyteordermsb", "elementbyteordermsb"});
@@ -150,7 +160,8 @@ Payload parse_payload(const std::string& path, const MhdHeader& h) {
          "ElementDataFile '" + excerpt(data_file) + "' (data split over several files) is not supported");
   if (data_file.empty()) fail(ErrorCode::InvalidInput, path, "ElementDataFile is empty");
   const bool local = data_key == "local";
-  payload.path = local ? path : data_file_path(path, data_file);
+  payload.path = local ? path : data_file_path(path, data_file, options.allow_external_data, "ElementDataFile");
+  payload.exact = payload.compression != Compression::None;  // inflating past DimSize means wrong sizes
   std::int64_t header_size = 0;  // bytes to skip in the data file; -1: the data is at its end
   if (const std::string* v = find(h, "headersize")) {
     const auto n = parse_int(*v);
@@ -165,7 +176,7 @@ Payload parse_payload(const std::string& path, const MhdHeader& h) {
 
 }  // namespace
 
-VolumeFile describe_mhd_volume(const std::string& path) {
+VolumeFile describe_mhd_volume(const std::string& path, const ReadOptions& options) {
   const MhdHeader h = read_header(path);
   check_supported(path, h);
   const std::string* dim_size = find(h, "dimsize");
@@ -176,7 +187,7 @@ VolumeFile describe_mhd_volume(const std::string& path) {
   file.info.dims = parse_dims(path, *dim_size);
   file.info.type = element_type(path, *type_name);
   parse_geometry(path, h, file.info);
-  file.payload = parse_payload(path, h);
+  file.payload = parse_payload(path, h, options);
   volume_bytes(path, file.info.dims, file.info.type);  // bad sizes are the header's fault, not the data file's
   return file;
 }

@@ -1,5 +1,6 @@
 // NRRD volumes (http://teem.sourceforge.net/nrrd/format.html): .nrrd with the data after
-// the header, or .nhdr with a "data file". Only 3-D scalar volumes on an axis-aligned grid.
+// the header, or .nhdr with a "data file". 3-D scalar volumes, on any grid "space
+// directions" describe.
 #include <cctype>
 #include <cmath>
 #include <map>
@@ -94,24 +95,23 @@ std::vector<std::optional<std::vector<double>>> parse_vectors(const std::string&
   return vectors;
 }
 
-// Spacing from "space directions": only axis-aligned grids (axis i along world axis i).
-// Flipped axes (negative components) keep their length: we store no orientation.
-Vec3 spacing_from_directions(const std::string& path,
-                             const std::vector<std::optional<std::vector<double>>>& dirs) {
-  Vec3 spacing{};
-  for (int axis = 0; axis < 3; ++axis) {
-    const auto& d = dirs[static_cast<std::size_t>(axis)];
+// Spacing and direction from "space directions": each spatial axis's vector, its length
+// the spacing and its unit vector the direction (flipped, permuted and oblique grids
+// alike; the vectors are in the file's space, kept as they are, as teem does).
+void geometry_from_directions(const std::string& path, const std::vector<std::optional<std::vector<double>>>& dirs,
+                              VolumeInfo& v) {
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    const auto& d = dirs[axis];
     if (!d) fail(ErrorCode::InvalidInput, path, "'space directions' says 'none' for a spatial axis");
     if (d->size() != 3)
       fail(ErrorCode::Unsupported, path,
            "'space directions' in a " + std::to_string(d->size()) + "-D space (only 3-D)");
-    for (int c = 0; c < 3; ++c)
-      if (c != axis && (*d)[static_cast<std::size_t>(c)] != 0.0)
-        fail(ErrorCode::Unsupported, path,
-             "'space directions' are not axis-aligned (rotated or permuted grids are not supported)");
-    spacing[static_cast<std::size_t>(axis)] = std::fabs((*d)[static_cast<std::size_t>(axis)]);
+    const double length = std::sqrt((*d)[0] * (*d)[0] + (*d)[1] * (*d)[1] + (*d)[2] * (*d)[2]);
+    if (!(length > 0) || !std::isfinite(length))
+      fail(ErrorCode::InvalidInput, path, "'space directions' has a zero or non-finite vector for axis " + std::to_string(axis));
+    v.spacing[axis] = length;
+    for (std::size_t r = 0; r < 3; ++r) v.direction[3 * r + axis] = (*d)[r] / length;
   }
-  return spacing;
 }
 
 Compression parse_encoding(const std::string& path, const std::string* value) {
@@ -160,14 +160,17 @@ void parse_geometry(const std::string& path, const NrrdHeader& h, const Axes& ax
       fail(ErrorCode::InvalidInput, path,
            "'space directions' has " + std::to_string(dirs.size()) + " entries for dimension " +
                std::to_string(axes.dimension));
-    v.spacing = spacing_from_directions(path, {dirs.begin() + static_cast<long>(axes.first), dirs.end()});
+    if (axes.first == 1 && dirs[0])
+      fail(ErrorCode::InvalidInput, path, "'space directions' gives a vector for the non-spatial first axis");
+    geometry_from_directions(path, {dirs.begin() + static_cast<long>(axes.first), dirs.end()}, v);
   } else if (const std::string* s = find(h, "spacings")) {
     const auto values = parse_doubles(*s);
     if (!values || static_cast<std::int64_t>(values->size()) != axes.dimension)
       fail(ErrorCode::InvalidInput, path, "bad 'spacings' value '" + excerpt(*s) + "'");
     for (std::size_t a = 0; a < 3; ++a) {
       const double x = (*values)[axes.first + a];
-      v.spacing[a] = std::isnan(x) ? 1.0 : std::fabs(x);  // nan: unknown; a sign: a flip
+      v.spacing[a] = std::isnan(x) ? 1.0 : std::fabs(x);  // nan: unknown
+      if (x < 0) v.direction[4 * a] = -1.0;                 // a negative spacing runs the axis backwards
     }
   }
   if (const std::string* s = find(h, "space origin")) {
@@ -180,7 +183,7 @@ void parse_geometry(const std::string& path, const NrrdHeader& h, const Axes& ax
 }
 
 // Where the voxels are and how they are stored: data file, encoding, endian, byte skip.
-Payload parse_payload(const std::string& path, const NrrdHeader& h) {
+Payload parse_payload(const std::string& path, const NrrdHeader& h, const ReadOptions& options) {
   Payload payload;
   payload.compression = parse_encoding(path, find(h, "encoding"));
   if (const std::string* v = find(h, "endian")) {
@@ -204,7 +207,8 @@ Payload parse_payload(const std::string& path, const NrrdHeader& h) {
   if (data_file && data_file->find('%') != std::string::npos && split_words(*data_file).size() > 1)
     fail(ErrorCode::Unsupported, path,
          "a 'data file' pattern (data split over several files) is not supported");
-  payload.path = data_file ? data_file_path(path, *data_file) : path;
+  payload.path = data_file ? data_file_path(path, *data_file, options.allow_external_data, "'data file'") : path;
+  payload.exact = payload.compression != Compression::None;  // inflating past the sizes means wrong sizes
   const std::int64_t base = data_file ? 0 : h.data_offset;
   if (payload.compression == Compression::None) {
     payload.offset = byte_skip == -1 ? kPayloadAtEnd : base + byte_skip;
@@ -217,14 +221,14 @@ Payload parse_payload(const std::string& path, const NrrdHeader& h) {
 
 }  // namespace
 
-VolumeFile describe_nrrd_volume(const std::string& path) {
+VolumeFile describe_nrrd_volume(const std::string& path, const ReadOptions& options) {
   const NrrdHeader h = read_header(path);
   const Axes axes = parse_axes(path, h);
   VolumeFile file;
   file.info.dims = axes.dims;
   file.info.type = voxel_type_or_fail(path, require(path, h, "type"));
   parse_geometry(path, h, axes, file.info);
-  file.payload = parse_payload(path, h);
+  file.payload = parse_payload(path, h, options);
   volume_bytes(path, file.info.dims, file.info.type);  // bad sizes are the header's fault, not the data file's
   return file;
 }

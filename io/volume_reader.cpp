@@ -3,8 +3,10 @@
 #include <sys/stat.h>
 
 #include <cerrno>
+#include <cfloat>
 #include <cmath>
 
+#include "engine/orientation.h"
 #include "io/volume_error.h"
 #include "io/volume_formats.h"
 #include "io/volume_header.h"
@@ -15,7 +17,7 @@ namespace {
 
 bool valid_spacing(const Vec3& s) {
   for (double v : s)
-    if (!std::isfinite(v) || v <= 0) return false;
+    if (!std::isfinite(v) || !(v >= FLT_MIN)) return false;
   return true;
 }
 
@@ -33,8 +35,8 @@ io::VolumeFile describe_by_extension(const std::string& path, const ReadOptions&
   using io::ends_with_nocase;
   if (ends_with_nocase(path, ".raw.gz")) return io::describe_raw_volume(path, options, io::Compression::Deflate);
   if (ends_with_nocase(path, ".raw")) return io::describe_raw_volume(path, options, io::Compression::None);
-  if (ends_with_nocase(path, ".nrrd") || ends_with_nocase(path, ".nhdr")) return io::describe_nrrd_volume(path);
-  if (ends_with_nocase(path, ".mhd") || ends_with_nocase(path, ".mha")) return io::describe_mhd_volume(path);
+  if (ends_with_nocase(path, ".nrrd") || ends_with_nocase(path, ".nhdr")) return io::describe_nrrd_volume(path, options);
+  if (ends_with_nocase(path, ".mhd") || ends_with_nocase(path, ".mha")) return io::describe_mhd_volume(path, options);
   io::fail(ErrorCode::Unsupported, path,
            "unknown volume format (expected .raw, .raw.gz, .nrrd, .nhdr, .mhd or .mha)");
 }
@@ -46,21 +48,21 @@ namespace io {
 VolumeFile describe_volume(const std::string& path, const ReadOptions& options) {
   if (options.spacing && !valid_spacing(*options.spacing))
     throw Error(ErrorCode::InvalidArgument,
-                "spacing must be finite and positive, got " + vec_text(*options.spacing));
+                "spacing must be finite and at least 1.2e-38 (positions are floats), got " + vec_text(*options.spacing));
   if (options.origin && !valid_origin(*options.origin))
     throw Error(ErrorCode::InvalidArgument, "origin must be finite, got " + vec_text(*options.origin));
   // A missing file is reported as such, whatever its extension.
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) fail(ErrorCode::IoError, path, "cannot open: " + errno_text(errno));
   if (S_ISDIR(st.st_mode)) fail(ErrorCode::IoError, path, "cannot read: is a directory");
+  if (!S_ISREG(st.st_mode)) fail(ErrorCode::IoError, path, "cannot read: not a regular file");
 
   VolumeFile file = describe_by_extension(path, options);
   VolumeInfo& info = file.info;
   if (options.spacing) info.spacing = *options.spacing;
   if (options.origin) info.origin = *options.origin;
-  if (!valid_spacing(info.spacing))
-    fail(ErrorCode::InvalidInput, path, "spacing must be finite and positive, got " + vec_text(info.spacing));
-  if (!valid_origin(info.origin)) fail(ErrorCode::InvalidInput, path, "origin must be finite, got " + vec_text(info.origin));
+  if (const auto problem = placement_problem(info.dims, info.spacing, info.origin, info.direction))
+    fail(options.spacing || options.origin ? ErrorCode::InvalidArgument : ErrorCode::InvalidInput, path, *problem);
   return file;
 }
 
@@ -73,6 +75,7 @@ Volume read_volume(const std::string& path, const ReadOptions& options) {
   volume.type = file.info.type;
   volume.spacing = file.info.spacing;
   volume.origin = file.info.origin;
+  volume.direction = file.info.direction;
   io::read_payload(file.payload, volume);
   return volume;
 }

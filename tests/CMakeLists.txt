@@ -29,3 +29,6 @@ endforeach()
 
 # test_draco decodes our .drc files with the Draco library itself.
 target_link_libraries(test_draco PRIVATE draco::draco)
+
+# The fuzz corpora replayed once each (tests/fuzz/CMakeLists.txt).
+add_subdirectory(fuzz)

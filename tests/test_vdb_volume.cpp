@@ -282,20 +282,25 @@ TEST(VdbVolume, PlainFloatGridFromOpenVdbOpens) {
   grid->tree().addTile(1, openvdb::Coord(0, 0, 16), 42.0f, false);  // an inactive tile inside the box
   openvdb::io::File(dir.file("plain.vdb")).write({grid});
 
+  // The active box padded by one voxel (the background closes the surface there).
   const auto source = open_volume_source(dir.file("plain.vdb"));
   const VolumeInfo& info = source->info();
   EXPECT_EQ(info.type, VoxelType::Float32);
-  EXPECT_EQ(info.dims, (Dims{16, 8, 16}));
+  EXPECT_EQ(info.dims, (Dims{18, 10, 18}));
   EXPECT_EQ(info.spacing, (Vec3{0.5, 0.5, 0.5}));
-  EXPECT_EQ(info.origin, (Vec3{1 - 1.5, 2 + 1.0, 3 + 2.5}));
+  EXPECT_EQ(info.origin, (Vec3{1 - 2.0, 2 + 0.5, 3 + 2.0}));
+  EXPECT_EQ(info.direction, kIdentity);
+  EXPECT_FALSE(info.level_set);
   EXPECT_FALSE(source->stored_ranges(64).has_value());
   Buffer<unsigned char> out;
-  source->read_box({0, 0, 0}, {15, 7, 15}, out);
+  source->read_box({0, 0, 0}, {17, 9, 17}, out);
   const float* v = reinterpret_cast<const float*>(out.data());
-  for (int z = 0; z < 16; ++z)
-    for (int y = 0; y < 8; ++y)
-      for (int x = 0; x < 16; ++x)
-        ASSERT_EQ(v[(z * 8 + y) * 16 + x], acc.getValue(lo.offsetBy(x, y, z))) << x << " " << y << " " << z;
+  const openvdb::Coord first = lo.offsetBy(-1);
+  for (int z = 0; z < 18; ++z)
+    for (int y = 0; y < 10; ++y)
+      for (int x = 0; x < 18; ++x)
+        ASSERT_EQ(v[(z * 10 + y) * 18 + x], acc.getValue(first.offsetBy(x, y, z))) << x << " " << y << " " << z;
+  EXPECT_EQ(v[0], -1.0f);  // the background
 }
 
 TEST(VdbVolume, PlainIntegerGridsOpen) {
@@ -307,12 +312,14 @@ TEST(VdbVolume, PlainIntegerGridsOpen) {
   openvdb::io::File(dir.file("i.vdb")).write({grid});
   const auto source = open_volume_source(dir.file("i.vdb"));
   EXPECT_EQ(source->info().type, VoxelType::Float64);
-  EXPECT_EQ(source->info().dims, (Dims{2, 3, 4}));
+  EXPECT_EQ(source->info().dims, (Dims{4, 5, 6}));
   Buffer<unsigned char> out;
-  source->read_box({0, 0, 0}, {0, 0, 0}, out);
+  source->read_box({1, 1, 1}, {1, 1, 1}, out);
   EXPECT_EQ(reinterpret_cast<const double*>(out.data())[0], double(std::int64_t(1) << 40));
-  source->read_box({1, 2, 3}, {1, 2, 3}, out);
+  source->read_box({2, 3, 4}, {2, 3, 4}, out);
   EXPECT_EQ(reinterpret_cast<const double*>(out.data())[0], -5.0);
+  source->read_box({0, 0, 0}, {0, 0, 0}, out);
+  EXPECT_EQ(reinterpret_cast<const double*>(out.data())[0], 0.0);
 }
 
 TEST(VdbVolume, VectorGridsAreRefused) {
@@ -322,7 +329,7 @@ TEST(VdbVolume, VectorGridsAreRefused) {
   grid->setName("velocity");
   grid->tree().setValue({1, 2, 3}, openvdb::Vec3s(1, 2, 3));
   openvdb::io::File(dir.file("vec.vdb")).write({grid});
-  expect_error(dir.file("vec.vdb"), ErrorCode::Unsupported, "grid 'velocity' is not a scalar grid");
+  expect_error(dir.file("vec.vdb"), ErrorCode::Unsupported, "no scalar grid (grids: 'velocity' (Tree_vec3s_5_4_3)");
 }
 
 TEST(VdbVolume, TruncatedAndGarbageFilesFailWithOneLine) {

@@ -510,7 +510,7 @@ TEST(VolumeIoErrors, BadHeaders) {
   expect_read_error(dir.file("e.nrrd"), ErrorCode::InvalidInput, {"bad 'endian'"});
   write_file(dir.file("f.nrrd"),
              nrrd_header(VoxelType::UInt8, kDims, "raw", "spacings: 1 0 1\n") + "\n" + random_bytes(60));
-  expect_read_error(dir.file("f.nrrd"), ErrorCode::InvalidInput, {"spacing must be finite and positive"});
+  expect_read_error(dir.file("f.nrrd"), ErrorCode::InvalidInput, {"spacing must be finite and at least"});
   write_file(dir.file("g.nrrd"), nrrd_header(VoxelType::UInt8, kDims, "raw", "space origin: 1,2,3\n") + "\n");
   expect_read_error(dir.file("g.nrrd"), ErrorCode::InvalidInput, {"space origin"});
 }
@@ -522,23 +522,44 @@ TEST(VolumeIoErrors, UnsupportedGeometry) {
   expect_read_error(dir.file("a.nrrd"), ErrorCode::Unsupported, {"dimension 2"});
   write_file(dir.file("b.nrrd"), "NRRD0004\ntype: uint8\ndimension: 4\nsizes: 3 5 4 1\n" + data);
   expect_read_error(dir.file("b.nrrd"), ErrorCode::Unsupported, {"dimension 4"});
-  write_file(dir.file("c.nrrd"), nrrd_header(VoxelType::UInt8, kDims, "raw",
-                                             "space directions: (0.7,0.7,0) (-0.7,0.7,0) (0,0,1)\n") +
-                                     data);
-  expect_read_error(dir.file("c.nrrd"), ErrorCode::Unsupported, {"not axis-aligned"});
-  write_file(
-      dir.file("d.nrrd"),
-      nrrd_header(VoxelType::UInt8, kDims, "raw", "space directions: (0,1,0) (1,0,0) (0,0,1)\n") + data);
-  expect_read_error(dir.file("d.nrrd"), ErrorCode::Unsupported, {"not axis-aligned"});
-  write_file(dir.file("a.mha"),
-             mhd_header(VoxelType::UInt8, kDims, "TransformMatrix = 0 1 0 1 0 0 0 0 1\n", "LOCAL") + data);
-  expect_read_error(dir.file("a.mha"), ErrorCode::Unsupported, {"TransformMatrix"});
   write_file(dir.file("b.mha"),
              "NDims = 2\nDimSize = 5 12\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n" + data);
   expect_read_error(dir.file("b.mha"), ErrorCode::Unsupported, {"NDims 2"});
   write_file(dir.file("c.mha"),
              mhd_header(VoxelType::UInt8, kDims, "ElementNumberOfChannels = 3\n", "LOCAL") + data);
   expect_read_error(dir.file("c.mha"), ErrorCode::Unsupported, {"ElementNumberOfChannels"});
+}
+
+// Rotated, permuted and flipped grids: the direction matrix's column a is the unit
+// direction of index axis a, its length the spacing (NRRD vectors as teem reads them,
+// MetaImage matrices as ITK does: axis a's direction is numbers 3a..3a+2).
+TEST(VolumeIo, OrientedGrids) {
+  TempDir dir;
+  const std::string data = "\n" + random_bytes(60);
+  write_file(dir.file("c.nrrd"), nrrd_header(VoxelType::UInt8, kDims, "raw",
+                                             "space directions: (0.6,0.8,0) (-1.6,1.2,0) (0,0,1)\n") +
+                                     data);
+  Volume v = read_volume(dir.file("c.nrrd"));
+  EXPECT_EQ(v.spacing, (Vec3{1, 2, 1}));
+  EXPECT_EQ(v.direction, (Mat3{0.6, -0.8, 0, 0.8, 0.6, 0, 0, 0, 1}));
+  write_file(dir.file("d.nrrd"), nrrd_header(VoxelType::UInt8, kDims, "raw",
+                                             "space directions: (0,-0.5,0) (3,0,0) (0,0,1)\n") + data);
+  v = read_volume(dir.file("d.nrrd"));
+  EXPECT_EQ(v.spacing, (Vec3{0.5, 3, 1}));
+  EXPECT_EQ(v.direction, (Mat3{0, 1, 0, -1, 0, 0, 0, 0, 1}));
+  write_file(dir.file("e.nrrd"), nrrd_header(VoxelType::UInt8, kDims, "raw", "spacings: -2 1 0.5\n") + data);
+  v = read_volume(dir.file("e.nrrd"));
+  EXPECT_EQ(v.spacing, (Vec3{2, 1, 0.5}));
+  EXPECT_EQ(v.direction, (Mat3{-1, 0, 0, 0, 1, 0, 0, 0, 1}));
+  write_file(dir.file("a.mha"), mhd_header(VoxelType::UInt8, kDims,
+                                           "TransformMatrix = 0 1 0 -1 0 0 0 0 1\nElementSpacing = 0.5 2 3\n"
+                                           "AnatomicalOrientation = RAI\n", "LOCAL") + data);
+  v = read_volume(dir.file("a.mha"));
+  EXPECT_EQ(v.spacing, (Vec3{0.5, 2, 3}));
+  EXPECT_EQ(v.direction, (Mat3{0, -1, 0, 1, 0, 0, 0, 0, 1}));
+  // A singular matrix has no orientation.
+  write_file(dir.file("b.mha"), mhd_header(VoxelType::UInt8, kDims, "TransformMatrix = 1 0 0 1 0 0 0 0 1\n", "LOCAL") + data);
+  expect_read_error(dir.file("b.mha"), ErrorCode::InvalidInput, {"singular"});
 }
 
 TEST(VolumeIoErrors, BadOverrides) {

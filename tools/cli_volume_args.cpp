@@ -10,6 +10,10 @@ std::vector<CLI::Option*> add_volume_options(CLI::App* cmd, VolumeArgs& a) {
       cmd->add_option("--type", a.type, "Voxel type of a raw file: uint8, int8, uint16, int16, uint32, int32, float32, float64"),
       cmd->add_option("--spacing", a.spacing, "Sample spacing SX SY SZ in world units (overrides the file's)")->expected(3),
       cmd->add_option("--origin", a.origin, "World position OX OY OZ of sample (0,0,0) (overrides the file's)")->expected(3),
+      cmd->add_option("--grid", a.grid, "The grid of a .vdb file to read, by name (needed when it has several scalar grids)"),
+      cmd->add_flag("--allow-external-data", a.allow_external_data,
+                    "Let a NRRD or MetaImage header name a data file outside its own directory (an absolute\n"
+                    "path, or one with '..' leaving it); refused by default"),
   };
 }
 
@@ -24,6 +28,8 @@ ReadOptions read_options(const VolumeArgs& a) {
   }
   if (!a.spacing.empty()) o.spacing = Vec3{a.spacing[0], a.spacing[1], a.spacing[2]};
   if (!a.origin.empty()) o.origin = Vec3{a.origin[0], a.origin[1], a.origin[2]};
+  o.grid = a.grid;
+  o.allow_external_data = a.allow_external_data;
   return o;
 }
 

@@ -18,10 +18,13 @@ struct VolumeArgs {
   std::vector<std::int64_t> dims;
   std::string type;
   std::vector<double> spacing, origin;
+  std::string grid;                  // --grid NAME: the grid of a .vdb file
+  bool allow_external_data = false;  // --allow-external-data: header data files anywhere
 };
 
-// Adds --dims, --type, --spacing and --origin to cmd, storing into args (which must
-// outlive the parse). Returns the four options in that order, e.g. for ->needs().
+// Adds --dims, --type, --spacing, --origin, --grid and --allow-external-data to cmd,
+// storing into args (which must outlive the parse). Returns the options in that order,
+// e.g. for ->needs().
 std::vector<CLI::Option*> add_volume_options(CLI::App* cmd, VolumeArgs& args);
 
 // The flags as ReadOptions; throws Error(InvalidArgument) on an unknown voxel type.

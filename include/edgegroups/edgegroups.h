@@ -12,7 +12,9 @@
 //
 // Conventions
 // - Volumes are x-fastest: voxel (x, y, z) is data[(z * Y + y) * X + x].
-// - World position of sample (i, j, k) = origin + (i, j, k) * spacing (component-wise).
+// - World position of sample (i, j, k) = origin + direction * ((i, j, k) * spacing), the
+//   product with spacing component-wise and `direction` a 3x3 matrix whose column a is
+//   the unit direction of index axis a (identity by default: origin + (i, j, k) * spacing).
 // - Case rule (Bourke): a sample is "below" when value < isovalue; a value equal to the
 //   isovalue counts as above. A grid edge is active when exactly one end is below.
 // - Cut points are clamped to t in [2^-10, 1 - 2^-10] along their edge so that no vertex
@@ -113,18 +115,31 @@ std::optional<VoxelType> parse_voxel_type(std::string_view name) noexcept;
 
 using Dims = std::array<std::int64_t, 3>;
 using Vec3 = std::array<double, 3>;
+// A 3x3 matrix, row-major: m[3 * row + column].
+using Mat3 = std::array<double, 9>;
+inline constexpr Mat3 kIdentity{1, 0, 0, 0, 1, 0, 0, 0, 1};
 
 // A non-owning view of a volume in caller memory (x fastest, native byte order).
+// Sample (i, j, k) is at origin + direction * ((i, j, k) * spacing): `direction`'s column
+// a is the unit direction of index axis a (a flipped axis has a negative entry, permuted
+// axes a permutation, an oblique scan a rotation). The kernels work in the axis-aligned
+// frame origin + (i, j, k) * spacing; extract() then maps positions with
+// p -> origin + direction * (p - origin), normals with direction's inverse transpose,
+// and reverses the triangles when det(direction) < 0, so the orientation rule holds in
+// world space too.
 struct VolumeView {
   const void* data = nullptr;
   Dims dims{0, 0, 0};
   VoxelType type = VoxelType::Float32;
   Vec3 spacing{1.0, 1.0, 1.0};
   Vec3 origin{0.0, 0.0, 0.0};
+  Mat3 direction = kIdentity;
 
   std::int64_t voxel_count() const noexcept { return dims[0] * dims[1] * dims[2]; }
   // Throws Error(InvalidArgument) on null data, non-positive dims, non-finite or
-  // non-positive spacing, or a voxel count that overflows.
+  // non-positive spacing, a non-finite origin, a direction that is not finite and
+  // invertible, a voxel count that overflows, or world positions that would not be
+  // finite.
   void validate() const;
 };
 
@@ -135,8 +150,9 @@ struct Volume {
   VoxelType type = VoxelType::Float32;
   Vec3 spacing{1.0, 1.0, 1.0};
   Vec3 origin{0.0, 0.0, 0.0};
+  Mat3 direction = kIdentity;  // as in VolumeView
 
-  VolumeView view() const noexcept { return {bytes.data(), dims, type, spacing, origin}; }
+  VolumeView view() const noexcept { return {bytes.data(), dims, type, spacing, origin, direction}; }
 };
 
 // Overrides and hints for reading a volume file. Raw files need dims and type, either
@@ -145,14 +161,26 @@ struct ReadOptions {
   std::optional<Dims> dims;
   std::optional<VoxelType> type;
   std::optional<Vec3> spacing;  // overrides the file's spacing
-  std::optional<Vec3> origin;   // overrides the file's origin
+  std::optional<Vec3> origin;   // overrides the file's origin (the direction stays)
+  // .vdb files: the grid to read, by name (empty: the file's only scalar grid; several
+  // are an Error(InvalidInput) that names them).
+  std::string grid{};
+  // A NRRD "data file" or MetaImage ElementDataFile is read only inside the header's
+  // directory (relative names without ".." leaving it); an absolute name or one that
+  // leaves it throws Error(InvalidInput) unless this is set.
+  bool allow_external_data = false;
   // Out-of-core sources of .vdb files (open_volume_source): bytes of decoded tiles kept
   // in memory between box reads (0: 256 MiB). Tiles past it are read again when needed.
   std::size_t cache_bytes = 0;
 };
 
 // Reads .raw, .raw.gz, .nrrd, .nhdr, .mhd, .mha. Throws Error (InvalidInput,
-// Unsupported, IoError) naming the problem.
+// Unsupported, IoError) naming the problem. NRRD "space directions" and "space origin"
+// give direction, spacing (the vectors' lengths) and origin in the file's own space (as
+// teem reads them: no conversion between LPS and RAS); MetaImage's TransformMatrix (its
+// first three numbers the direction of index axis x, as ITK reads it), Offset and
+// ElementSpacing give them likewise (AnatomicalOrientation is a label, ignored as ITK
+// and VTK do).
 Volume read_volume(const std::string& path, const ReadOptions& options = {});
 
 // The range of finite values; {NaN, NaN} if there is none.
@@ -277,6 +305,11 @@ struct VolumeInfo {
   VoxelType type = VoxelType::Float32;
   Vec3 spacing{1.0, 1.0, 1.0};
   Vec3 origin{0.0, 0.0, 0.0};
+  Mat3 direction = kIdentity;  // as in VolumeView
+  // An OpenVDB level set (grid class "level set": a signed distance, negative inside).
+  // extract_bricked then faces the triangles and normals outward, toward increasing
+  // values, as OpenVDB's own tools do; the CLI's default isovalue is 0.
+  bool level_set = false;
 };
 
 // The [min, max] of the non-NaN samples of every brick (NaN, NaN when a brick has none;

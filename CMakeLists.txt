@@ -53,6 +53,10 @@ list(APPEND CMAKE_MODULE_PATH ${EG_OPENVDB_MODULE_DIR})
 set(EG_SAVED_BUILD_SHARED_LIBS ${BUILD_SHARED_LIBS})
 find_package(OpenVDB REQUIRED)
 set(BUILD_SHARED_LIBS ${EG_SAVED_BUILD_SHARED_LIBS})
+# Blosc, which OpenVDB uses: the .vdb check decompresses the chunks OpenVDB would throw
+# on half way through building a tree (io/vdb_validate.cpp).
+find_path(EG_BLOSC_INCLUDE_DIR blosc.h REQUIRED)
+find_library(EG_BLOSC_LIBRARY blosc REQUIRED)
 
 # ---- the library: engine/ (algorithms), io/ (files), accel/ (scheduling) -------------
 file(GLOB EG_LIB_SOURCES CONFIGURE_DEPENDS
@@ -64,7 +68,8 @@ add_library(edgegroups::edgegroups ALIAS edgegroups)
 target_include_directories(edgegroups
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(edgegroups PRIVATE TBB::tbb ZLIB::ZLIB draco::draco OpenVDB::openvdb)
+target_link_libraries(edgegroups PRIVATE TBB::tbb ZLIB::ZLIB draco::draco OpenVDB::openvdb ${EG_BLOSC_LIBRARY})
+target_include_directories(edgegroups SYSTEM PRIVATE ${EG_BLOSC_INCLUDE_DIR})
 target_compile_definitions(edgegroups PRIVATE EG_VERSION="${PROJECT_VERSION}")
 
 # Internal headers (engine/, io/, accel/) for the CLI, tests and benchmarks.

@@ -1,10 +1,12 @@
 # Quick start: `make demo` and `make test` (README.md). Both install what is missing.
 BUILD      ?= build
 ASAN_BUILD ?= build-asan
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 300
 JOBS       ?= $(shell nproc)
 CMAKE_ARGS ?=
 
-.PHONY: all deps build demo test sanitize bench clean
+.PHONY: all deps build demo test sanitize fuzz fuzz-build fuzz-ci bench clean
 
 all: build
 
@@ -32,6 +34,20 @@ sanitize: deps
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
 	  ctest --test-dir $(ASAN_BUILD) --output-on-failure -j $(JOBS)
 
+# libFuzzer harnesses (tests/fuzz/): clang with ASan + UBSan, each target fuzzed for
+# FUZZ_SECONDS (make fuzz FUZZ_SECONDS=600; FUZZ_TARGETS="vdb_tiled vdb_plain" for some).
+fuzz-build: deps
+	cmake -S . -B $(FUZZ_BUILD) -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DEG_FUZZ=ON $(CMAKE_ARGS)
+	cmake --build $(FUZZ_BUILD) -j $(JOBS)
+
+fuzz: fuzz-build
+	tests/fuzz/run_fuzzers.sh $(FUZZ_BUILD) $(FUZZ_SECONDS) $(FUZZ_TARGETS)
+
+# The CI variant: a short bounded run of every target (11 targets x 40 s).
+fuzz-ci: fuzz-build
+	tests/fuzz/run_fuzzers.sh $(FUZZ_BUILD) 40
+
 # Peer comparisons (bench/README.md); installs the bench-only peers first.
 bench:
 	@tools/install_deps.sh libvtk9-dev
@@ -40,4 +56,4 @@ bench:
 	bench/run_throughput.sh $(BUILD)
 
 clean:
-	rm -rf $(BUILD) $(ASAN_BUILD) out
+	rm -rf $(BUILD) $(ASAN_BUILD) $(FUZZ_BUILD) out

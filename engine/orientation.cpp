@@ -38,7 +38,7 @@ std::optional<std::string> placement_problem(const Dims& dims, const Vec3& spaci
                                              const Mat3& direction) {
   for (double s : spacing)
     if (!std::isfinite(s) || !(s >= FLT_MIN))
-      return "spacing must be finite and at least " + std::to_string(FLT_MIN) + " (positions are floats), got " +
+      return "spacing must be finite and at least 1.2e-38 (the smallest normal float: positions are floats), got " +
              vec_text(spacing);
   for (double o : origin)
     if (!std::isfinite(o)) return "origin must be finite, got " + vec_text(origin);

@@ -3,6 +3,19 @@
 // on commit(). A writer that throws half way leaves neither a partial target nor the
 // temporary behind. Every failure is an eg::Error(IoError) with a one-line message such
 // as "cannot write out/x.ply: directory does not exist".
+//
+// Nothing left behind, even when the process dies:
+// - Where the file system has O_TMPFILE (ext4, xfs, btrfs, tmpfs) the temporary has no
+//   name until commit() links it in (linkat through /proc/self/fd) and renames it over
+//   the target: a crash or kill -9 leaves nothing (but in the instant between the two).
+// - Elsewhere (or with EDGEGROUPS_NO_TMPFILE set in the environment: for file systems
+//   whose O_TMPFILE misbehaves, and for tests) it is a hidden ".NAME.tmp-PID-N" beside
+//   the target, listed in a signal-safe registry: remove_temporary_files() (called by
+//   the CLI's SIGINT, SIGTERM and SIGHUP handlers, tools/cli_signals.h) unlinks every
+//   one still open.
+// Targets: a regular file is replaced; a symlink is replaced by the new file (what it
+// pointed to is left alone, as rename(2) does); a directory, device, FIFO or socket is
+// refused before anything is written.
 #pragma once
 
 #include <cstddef>
@@ -15,7 +28,7 @@ namespace eg::io {
 class AtomicFile {
  public:
   // Creates the temporary file. Throws Error(IoError) if the directory is missing or
-  // unwritable, or the target is a directory.
+  // unwritable, or the target is a directory or not a regular file (a device or FIFO).
   explicit AtomicFile(std::string path);
   // Removes the temporary file unless commit() succeeded.
   ~AtomicFile();
@@ -40,10 +53,16 @@ class AtomicFile {
   void discard() noexcept;
 
   std::string path_;
-  std::string temp_path_;
+  std::string temp_path_;  // the named temporary, or (O_TMPFILE) the name commit() links it to
   int fd_ = -1;
+  bool anonymous_ = false;  // O_TMPFILE: no name until commit()
+  int registry_slot_ = -1;  // where temp_path_ is listed for remove_temporary_files()
   bool committed_ = false;
 };
+
+// Unlinks every named temporary of an AtomicFile still open in the process. Only
+// async-signal-safe calls: for signal handlers, which then end the process.
+void remove_temporary_files() noexcept;
 
 // A nameless temporary file in the directory of `path` (the file system the target is
 // on, which may have more room than /tmp): bytes a streaming writer must hold back until

@@ -1,6 +1,9 @@
 // Draco (.drc): Google's compressed mesh format, through the Draco library.
 //
-// Writing: positions quantized to MeshWriteOptions::draco_bits, normals to 10 bits
+// Writing: positions quantized to MeshWriteOptions::draco_bits, but to no more bits than
+// the mesh's float coordinates resolve (position_bits: at most 25 whatever the mesh;
+// Draco's encoder takes memory and time growing as 2^bits, 2 GB and 23 s at 30 bits for
+// any mesh, while bits past float precision change nothing), normals to 10 bits
 // (octahedral), face groups as a generic per-face uint8 attribute named "edge_group" in
 // its metadata. Edgebreaker connectivity coding: on the paper's meshes it is about half
 // the size of sequential coding at the same bits (bench/results/draco.md), and vertex
@@ -15,6 +18,9 @@
 #include <draco/mesh/mesh.h>
 #include <draco/metadata/geometry_metadata.h>
 
+#include <algorithm>
+#include <cfloat>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <memory>
@@ -115,15 +121,56 @@ void check_draco_options(const MeshWriteOptions& options, const std::string& pat
                                                 std::to_string(options.draco_bits));
 }
 
+namespace {
+
+// The quantization bits for positions: `requested`, capped where the quantization step
+// gets below half a float step of the largest coordinate (more bits change nothing).
+int position_bits(const Mesh& mesh, int requested) {
+  const std::size_t n = mesh.vertex_count();
+  if (n == 0) return requested;
+  float lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) lo[a] = hi[a] = mesh.positions[a];
+  double largest = 0;  // the largest coordinate's magnitude
+  for (std::size_t v = 0; v < n; ++v)
+    for (int a = 0; a < 3; ++a) {
+      const float x = mesh.positions[3 * v + a];
+      lo[a] = std::min(lo[a], x);
+      hi[a] = std::max(hi[a], x);
+      largest = std::max(largest, double(std::fabs(x)));
+    }
+  double extent = 0;
+  for (int a = 0; a < 3; ++a) extent = std::max(extent, double(hi[a]) - double(lo[a]));
+  if (!(extent > 0) || !std::isfinite(extent) || !std::isfinite(largest)) return 1;  // one point, or all at one position
+  // Float spacing at the largest coordinate; one bit more than the steps of that size
+  // across the extent puts every quantized value within half a float step.
+  const double ulp = std::ldexp(1.0, std::ilogb(std::max(largest, double(FLT_MIN))) - 23);
+  const int lossless = int(std::ceil(std::log2(extent / ulp))) + 1;
+  return std::max(1, std::min(requested, lossless));
+}
+
+}  // namespace
+
 void write_drc(AtomicFile& file, const Mesh& mesh, const MeshWriteOptions& options) {
   check_draco_options(options, file.path());
   const std::unique_ptr<draco::Mesh> dm = to_draco(mesh);
-  draco::Encoder encoder;
-  encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, options.draco_bits);
-  encoder.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, kNormalBits);
-  encoder.SetEncodingMethod(draco::MESH_EDGEBREAKER_ENCODING);
+  // Without triangles Edgebreaker has nothing to code, and quantizing no points crashes
+  // Draco: sequential coding, quantized only when there are points.
+  const bool has_triangles = mesh.triangle_count() > 0;
+  const auto encode = [&](draco::MeshEncoderMethod method, draco::EncoderBuffer& buffer) {
+    draco::Encoder encoder;
+    if (mesh.vertex_count() > 0) {
+      encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, position_bits(mesh, options.draco_bits));
+      encoder.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, kNormalBits);
+    }
+    encoder.SetEncodingMethod(method);
+    return encoder.EncodeMeshToBuffer(*dm, &buffer);
+  };
   draco::EncoderBuffer buffer;
-  const draco::Status status = encoder.EncodeMeshToBuffer(*dm, &buffer);
+  draco::Status status = encode(has_triangles ? draco::MESH_EDGEBREAKER_ENCODING : draco::MESH_SEQUENTIAL_ENCODING, buffer);
+  if (!status.ok() && has_triangles) {  // e.g. "All triangles are degenerate": Edgebreaker drops those
+    buffer.Clear();
+    status = encode(draco::MESH_SEQUENTIAL_ENCODING, buffer);
+  }
   if (!status.ok())
     throw Error(ErrorCode::Internal, "cannot write " + file.path() + ": Draco encoder: " + status.error_msg_string());
   file.write(buffer.data(), buffer.size());

@@ -21,6 +21,7 @@
 #include "edgegroups/edgegroups.h"
 #include "io/mesh_formats.h"
 #include "engine/mesh_check.h"
+#include "io/volume_error.h"
 
 namespace eg {
 
@@ -194,15 +195,17 @@ void write_mesh(const std::string& path, const Mesh& mesh) { write_mesh(path, me
 
 Mesh read_mesh(const std::string& path) {
   const io::MeshFormat format = io::mesh_format_of(path);
-  const FileBytes file(path);
-  const std::string_view bytes = file.bytes();
-  switch (format) {
-    case io::MeshFormat::Ply: return io::read_ply(path, bytes);
-    case io::MeshFormat::Obj: return io::read_obj(path, bytes);
-    case io::MeshFormat::Stl: return io::read_stl(path, bytes);
-    case io::MeshFormat::Drc: return io::read_drc(path, bytes);
-  }
-  throw Error(ErrorCode::Internal, "unhandled mesh format");
+  return io::out_of_memory_is_input(path, [&] {
+    const FileBytes file(path);
+    const std::string_view bytes = file.bytes();
+    switch (format) {
+      case io::MeshFormat::Ply: return io::read_ply(path, bytes);
+      case io::MeshFormat::Obj: return io::read_obj(path, bytes);
+      case io::MeshFormat::Stl: return io::read_stl(path, bytes);
+      case io::MeshFormat::Drc: return io::read_drc(path, bytes);
+    }
+    throw Error(ErrorCode::Internal, "unhandled mesh format");
+  });
 }
 
 }  // namespace eg

@@ -9,6 +9,7 @@
 
 #include "edgegroups/edgegroups.h"
 #include "io/mesh_formats.h"
+#include "io/text_excerpt.h"
 
 namespace eg::io {
 
@@ -183,7 +184,21 @@ class ObjReader {
       read_vector(line, normals_, "normal");
     else if (keyword == "f")
       read_face(line);
-    // Everything else (vt, g, o, s, usemtl, mtllib, l, comments) carries no geometry we keep.
+    else if (!is_obj_statement(keyword))  // not an OBJ file, or not one we understand
+      fail("unknown statement '" + excerpt(keyword) + "' (not a Wavefront OBJ file?)");
+    // The other statements (vt, g, o, s, usemtl, mtllib, l, curves...) carry no geometry we keep.
+  }
+
+  // Wavefront's statements (OBJ spec, Appendix B1), with or without geometry we keep.
+  static bool is_obj_statement(std::string_view k) {
+    static const char* const kStatements[] = {
+        "v",     "vt",    "vn",   "vp",   "f",    "l",     "p",     "g",        "o",        "s",          "mg",
+        "usemtl", "mtllib", "usemap", "maplib", "cstype", "deg", "bmat", "step", "curv", "curv2", "surf",
+        "parm",  "trim",  "hole", "scrv", "sp",   "end",   "con",   "bevel",    "c_interp", "d_interp",   "lod",
+        "shadow_obj", "trace_obj", "ctech", "stech", "call", "csh", "fo"};
+    for (const char* s : kStatements)
+      if (k == s) return true;
+    return false;
   }
 
   // Three coordinates; more (a "w" or vertex colours) are ignored.
@@ -192,7 +207,7 @@ class ObjReader {
       if (!line.more()) fail(std::string(what) + " needs 3 coordinates");
       const std::string_view word = line.word();
       float value;  // parsed as float directly: no double rounding
-      if (!line.number(value) || !line.at_blank()) fail("bad number '" + std::string(word) + "'");
+      if (!line.number(value) || !line.at_blank()) fail("bad number '" + excerpt(word) + "'");
       out.push_back(value);
     }
   }
@@ -204,16 +219,16 @@ class ObjReader {
       const std::string_view word = line.word();
       Corner c;
       std::int64_t v = 0, vt = 0, vn = 0;
-      if (!line.number(v)) fail("bad vertex index '" + std::string(word) + "'");
+      if (!line.number(v)) fail("bad vertex index '" + excerpt(word) + "'");
       c.vertex = static_cast<std::uint32_t>(resolve(v, mesh_.vertex_count(), "vertex", word));
       if (line.take('/')) {
         line.number(vt);  // texture coordinates are not kept
         if (line.take('/')) {
-          if (!line.number(vn)) fail("bad normal index in '" + std::string(word) + "'");
+          if (!line.number(vn)) fail("bad normal index in '" + excerpt(word) + "'");
           c.normal = resolve(vn, normals_.size() / 3, "normal", word);
         }
       }
-      if (!line.at_blank()) fail("bad face corner '" + std::string(word) + "'");
+      if (!line.at_blank()) fail("bad face corner '" + excerpt(word) + "'");
       corners_.push_back(c);
     }
     if (corners_.size() < 3) fail("face needs at least 3 vertices");
@@ -232,7 +247,7 @@ class ObjReader {
 
   // 1-based, or negative: relative to the end of what is defined so far.
   std::int64_t resolve(std::int64_t i, std::size_t defined, const char* what, std::string_view word) const {
-    if (i == 0) fail(std::string("bad ") + what + " index 0 in '" + std::string(word) + "' (indices start at 1)");
+    if (i == 0) fail(std::string("bad ") + what + " index 0 in '" + excerpt(word) + "' (indices start at 1)");
     const std::int64_t index = i > 0 ? i - 1 : static_cast<std::int64_t>(defined) + i;
     if (index < 0 || index >= static_cast<std::int64_t>(defined))
       fail(std::string(what) + " index " + std::to_string(i) + " out of range (" + std::to_string(defined) +

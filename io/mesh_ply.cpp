@@ -10,6 +10,7 @@
 
 #include "edgegroups/edgegroups.h"
 #include "io/mesh_formats.h"
+#include "io/text_excerpt.h"
 
 namespace eg::io {
 
@@ -164,14 +165,14 @@ Header parse_header(const std::string& path, std::string_view bytes) {
       if (w[1] == "ascii") h.encoding = Encoding::Ascii;
       else if (w[1] == "binary_little_endian") h.encoding = Encoding::BinaryLittleEndian;
       else if (w[1] == "binary_big_endian") h.encoding = Encoding::BinaryBigEndian;
-      else bad("unknown format '" + w[1] + "'");
+      else bad("unknown format '" + excerpt(w[1]) + "'");
       have_format = true;
     } else if (w[0] == "element") {
       if (w.size() != 3) bad("expected 'element <name> <count>'");
       Element e;
       e.name = w[1];
       const auto r = std::from_chars(w[2].data(), w[2].data() + w[2].size(), e.count);
-      if (r.ec != std::errc() || r.ptr != w[2].data() + w[2].size()) bad("bad element count '" + w[2] + "'");
+      if (r.ec != std::errc() || r.ptr != w[2].data() + w[2].size()) bad("bad element count '" + excerpt(w[2]) + "'");
       h.elements.push_back(std::move(e));
     } else if (w[0] == "property") {
       if (h.elements.empty()) bad("property before any element");
@@ -180,18 +181,18 @@ Header parse_header(const std::string& path, std::string_view bytes) {
       if (!list && w.size() != 3) bad("expected 'property <type> <name>' or 'property list <count type> <type> <name>'");
       const std::string& type = list ? w[3] : w[1];
       const auto t = parse_type(type);
-      if (!t) bad("unknown property type '" + type + "'");
+      if (!t) bad("unknown property type '" + excerpt(type) + "'");
       p.type = *t;
       if (list) {
         const auto c = parse_type(w[2]);
-        if (!c || !is_integer(*c)) bad("list count type must be an integer type, not '" + w[2] + "'");
+        if (!c || !is_integer(*c)) bad("list count type must be an integer type, not '" + excerpt(w[2]) + "'");
         p.list = true;
         p.count_type = *c;
       }
       p.name = w.back();
       h.elements.back().properties.push_back(std::move(p));
     } else {
-      bad("unexpected '" + w[0] + "'");
+      bad("unexpected '" + excerpt(w[0]) + "'");
     }
   }
   if (!have_format) throw_invalid(path, "header has no format line");
@@ -206,7 +207,7 @@ struct Context {
   std::uint64_t record = 0;
 
   [[noreturn]] void fail(const std::string& problem) const {
-    throw_invalid(path, "element '" + element->name + "' record " + std::to_string(record) + " of " +
+    throw_invalid(path, "element '" + excerpt(element->name) + "' record " + std::to_string(record) + " of " +
                             std::to_string(element->count) + ": " + problem);
   }
 };
@@ -246,6 +247,8 @@ class BinarySource {
     if (n > static_cast<std::uint64_t>(end_ - p_) / size) ctx_.fail("data ends early (truncated file?)");
     p_ += n * size;
   }
+  // Bytes after the last value read.
+  std::size_t left() const { return static_cast<std::size_t>(end_ - p_); }
 
  private:
   template <class T>
@@ -280,6 +283,11 @@ class AsciiSource {
   void skip(Type, std::uint64_t n = 1) {
     for (std::uint64_t i = 0; i < n; ++i) token();
   }
+  // Characters other than blanks after the last value read.
+  std::size_t left() {
+    while (p_ != end_ && is_space(*p_)) ++p_;
+    return static_cast<std::size_t>(end_ - p_);
+  }
 
  private:
   std::string_view token() {
@@ -293,7 +301,7 @@ class AsciiSource {
   T parse(std::string_view s) {
     T v{};
     const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-    if (r.ec != std::errc() || r.ptr != s.data() + s.size()) ctx_.fail("bad number '" + std::string(s) + "'");
+    if (r.ec != std::errc() || r.ptr != s.data() + s.size()) ctx_.fail("bad number '" + excerpt(s) + "'");
     return v;
   }
   static bool is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
@@ -346,7 +354,7 @@ void read_vertices(Source& src, const Element& e, bool normals, Context& ctx, Me
   }
 }
 
-// Polygons become fans (v0, vk, vk+1); faces with fewer than 3 corners are dropped.
+// Polygons become fans (v0, vk, vk+1); a face with fewer than 3 corners is an error.
 template <class Source>
 void read_faces(Source& src, const Element& e, std::size_t index_property, std::uint64_t vertex_count,
                 Context& ctx, Mesh& mesh) {
@@ -360,6 +368,7 @@ void read_faces(Source& src, const Element& e, std::size_t index_property, std::
         continue;
       }
       const std::uint64_t n = list_length(src, p, ctx);
+      if (n < 3) ctx.fail("a face with " + std::to_string(n) + " vertices (at least 3)");
       corners.clear();
       for (std::uint64_t k = 0; k < n; ++k) {
         const std::int64_t v = src.integer(p.type);
@@ -464,12 +473,20 @@ Mesh read_ply(const std::string& path, std::string_view bytes) {
   const Layout layout = check_layout(path, h);
   Context ctx{path};
   Mesh mesh;
+  // Data after the last element means the header's counts do not describe the data.
+  const auto check_end = [&](std::size_t left, const char* unit) {
+    if (left > 0)
+      throw_invalid(path, std::to_string(left) + " " + unit +
+                              " after the last element: the header's counts do not match the data");
+  };
   if (h.encoding == Encoding::Ascii) {
     AsciiSource src(body, ctx);
     read_body(src, h, layout, ctx, mesh);
+    check_end(src.left(), "characters");
   } else {
     BinarySource src(body, (h.encoding == Encoding::BinaryBigEndian) != kHostBigEndian, ctx);
     read_body(src, h, layout, ctx, mesh);
+    check_end(src.left(), "bytes");
   }
   return mesh;
 }

@@ -15,6 +15,7 @@
 #include "edgegroups/edgegroups.h"
 #include "engine/quality.h"
 #include "io/mesh_formats.h"
+#include "io/text_excerpt.h"
 
 namespace eg::io {
 
@@ -109,51 +110,58 @@ Buffer<float> read_binary_corners(std::string_view bytes, std::uint32_t count) {
   return corners;
 }
 
-// "solid ... facet normal n n n outer loop vertex x y z (x3) endloop endfacet ... endsolid".
-// Only the vertex coordinates matter; the structure is checked enough to catch truncation.
+// "solid NAME  facet normal n n n  outer loop  vertex x y z (3 times)  endloop  endfacet
+// ...  endsolid NAME", one solid or several, the keywords in exactly that order (names
+// run to the end of their line).
 Buffer<float> read_ascii_corners(const std::string& path, std::string_view text) {
   std::size_t pos = 0, line = 1;
-  auto next = [&](std::string_view& word) {
+  std::string_view w;
+  auto next = [&] {
     for (; pos < text.size() && std::isspace(static_cast<unsigned char>(text[pos])); ++pos)
       if (text[pos] == '\n') ++line;
     if (pos == text.size()) return false;
     const std::size_t start = pos;
     while (pos < text.size() && !std::isspace(static_cast<unsigned char>(text[pos]))) ++pos;
-    word = text.substr(start, pos - start);
+    w = text.substr(start, pos - start);
     return true;
   };
+  auto skip_line = [&] {
+    while (pos < text.size() && text[pos] != '\n') ++pos;
+  };
   auto fail = [&](const std::string& problem) { throw_invalid(path, "line " + std::to_string(line) + ": " + problem); };
+  auto expect = [&](const char* keyword) {
+    if (!next()) fail(std::string("the file ends where '") + keyword + "' belongs (truncated?)");
+    if (w != keyword) fail(std::string("expected '") + keyword + "', got '" + excerpt(w) + "'");
+  };
+  auto number = [&] {
+    float v;
+    if (!next()) fail("the file ends inside a facet (truncated?)");
+    const auto r = std::from_chars(w.data(), w.data() + w.size(), v);
+    if (r.ec != std::errc() || r.ptr != w.data() + w.size()) fail("bad number '" + excerpt(w) + "'");
+    return v;
+  };
 
   Buffer<float> corners;
-  int in_facet = -1;  // corners seen in the open facet; -1: none open
-  bool solid_open = false;
-  std::string_view w;
-  while (next(w)) {
-    if (w == "solid") {
-      solid_open = true;
-    } else if (w == "endsolid") {
-      if (in_facet >= 0) fail("endsolid inside a facet");
-      solid_open = false;
-    } else if (w == "facet") {
-      if (in_facet >= 0) fail("facet inside a facet");
-      in_facet = 0;
-    } else if (w == "vertex") {
-      if (in_facet < 0) fail("vertex outside a facet");
-      if (++in_facet > 3) fail("facet with more than 3 vertices");
-      for (int k = 0; k < 3; ++k) {
-        float v;
-        if (!next(w)) fail("vertex needs 3 coordinates (truncated file?)");
-        const auto r = std::from_chars(w.data(), w.data() + w.size(), v);
-        if (r.ec != std::errc() || r.ptr != w.data() + w.size()) fail("bad number '" + std::string(w) + "'");
-        corners.push_back(v);
+  while (next()) {
+    if (w != "solid") fail("expected 'solid', got '" + excerpt(w) + "'");
+    skip_line();  // its name
+    for (;;) {
+      if (!next()) fail("the file ends inside a solid (truncated?)");
+      if (w == "endsolid") break;
+      if (w != "facet") fail("expected 'facet' or 'endsolid', got '" + excerpt(w) + "'");
+      expect("normal");
+      for (int k = 0; k < 3; ++k) (void)number();
+      expect("outer");
+      expect("loop");
+      for (int c = 0; c < 3; ++c) {
+        expect("vertex");
+        for (int k = 0; k < 3; ++k) corners.push_back(number());
       }
-    } else if (w == "endfacet") {
-      if (in_facet != 3) fail("facet with " + std::to_string(std::max(in_facet, 0)) + " vertices (need 3)");
-      in_facet = -1;
+      expect("endloop");
+      expect("endfacet");
     }
-    // "normal", its numbers, "outer", "loop", "endloop" and solid names need no checks.
+    skip_line();  // its name
   }
-  if (in_facet >= 0 || solid_open) fail("file ends inside a " + std::string(in_facet >= 0 ? "facet" : "solid") + " (truncated?)");
   return corners;
 }
 
@@ -170,7 +178,9 @@ Mesh read_stl(const std::string& path, std::string_view bytes) {
   if (bytes.size() < binary_size)
     throw_invalid(path, "truncated binary STL: " + std::to_string(declared) + " facets need " + std::to_string(binary_size) +
                             " bytes, the file has " + std::to_string(bytes.size()));
-  // Longer than declared: trailing bytes after the last facet, which we ignore.
+  if (bytes.size() > binary_size)
+    throw_invalid(path, "binary STL declares " + std::to_string(declared) + " facets (" + std::to_string(binary_size) +
+                            " bytes) but the file has " + std::to_string(bytes.size()) + " bytes");
   return weld(read_binary_corners(bytes, declared));
 }
 

@@ -1,6 +1,8 @@
 #include "io/vdb_validate.h"
 
+#include <blosc.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -240,7 +242,7 @@ class TreeCheck {
     for (std::size_t i = 0; i < leaf_active_.size(); ++i) {
       Mask mask = read_mask(512);
       if (mask.count() != leaf_active_[i]) c_.corrupt("leaf " + std::to_string(i) + "'s buffer mask differs from its topology");
-      values(512, leaf_active_[i], 64);
+      values(512, leaf_active_[i], 64, /*decode=*/false);
     }
   }
 
@@ -269,7 +271,7 @@ class TreeCheck {
     const Mask children = read_mask(slots), active = read_mask(slots);
     for (std::size_t w = 0; w < children.words.size(); ++w)
       if (children.words[w] & active.words[w]) c_.corrupt("an internal node slot is both a child and an active tile");
-    values(std::int64_t(slots), active.count(), std::int64_t(slots / 8));
+    values(std::int64_t(slots), active.count(), std::int64_t(slots / 8), /*decode=*/true);
     for (std::size_t i = 0; i < slots; ++i) {
       if (!children.on(i) && !active.on(i)) continue;
       const Coord o{origin[0] + (std::int64_t(i >> (2 * log2)) << child_total),
@@ -290,8 +292,8 @@ class TreeCheck {
   }
 
   // io::readCompressedValues of `slots` values, `active` of them active; a selection
-  // mask has mask_bytes.
-  void values(std::int64_t slots, std::int64_t active, std::int64_t mask_bytes) {
+  // mask has mask_bytes. `decode`: decompress the chunk too (see chunk()).
+  void values(std::int64_t slots, std::int64_t active, std::int64_t mask_bytes, bool decode) {
     const bool mask_compressed = compression_ & kCompressActiveMask;
     const auto flag = c_.get<std::int8_t>();
     if (flag < 0 || flag > 6) c_.corrupt("unknown value compression flag " + std::to_string(flag));
@@ -303,11 +305,14 @@ class TreeCheck {
     if (flag == 3 || flag == 4 || flag == 5) c_.skip(mask_bytes);          // the selection mask
     const std::int64_t count = mask_compressed && flag != kAllValues ? active : slots;
     if (layout_.half && count == 0) return;
-    chunk(count * layout_.data_bytes);
+    chunk(count * layout_.data_bytes, decode);
   }
 
-  // io::readData of `bytes` bytes: a framed chunk when compressed, else the bytes.
-  void chunk(std::int64_t bytes) {
+  // io::readData of `bytes` bytes: a framed chunk when compressed, else the bytes. With
+  // `decode` a compressed chunk is decompressed here, and must give exactly `bytes`: an
+  // internal node's values are read in the middle of building the tree, where OpenVDB
+  // leaks the nodes it has made when it throws (a leaf's are read into a finished tree).
+  void chunk(std::int64_t bytes, bool decode) {
     if (!(compression_ & (kCompressBlosc | kCompressZip))) return c_.skip(bytes);
     const auto n = c_.get<std::int64_t>();
     if (n <= 0) {
@@ -331,9 +336,23 @@ class TreeCheck {
         c_.corrupt("a Blosc chunk whose header (" + std::to_string(nbytes) + " bytes from " + std::to_string(cbytes) +
                    ", blocks of " + std::to_string(blocksize) + ") does not match its " + std::to_string(n) +
                    " bytes holding " + std::to_string(bytes));
-      return c_.skip(n - kBloscHeader);
+      if (!decode) return c_.skip(n - kBloscHeader);
+      std::vector<char> packed(static_cast<std::size_t>(n)), unpacked(static_cast<std::size_t>(std::max<std::int64_t>(bytes, 1)));
+      std::memcpy(packed.data(), header, sizeof header);
+      c_.copy(packed.data() + kBloscHeader, std::size_t(n - kBloscHeader));
+      if (blosc_decompress_ctx(packed.data(), unpacked.data(), std::size_t(bytes), 1) != bytes)
+        c_.corrupt("a Blosc chunk that does not decompress to its " + std::to_string(bytes) + " bytes");
+      return;
     }
-    c_.skip(n);  // zlib: uncompress() is bounded by both sizes
+    // zlib: uncompress() is bounded by both sizes
+    if (!decode) return c_.skip(n);
+    std::vector<char> packed(static_cast<std::size_t>(n)), unpacked(static_cast<std::size_t>(std::max<std::int64_t>(bytes, 1)));
+    c_.copy(packed.data(), packed.size());
+    uLongf got = uLongf(bytes);
+    if (uncompress(reinterpret_cast<Bytef*>(unpacked.data()), &got, reinterpret_cast<const Bytef*>(packed.data()),
+                   uLong(n)) != Z_OK ||
+        std::int64_t(got) != bytes)
+      c_.corrupt("a zlib chunk that does not decompress to its " + std::to_string(bytes) + " bytes");
   }
 
   void check_inside(const Coord& o, std::int64_t extent, const char* what) {

@@ -15,12 +15,6 @@ namespace eg {
 
 namespace {
 
-bool valid_spacing(const Vec3& s) {
-  for (double v : s)
-    if (!std::isfinite(v) || !(v >= FLT_MIN)) return false;
-  return true;
-}
-
 bool valid_origin(const Vec3& o) {
   for (double v : o)
     if (!std::isfinite(v)) return false;
@@ -46,9 +40,11 @@ io::VolumeFile describe_by_extension(const std::string& path, const ReadOptions&
 namespace io {
 
 VolumeFile describe_volume(const std::string& path, const ReadOptions& options) {
-  if (options.spacing && !valid_spacing(*options.spacing))
-    throw Error(ErrorCode::InvalidArgument,
-                "spacing must be finite and at least 1.2e-38 (positions are floats), got " + vec_text(*options.spacing));
+  // Bad overrides are refused before the file is opened (the placement is checked again
+  // with the file's dims below).
+  if (options.spacing)
+    if (const auto problem = placement_problem({1, 1, 1}, *options.spacing, {0, 0, 0}, kIdentity))
+      throw Error(ErrorCode::InvalidArgument, *problem);
   if (options.origin && !valid_origin(*options.origin))
     throw Error(ErrorCode::InvalidArgument, "origin must be finite, got " + vec_text(*options.origin));
   // A missing file is reported as such, whatever its extension.
@@ -69,15 +65,17 @@ VolumeFile describe_volume(const std::string& path, const ReadOptions& options) 
 }  // namespace io
 
 Volume read_volume(const std::string& path, const ReadOptions& options) {
-  const io::VolumeFile file = io::describe_volume(path, options);
-  Volume volume;
-  volume.dims = file.info.dims;
-  volume.type = file.info.type;
-  volume.spacing = file.info.spacing;
-  volume.origin = file.info.origin;
-  volume.direction = file.info.direction;
-  io::read_payload(file.payload, volume);
-  return volume;
+  return io::out_of_memory_is_input(path, [&] {
+    const io::VolumeFile file = io::describe_volume(path, options);
+    Volume volume;
+    volume.dims = file.info.dims;
+    volume.type = file.info.type;
+    volume.spacing = file.info.spacing;
+    volume.origin = file.info.origin;
+    volume.direction = file.info.direction;
+    io::read_payload(file.payload, volume);
+    return volume;
+  });
 }
 
 }  // namespace eg

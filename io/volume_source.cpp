@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "io/vdb_volume.h"
+#include "io/volume_error.h"
 #include "io/volume_header.h"
 #include "io/volume_sources.h"
 
@@ -56,8 +57,10 @@ class ViewSource final : public VolumeSource {
 }  // namespace
 
 std::unique_ptr<VolumeSource> open_volume_source(const std::string& path, const ReadOptions& options) {
-  if (io::ends_with_nocase(path, ".vdb")) return io::open_vdb_source(path, options);
-  return io::open_raw_source(path, io::describe_volume(path, options));
+  return io::out_of_memory_is_input(path, [&] {
+    if (io::ends_with_nocase(path, ".vdb")) return io::open_vdb_source(path, options);
+    return io::open_raw_source(path, io::describe_volume(path, options));
+  });
 }
 
 std::unique_ptr<VolumeSource> view_source(const VolumeView& view) { return std::make_unique<ViewSource>(view); }

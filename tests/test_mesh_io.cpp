@@ -362,12 +362,18 @@ TEST(MeshIo, MalformedStl) {
   EXPECT_THAT(read_error(p, bytes.substr(0, bytes.size() - 10)), HasSubstr(p + ": truncated binary STL: 18 facets"));
   EXPECT_THAT(read_error(p, "abc"), HasSubstr("too short"));
   EXPECT_THAT(read_error(p, "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"),
-              HasSubstr("ends inside a facet"));
+              HasSubstr("line 6: the file ends where 'vertex' belongs"));
   EXPECT_THAT(read_error(p, "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nendloop\nendfacet\n"),
-              HasSubstr("line 7: facet with 2 vertices"));
-  EXPECT_THAT(read_error(p, "solid x\nfacet\nvertex 0 0 0\nvertex 1 0 0\nvertex 1 1 0\nendfacet\n"),
-              HasSubstr("ends inside a solid"));
-  EXPECT_THAT(read_error(p, "solid x\nfacet\nvertex 0 0 0\nvertex 1 z 0\n"), HasSubstr("line 4: bad number 'z'"));
+              HasSubstr("line 6: expected 'vertex', got 'endloop'"));
+  EXPECT_THAT(read_error(p, "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 1 1 0\n"
+                            "endloop\nendfacet\n"),
+              HasSubstr("the file ends inside a solid"));
+  EXPECT_THAT(read_error(p, "solid x\nfacet\nvertex 0 0 0\n"), HasSubstr("line 3: expected 'normal', got 'vertex'"));
+  EXPECT_THAT(read_error(p, "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 z 0\n"),
+              HasSubstr("line 5: bad number 'z'"));
+  EXPECT_THAT(read_error(p, "solid x\nendsolid x\ngarbage\n"), HasSubstr("line 3: expected 'solid', got 'garbage'"));
+  // A binary file longer than its facet count says.
+  EXPECT_THAT(read_error(p, bytes + "xx"), HasSubstr("declares 18 facets"));
 }
 
 TEST(MeshIo, UnknownExtensionNamesIt) {
@@ -470,7 +476,7 @@ TEST(AtomicFile, NothingAppearsUntilCommit) {
     io::AtomicFile f(dir.file("a.json"));
     f.write("hello ");
     EXPECT_FALSE(test::file_exists(dir.file("a.json")));
-    EXPECT_EQ(test::list_dir(dir.path()).size(), 1u);  // the hidden temporary
+    EXPECT_THAT(test::list_dir(dir.path()), IsEmpty());  // an O_TMPFILE temporary has no name
   }
   EXPECT_THAT(test::list_dir(dir.path()), IsEmpty());
   {

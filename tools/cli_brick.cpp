@@ -10,6 +10,7 @@
 #include "io/vdb_volume.h"
 #include "io/volume_header.h"
 #include "tools/cli.h"
+#include "tools/cli_paths.h"
 #include "tools/cli_volume_args.h"
 
 namespace eg::cli {
@@ -24,6 +25,7 @@ struct BrickArgs {
 };
 
 void run_brick(const BrickArgs& a) {
+  check_distinct_files({{"the input", a.input, false}, {"-o", a.output, true}});
   io::VdbWriteOptions options;
   options.brick = a.brick;
   options.compression = *io::parse_vdb_compression(a.compression);  // checked by CLI11

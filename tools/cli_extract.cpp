@@ -15,6 +15,7 @@
 #include "io/volume_header.h"
 #include "tools/cli.h"
 #include "tools/cli_byte_size.h"
+#include "tools/cli_paths.h"
 #include "tools/cli_report.h"
 #include "tools/cli_volume_args.h"
 
@@ -23,7 +24,9 @@ namespace {
 
 struct ExtractArgs {
   std::string input, output, stats;
+  std::string iso_text;    // --iso, checked by finite_isovalue
   double iso = 0.0;
+  bool iso_given = false;  // without --iso only a level set .vdb extracts (at 0)
   VolumeArgs volume;  // --dims, --type, --spacing, --origin (tools/cli_volume_args.h)
   int threads = 0;
   bool normals = false;
@@ -150,6 +153,8 @@ void run_extract_bricked(const ExtractArgs& a, ExtractOptions options) {
   // Half the limit for the tiles a .vdb source caches, half for the bricks in flight.
   read.cache_bytes = memory_limit / 2;
   const std::unique_ptr<VolumeSource> source = open_volume_source(a.input, read);
+  if (!a.iso_given && !source->info().level_set)
+    throw Error(ErrorCode::InvalidArgument, "--iso is required (only an OpenVDB level set defaults to 0)");
   BrickOptions bricks;
   bricks.brick = a.brick;
   // Without --brick, the brick size the file's ranges were stored for (edgegroups brick).
@@ -202,6 +207,9 @@ void run_extract_bricked(const ExtractArgs& a, ExtractOptions options) {
 }
 
 void run_extract(const ExtractArgs& a) {
+  check_distinct_files({{"the input", a.input, false}, {"-o", a.output, true}, {"--stats", a.stats, true}});
+  if (!a.iso_given && extension_of(a.input) != ".vdb")
+    throw Error(ErrorCode::InvalidArgument, "--iso is required (only an OpenVDB level set defaults to 0)");
   const std::string ext = extension_of(a.output);
   if (ext != ".ply" && ext != ".obj" && ext != ".stl" && ext != ".drc")
     throw Error(ErrorCode::InvalidArgument,
@@ -275,7 +283,8 @@ void add_extract_command(CLI::App& app) {
       "Exit codes: 0 success, 2 usage or input error, 1 internal error.");
   cmd->add_option("input", args->input, "Volume file to read")->required();
   cmd->add_option("-o,--output", args->output, "Mesh file to write (.ply, .obj or .stl)")->required();
-  cmd->add_option("--iso", args->iso, "Isovalue: samples below it are inside (Bourke's rule)")->required();
+  cmd->add_option("--iso", args->iso_text,
+                  "Isovalue: samples below it are inside (Bourke's rule); 0 by default for an OpenVDB level set");
   add_volume_options(cmd, args->volume);
   cmd->add_option("--threads", args->threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--normals", args->normals, "Write per-vertex normals from central-difference gradients");
@@ -341,6 +350,8 @@ void add_extract_command(CLI::App& app) {
                 "--no-repair the defaults (options given explicitly still win). Fastest; worst\n"
                 "triangles near 0.");
   cmd->callback([args, cmd] {
+    args->iso_given = cmd->count("--iso") > 0;
+    if (args->iso_given) args->iso = finite_isovalue("--iso", args->iso_text);
     apply_mode_defaults(*args, *cmd);
     args->brick_given = cmd->count("--brick") > 0;
     args->bricked = cmd->count("--memory-limit") > 0 || args->brick_given;

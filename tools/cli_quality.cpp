@@ -15,7 +15,7 @@ struct QualityArgs {
   std::string mesh;
   bool json = false;
   std::string volume;  // --volume: also report the isovalue error against this volume
-  double iso = 0.0;
+  std::string iso;  // checked by finite_isovalue
   VolumeArgs volume_args;
 };
 
@@ -26,7 +26,7 @@ void run_quality(const QualityArgs& a) {
   std::string text = quality_text(report);
   if (!a.volume.empty()) {
     const Volume volume = read_volume(a.volume, read_options(a.volume_args));
-    const IsovalueError e = isovalue_error(mesh, volume.view(), a.iso);
+    const IsovalueError e = isovalue_error(mesh, volume.view(), finite_isovalue("--iso", a.iso));
     json["isovalue_error"] = isovalue_error_json(e);
     text += isovalue_error_text(e);
   }

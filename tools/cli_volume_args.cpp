@@ -1,6 +1,10 @@
 #include "tools/cli_volume_args.h"
 
+#include <cctype>
+#include <cmath>
 #include <cstdio>
+
+#include "io/text_excerpt.h"
 
 namespace eg::cli {
 
@@ -31,6 +35,21 @@ ReadOptions read_options(const VolumeArgs& a) {
   o.grid = a.grid;
   o.allow_external_data = a.allow_external_data;
   return o;
+}
+
+double finite_isovalue(const char* flag, const std::string& text) {
+  double value = 0;
+  std::size_t used = 0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  while (used < text.size() && std::isspace(static_cast<unsigned char>(text[used]))) ++used;
+  if (text.empty() || used != text.size() || !std::isfinite(value))
+    throw Error(ErrorCode::InvalidArgument,
+                std::string(flag) + " must be a finite number, got '" + io::excerpt(text) + "'");
+  return value;
 }
 
 nlohmann::json isovalue_error_json(const IsovalueError& e) {

@@ -30,6 +30,11 @@ std::vector<CLI::Option*> add_volume_options(CLI::App* cmd, VolumeArgs& args);
 // The flags as ReadOptions; throws Error(InvalidArgument) on an unknown voxel type.
 ReadOptions read_options(const VolumeArgs& args);
 
+// An isovalue given as `flag` TEXT: a finite number, else Error(InvalidArgument)
+// "--iso must be a finite number, got 'nan'" (CLI11 would take "" as 0 and nan or inf
+// as numbers).
+double finite_isovalue(const char* flag, const std::string& text);
+
 // {"min", "max", "samples_per_triangle", "samples"}: the "isovalue_error" value of the
 // reports (a contract: keys may be added, never renamed).
 nlohmann::json isovalue_error_json(const IsovalueError& e);

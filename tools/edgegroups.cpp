@@ -11,6 +11,7 @@
 
 #include "edgegroups/edgegroups.h"
 #include "tools/cli.h"
+#include "tools/cli_signals.h"
 
 namespace eg::cli {
 bool progress_enabled(bool quiet) { return !quiet && isatty(STDERR_FILENO); }
@@ -30,8 +31,29 @@ ProgressCallback progress_bar(bool enabled, const char* label) {
 }
 }  // namespace eg::cli
 
+namespace {
+// An error message as one line of plain text: line breaks, tabs and other control bytes
+// escaped (messages quote file names and other tools' texts).
+std::string one_line(const std::string& message) {
+  static const char kHex[] = "0123456789abcdef";
+  std::string s;
+  for (const char ch : message) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c >= 0x20 && c != 0x7f) {
+      s += ch;
+    } else {
+      s += "\\x";
+      s += kHex[c >> 4];
+      s += kHex[c & 15];
+    }
+  }
+  return s;
+}
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace eg::cli;
+  install_signal_handlers();  // unfinished writes leave nothing behind (tools/cli_signals.h)
   CLI::App app{
       "edgegroups: isosurface extraction with Marching Cubes and the edge-group analysis of\n"
       "Dietrich et al. (IEEE Vis 2008). Run `edgegroups <command> --help` for a command's flags.",
@@ -63,16 +85,16 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << "edgegroups: " << e.what() << " (see --help)\n";
+    std::cerr << "edgegroups: " << one_line(e.what()) << " (see --help)\n";
     return kExitUsage;
   } catch (const eg::Error& e) {
-    std::cerr << "edgegroups: " << e.what() << "\n";
+    std::cerr << "edgegroups: " << one_line(e.what()) << "\n";
     return e.code() == eg::ErrorCode::Internal ? kExitFailure : kExitUsage;
   } catch (const std::bad_alloc&) {
     std::cerr << "edgegroups: out of memory\n";
     return kExitFailure;
   } catch (const std::exception& e) {
-    std::cerr << "edgegroups: internal error: " << e.what() << "\n";
+    std::cerr << "edgegroups: internal error: " << one_line(e.what()) << "\n";
     return kExitFailure;
   }
   return kExitOk;

@@ -7,8 +7,9 @@
 //   eg::QualityReport r = eg::measure_quality(m);
 //
 // Error mechanism (the whole API): functions throw eg::Error, a std::runtime_error
-// carrying an eg::ErrorCode. Nothing else is thrown on bad input; std::bad_alloc can
-// still escape when memory runs out.
+// carrying an eg::ErrorCode. Nothing else is thrown on bad input. Running out of memory
+// while reading a file (read_volume, open_volume_source, read_mesh) is reported as
+// Error(InvalidInput) naming the file; elsewhere std::bad_alloc can still escape.
 //
 // Conventions
 // - Volumes are x-fastest: voxel (x, y, z) is data[(z * Y + y) * X + x].

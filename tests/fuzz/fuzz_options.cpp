@@ -24,7 +24,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (e.size() > 60) std::abort();
   for (const char c : e)
     if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) std::abort();
-  fuzz::expect_only_errors([&] { (void)io::describe_raw_volume(text, {}, io::Compression::None); });
+  if (text.find('\0') == std::string::npos)  // file names hold no NUL
+    fuzz::expect_only_errors([&] { (void)io::describe_raw_volume(text, {}, io::Compression::None); }, text);
   fuzz::expect_only_errors([&] {
     const std::string p = io::data_file_path("/data/head.nhdr", text, false, "data file");
     // Only relative names are accepted, and they resolve inside /data.

@@ -51,13 +51,17 @@ inline std::string write_scratch(const std::string& name, std::string_view bytes
 inline void remove_scratch(const std::string& name) { ::unlink((scratch_dir() + "/" + name).c_str()); }
 
 // Runs f; an eg::Error is an accepted outcome (bad input, reported properly). Its
-// message must be one line.
+// message must be one line, but for `path` where it quotes it (a name the caller gave,
+// which may hold any byte; the CLI escapes it when printing).
 template <class F>
-void expect_only_errors(F&& f) {
+void expect_only_errors(F&& f, std::string_view path = {}) {
   try {
     f();
   } catch (const Error& e) {
-    if (std::string_view(e.what()).find('\n') != std::string_view::npos) std::abort();  // messages are one line
+    std::string m = e.what();
+    if (!path.empty())
+      for (std::size_t at = m.find(path); at != std::string::npos; at = m.find(path, at)) m.erase(at, path.size());
+    if (m.find('\n') != std::string::npos) std::abort();  // messages are one line
   }
 }
 

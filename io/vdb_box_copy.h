@@ -7,12 +7,27 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <limits>
+#include <type_traits>
 
 #include "edgegroups/edgegroups.h"
 
 namespace eg::io::vdb {
 
 using openvdb::Coord;
+
+// A grid value as voxel type T. A converted file holds exact values of T, but a corrupt
+// one may hold anything: a float outside an integer type's range (or NaN) is clamped
+// to it, since converting it would be undefined behaviour.
+template <class T, class S>
+inline T voxel_value(S v) {
+  if constexpr (std::is_integral_v<T> && std::is_floating_point_v<S>) {
+    constexpr S lo = S(std::numeric_limits<T>::min()), hi = S(std::numeric_limits<T>::max());
+    return !(v >= lo) ? std::numeric_limits<T>::min() : v >= hi ? std::numeric_limits<T>::max() : static_cast<T>(v);
+  } else {
+    return static_cast<T>(v);
+  }
+}
 
 // Copies the index box [lo, lo + n) of `grid` into out (x fastest, rows of `row`
 // samples, slices of `slice` samples): leaf buffers where there are leaves (VDB leaves
@@ -38,7 +53,7 @@ inline void copy_box(const GridT& grid, const Coord& lo, const Dims& n, T* out, 
               for (int y = 0; y < 8; ++y) {
                 const auto* column = d + (x << 6) + (y << 3);
                 T converted[8];
-                for (int z = 0; z < 8; ++z) converted[z] = static_cast<T>(column[z]);
+                for (int z = 0; z < 8; ++z) converted[z] = voxel_value<T>(column[z]);
                 T* line = o + y * row + x;
                 for (int z = 0; z < 8; ++z) line[z * slice] = converted[z];
               }
@@ -47,10 +62,10 @@ inline void copy_box(const GridT& grid, const Coord& lo, const Dims& n, T* out, 
           for (int z = z0; z <= z1; ++z)
             for (int y = y0; y <= y1; ++y) {
               T* o = out + (z - lo.z()) * slice + (y - lo.y()) * row - lo.x();
-              for (int x = x0; x <= x1; ++x) o[x] = static_cast<T>(d[((x & 7) << 6) | ((y & 7) << 3) | (z & 7)]);
+              for (int x = x0; x <= x1; ++x) o[x] = voxel_value<T>(d[((x & 7) << 6) | ((y & 7) << 3) | (z & 7)]);
             }
         } else {
-          const T v = static_cast<T>(acc.getValue(block));
+          const T v = voxel_value<T>(acc.getValue(block));
           for (int z = z0; z <= z1; ++z)
             for (int y = y0; y <= y1; ++y) {
               T* o = out + (z - lo.z()) * slice + (y - lo.y()) * row - lo.x();

@@ -140,7 +140,13 @@ std::optional<std::int64_t> fixed_metadata_size(const std::string& type) {
   return std::nullopt;
 }
 
-void check_metadata(Cursor& c) {
+// The entries OpenVDB reads back: what check_metadata found of them.
+struct MetadataSeen {
+  std::optional<bool> half;  // "is_saved_as_half_float": how the grid's values are stored
+};
+
+MetadataSeen check_metadata(Cursor& c) {
+  MetadataSeen seen;
   const auto count = c.get<std::uint32_t>();
   if (std::int64_t(count) * 12 > c.left()) c.corrupt(std::to_string(count) + " metadata entries cannot fit in its data");
   for (std::uint32_t i = 0; i < count; ++i) {
@@ -151,13 +157,19 @@ void check_metadata(Cursor& c) {
     if (std::int64_t(size) > c.left()) c.corrupt(what + " of " + std::to_string(size) + " bytes runs past its data");
     if (const auto fixed = fixed_metadata_size(type); fixed && *fixed != std::int64_t(size))
       c.corrupt(what + " has " + std::to_string(size) + " bytes instead of " + std::to_string(*fixed));
+    // GridBase::saveFloatAsHalf() is this entry (read as a boolean whatever its type),
+    // not the grid descriptor: only a boolean is accepted, and it must agree with it.
+    const bool half_entry = name == "is_saved_as_half_float";
+    if (half_entry && type != "bool") c.corrupt(what + " is not a bool");
     if (type == "bool") {
       const auto b = c.get<std::uint8_t>();
       if (b > 1) c.corrupt(what + " is neither 0 nor 1");
+      if (half_entry) seen.half = b == 1;
     } else {
       c.skip(size);
     }
   }
+  return seen;
 }
 
 // ---- transforms (math::Transform::read, the maps' read()) --------------------------------
@@ -381,7 +393,12 @@ std::uint32_t grid_header(Cursor& c, const GridEntry& grid) {
   const auto compression = c.get<std::uint32_t>();
   if (compression > (kCompressZip | kCompressActiveMask | kCompressBlosc))
     c.corrupt("unknown compression flags " + std::to_string(compression));
-  check_metadata(c);
+  const MetadataSeen seen = check_metadata(c);
+  // OpenVDB reads the tree with the metadata's half flag but loads leaves later with the
+  // descriptor's: the two must agree.
+  if (seen.half.value_or(false) != grid.half)
+    c.corrupt(std::string("its half-float flag (") + (seen.half.value_or(false) ? "on" : "off") +
+              ") disagrees with its grid type (" + (grid.half ? "_HalfFloat" : "full floats") + ")");
   check_map(c, false);
   if (c.pos() > grid.block_pos) c.corrupt("its metadata and transform run past its block position");
   return compression;
@@ -448,7 +465,7 @@ FileLayout check_file(const std::string& path, const ByteReader& reader) {
       c.corrupt("its UUID is not 36 characters of hex digits and dashes");
   }
   c.set_context("file metadata: ");
-  check_metadata(c);
+  (void)check_metadata(c);
   c.set_context("grid descriptors: ");
   const auto count = c.get<std::int32_t>();
   if (count < 0 || std::int64_t(count) * 36 > c.left()) c.corrupt("a grid count of " + std::to_string(count));

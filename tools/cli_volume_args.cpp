@@ -38,15 +38,15 @@ ReadOptions read_options(const VolumeArgs& a) {
 }
 
 double finite_isovalue(const char* flag, const std::string& text) {
-  double value = 0;
+  double value = NAN;  // stays NaN unless the whole text is a number
   std::size_t used = 0;
   try {
     value = std::stod(text, &used);
   } catch (const std::exception&) {
     used = 0;
   }
-  while (used < text.size() && std::isspace(static_cast<unsigned char>(text[used]))) ++used;
-  if (text.empty() || used != text.size() || !std::isfinite(value))
+  while (used > 0 && used < text.size() && std::isspace(static_cast<unsigned char>(text[used]))) ++used;
+  if (used != text.size() || !std::isfinite(value))
     throw Error(ErrorCode::InvalidArgument,
                 std::string(flag) + " must be a finite number, got '" + io::excerpt(text) + "'");
   return value;

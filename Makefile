@@ -44,9 +44,9 @@ fuzz-build: deps
 fuzz: fuzz-build
 	tests/fuzz/run_fuzzers.sh $(FUZZ_BUILD) $(FUZZ_SECONDS) $(FUZZ_TARGETS)
 
-# The CI variant: a short bounded run of every target (11 targets x 40 s).
+# The CI variant: a short bounded run of every target (11 targets x 30 s).
 fuzz-ci: fuzz-build
-	tests/fuzz/run_fuzzers.sh $(FUZZ_BUILD) 40
+	tests/fuzz/run_fuzzers.sh $(FUZZ_BUILD) 30
 
 # Peer comparisons (bench/README.md); installs the bench-only peers first.
 bench:

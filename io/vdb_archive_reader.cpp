@@ -136,8 +136,8 @@ openvdb::GridBase::Ptr ArchiveReader::read_grid(std::size_t i, const std::option
   return b.stream->read(grids_.at(i), layout_.grids.at(i), /*whole=*/true, within);
 }
 
-void ArchiveReader::check_tree(std::size_t i) const {
-  check_grid(path_, layout_.grids.at(i), FileByteReader(fd_, size_, path_));
+void ArchiveReader::check_for_delayed_loading(std::size_t i) const {
+  check_grid_for_delayed_loading(path_, layout_.grids.at(i), FileByteReader(fd_, size_, path_));
 }
 
 }  // namespace eg::io::vdb

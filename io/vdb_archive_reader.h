@@ -43,9 +43,9 @@ class ArchiveReader {
   // every one of the 32^3 slots of the top internal node: slower than reading a
   // 64^3 tile whole.)
   openvdb::GridBase::Ptr read_grid(std::size_t i, const std::optional<IndexBox>& within = std::nullopt) const;
-  // Checks grid i's tree reading the file in pieces (for a grid read by other means,
-  // such as OpenVDB's delayed loading).
-  void check_tree(std::size_t i) const;
+  // Checks grid i for OpenVDB's delayed loading (check_grid_for_delayed_loading),
+  // reading the file in pieces.
+  void check_for_delayed_loading(std::size_t i) const;
 
  private:
   class Stream;  // an io::Archive over its own PreadStreambuf

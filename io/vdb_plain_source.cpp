@@ -1,7 +1,7 @@
 // The source over a plain .vdb from another tool: one scalar grid (the only one, or the
 // one ReadOptions::grid names), read with OpenVDB's delayed loading (a single grid may
 // be as large as the volume, so only the leaves a box touches are loaded) after
-// vdb::check_grid has walked its bytes.
+// vdb::check_grid_for_delayed_loading has walked its bytes.
 #include <openvdb/io/File.h>
 
 #include <cmath>
@@ -40,9 +40,6 @@ decltype(auto) with_grid_kind(GridKind kind, F&& f) {
   }
   throw Error(ErrorCode::Internal, "unknown grid kind");
 }
-
-// A grid's name as users know it: OpenVDB's unique-name suffix ("\x1e" + N) dropped.
-std::string grid_name(const GridEntry& e) { return e.unique_name.substr(0, e.unique_name.find('\x1e')); }
 
 std::string grid_list(const std::vector<GridEntry>& grids) {
   std::string s;
@@ -113,7 +110,7 @@ class PlainSource final : public VolumeSource {
                  : kind_ == GridKind::Int32 ? VoxelType::Int32
                                             : VoxelType::Float64;
     info_.level_set = meta->getGridClass() == openvdb::GRID_LEVEL_SET;
-    reader.check_tree(index);  // OpenVDB trusts every size in the tree: checked first
+    reader.check_for_delayed_loading(index);  // OpenVDB trusts every size in the tree: checked first
     openvdb::io::File file(path_);
     file.setCopyMaxBytes(0);  // read the file in place, no private copy in /tmp
     file.open(/*delayLoad=*/true);

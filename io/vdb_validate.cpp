@@ -8,9 +8,7 @@
 #include <cerrno>
 #include <cctype>
 #include <cstring>
-#include <memory>
 #include <set>
-#include <tuple>
 
 #include "io/text_excerpt.h"
 #include "io/volume_error.h"
@@ -26,11 +24,6 @@ constexpr std::uint32_t kOldestVersion = 222;  // OPENVDB_FILE_VERSION_NODE_MASK
 constexpr std::uint32_t kNewestVersion = 224;  // OPENVDB_FILE_VERSION of OpenVDB 10
 constexpr std::uint32_t kCompressZip = 1, kCompressActiveMask = 2, kCompressBlosc = 4;
 constexpr std::int64_t kBloscHeader = 16;  // BLOSC_MIN_HEADER_LENGTH
-
-// The grid name in messages: OpenVDB's unique-name suffix ("\x1e" + a number) dropped.
-std::string display_name(const std::string& unique_name) {
-  return unique_name.substr(0, unique_name.find('\x1e'));
-}
 
 // Bytes of [begin, end) read front to back, from memory or through a ByteReader with a
 // buffer. Every read is checked against end; a failure names the file, the part being
@@ -218,8 +211,9 @@ struct Mask {
 
 class TreeCheck {
  public:
-  TreeCheck(Cursor& c, ValueLayout layout, std::uint32_t compression, const std::optional<IndexBox>& within)
-      : c_(c), layout_(layout), compression_(compression), within_(within) {}
+  TreeCheck(Cursor& c, ValueLayout layout, std::uint32_t compression, const std::optional<IndexBox>& within,
+            bool decode_leaves)
+      : c_(c), layout_(layout), compression_(compression), within_(within), decode_leaves_(decode_leaves) {}
 
   void topology() {
     const auto buffers = c_.get<std::int32_t>();
@@ -254,7 +248,7 @@ class TreeCheck {
     for (std::size_t i = 0; i < leaf_active_.size(); ++i) {
       Mask mask = read_mask(512);
       if (mask.count() != leaf_active_[i]) c_.corrupt("leaf " + std::to_string(i) + "'s buffer mask differs from its topology");
-      values(512, leaf_active_[i], 64, /*decode=*/false);
+      values(512, leaf_active_[i], 64, decode_leaves_);
     }
   }
 
@@ -321,9 +315,11 @@ class TreeCheck {
   }
 
   // io::readData of `bytes` bytes: a framed chunk when compressed, else the bytes. With
-  // `decode` a compressed chunk is decompressed here, and must give exactly `bytes`: an
-  // internal node's values are read in the middle of building the tree, where OpenVDB
-  // leaks the nodes it has made when it throws (a leaf's are read into a finished tree).
+  // `decode` a compressed chunk is decompressed here, and must give exactly `bytes`.
+  // Internal nodes' values always are: they are read in the middle of building the tree,
+  // where OpenVDB leaks the nodes it has made when it throws. Leaves' are where OpenVDB
+  // loads them later (delayed loading), since a throw there leaves the leaf's buffer
+  // pointing at freed memory (LeafBuffer::doLoad); a leaf read with its grid may throw.
   void chunk(std::int64_t bytes, bool decode) {
     if (!(compression_ & (kCompressBlosc | kCompressZip))) return c_.skip(bytes);
     const auto n = c_.get<std::int64_t>();
@@ -383,10 +379,11 @@ class TreeCheck {
   ValueLayout layout_;
   std::uint32_t compression_;
   std::optional<IndexBox> within_;
+  bool decode_leaves_;
   std::vector<std::uint16_t> leaf_active_;  // active voxels of each leaf, in topology order
 };
 
-std::string grid_context(const GridEntry& grid) { return "grid '" + excerpt(display_name(grid.unique_name)) + "': "; }
+std::string grid_context(const GridEntry& grid) { return "grid '" + excerpt(grid_name(grid)) + "': "; }
 
 // The grid's compression flags, metadata and transform; returns the flags.
 std::uint32_t grid_header(Cursor& c, const GridEntry& grid) {
@@ -404,10 +401,11 @@ std::uint32_t grid_header(Cursor& c, const GridEntry& grid) {
   return compression;
 }
 
-void grid_tree(Cursor& c, const GridEntry& grid, std::uint32_t compression, const std::optional<IndexBox>& within) {
+void grid_tree(Cursor& c, const GridEntry& grid, std::uint32_t compression, const std::optional<IndexBox>& within,
+               bool decode_leaves) {
   const std::optional<ValueLayout> layout = value_layout(grid.type, grid.half);
   if (!layout) c.corrupt("not a scalar grid (" + excerpt(grid.type) + ")");
-  TreeCheck tree(c, *layout, compression, within);
+  TreeCheck tree(c, *layout, compression, within, decode_leaves);
   tree.topology();
   if (c.pos() != grid.block_pos)
     c.corrupt("its topology ends at byte " + std::to_string(c.pos()) + ", not at its block position " +
@@ -418,13 +416,14 @@ void grid_tree(Cursor& c, const GridEntry& grid, std::uint32_t compression, cons
               std::to_string(grid.end_pos));
 }
 
-void check_grid_in(const std::string& path, const GridEntry& grid, Cursor& c, const std::optional<IndexBox>& within) {
+void check_grid_in(const std::string& path, const GridEntry& grid, Cursor& c, const std::optional<IndexBox>& within,
+                   bool decode_leaves) {
   if (!grid.instance_parent.empty())
     fail(ErrorCode::Unsupported, path,
-         "grid '" + excerpt(display_name(grid.unique_name)) + "' is an instance of grid '" +
-             excerpt(display_name(grid.instance_parent)) + "' (instanced grids are not supported)");
+         "grid '" + excerpt(grid_name(grid)) + "' is an instance of grid '" +
+             excerpt(grid.instance_parent.substr(0, grid.instance_parent.find('\x1e'))) + "' (instanced grids are not supported)");
   const std::uint32_t compression = grid_header(c, grid);
-  grid_tree(c, grid, compression, within);
+  grid_tree(c, grid, compression, within, decode_leaves);
 }
 
 }  // namespace
@@ -440,6 +439,8 @@ std::size_t FileByteReader::read(std::int64_t at, char* dst, std::size_t n) cons
   }
   return done;
 }
+
+std::string grid_name(const GridEntry& grid) { return grid.unique_name.substr(0, grid.unique_name.find('\x1e')); }
 
 bool is_scalar_grid_type(std::string_view type) { return value_layout(std::string(type), false).has_value(); }
 
@@ -489,7 +490,7 @@ FileLayout check_file(const std::string& path, const ByteReader& reader) {
                 std::to_string(e.end_pos));
     if (e.end_pos > size)
       fail(ErrorCode::InvalidInput, path,
-           "truncated OpenVDB file: grid '" + excerpt(display_name(e.unique_name)) + "' ends at byte " +
+           "truncated OpenVDB file: grid '" + excerpt(grid_name(e)) + "' ends at byte " +
                std::to_string(e.end_pos) + ", past the end of the file (" + std::to_string(size) + " bytes)");
     if (!names.insert(e.unique_name).second) c.corrupt("a second grid of that name");
     c.seek(e.end_pos);
@@ -507,13 +508,12 @@ void check_grid_header(const std::string& path, const GridEntry& grid, std::stri
 void check_grid(const std::string& path, const GridEntry& grid, std::string_view bytes,
                 const std::optional<IndexBox>& within) {
   Cursor c(path, grid_context(grid), grid.grid_pos, grid.end_pos, bytes);
-  check_grid_in(path, grid, c, within);
+  check_grid_in(path, grid, c, within, /*decode_leaves=*/false);
 }
 
-void check_grid(const std::string& path, const GridEntry& grid, const ByteReader& reader,
-                const std::optional<IndexBox>& within) {
+void check_grid_for_delayed_loading(const std::string& path, const GridEntry& grid, const ByteReader& reader) {
   Cursor c(path, grid_context(grid), grid.grid_pos, grid.end_pos, reader);
-  check_grid_in(path, grid, c, within);
+  check_grid_in(path, grid, c, std::nullopt, /*decode_leaves=*/true);
 }
 
 }  // namespace eg::io::vdb

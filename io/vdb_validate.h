@@ -52,6 +52,9 @@ struct IndexBox {
   std::array<std::int64_t, 3> lo{0, 0, 0}, hi{0, 0, 0};
 };
 
+// The grid's name as users know it: OpenVDB's unique-name suffix ("\x1e" + N) dropped.
+std::string grid_name(const GridEntry& grid);
+
 // Reads `n` bytes at file offset `at` into dst; returns how many it read (fewer only at
 // the end of the file). Throws on read errors.
 class ByteReader {
@@ -84,12 +87,14 @@ void check_grid_header(const std::string& path, const GridEntry& grid, std::stri
 // True for the grid types check_grid_tree knows (scalar float, double, int32, int64).
 bool is_scalar_grid_type(std::string_view type);
 
-// Grid `grid`'s header, topology and buffers. `bytes` are its bytes
-// [grid_pos, end_pos); with `within`, every tile and node must overlap that box.
+// Grid `grid`'s header, topology and buffers, for a grid read whole (Archive::readGrid):
+// `bytes` are its bytes [grid_pos, end_pos); with `within`, every tile and node must
+// overlap that box.
 void check_grid(const std::string& path, const GridEntry& grid, std::string_view bytes,
                 const std::optional<IndexBox>& within = std::nullopt);
-// The same, reading the grid's bytes from the file (for grids too large to hold).
-void check_grid(const std::string& path, const GridEntry& grid, const ByteReader& reader,
-                const std::optional<IndexBox>& within = std::nullopt);
+// The same for a grid OpenVDB will load leaf by leaf later (delayed loading), reading its
+// bytes from the file in pieces: every compressed leaf chunk is also decompressed (and
+// dropped), because a leaf that fails to load later corrupts OpenVDB's tree.
+void check_grid_for_delayed_loading(const std::string& path, const GridEntry& grid, const ByteReader& reader);
 
 }  // namespace eg::io::vdb

@@ -32,7 +32,7 @@ class ViewSource final : public VolumeSource {
  public:
   explicit ViewSource(const VolumeView& view) : view_(view) {
     view.validate();
-    info_ = {view.dims, view.type, view.spacing, view.origin};
+    info_ = {view.dims, view.type, view.spacing, view.origin, view.direction};
   }
   const VolumeInfo& info() const override { return info_; }
 

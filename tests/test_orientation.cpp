@@ -5,6 +5,7 @@
 // those tools place their samples.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -113,6 +114,28 @@ TEST(Orientation, PermutedAndRotatedAxes) {
   expect_moved({c, -s, 0, s, c, 0, 0, 0, 1}, false);
 }
 
+// Out of core, over caller memory: the same world-space mesh as extract().
+TEST(Orientation, BrickedExtractionOfAnOrientedView) {
+  const std::string bytes = ball_bytes();
+  const Mat3 d{0, 1, 0, -1, 0, 0, 0, 0, -1};
+  const VolumeView v = view(bytes, {0.5, 1, 2}, {3, 4, 5}, d);
+  ExtractOptions options;
+  options.isovalue = 100.5;
+  const Mesh whole = extract(v, options);
+  const Mesh bricked = extract_bricked(*view_source(v), options, BrickOptions{8, 0});
+  ASSERT_EQ(whole.triangle_count(), bricked.triangle_count());
+  ASSERT_EQ(whole.vertex_count(), bricked.vertex_count());
+  auto sorted = [](const Mesh& m) {
+    std::vector<std::array<float, 3>> p(m.vertex_count());
+    for (std::size_t i = 0; i < p.size(); ++i) p[i] = {m.positions[3 * i], m.positions[3 * i + 1], m.positions[3 * i + 2]};
+    std::sort(p.begin(), p.end());
+    return p;
+  };
+  EXPECT_EQ(sorted(whole), sorted(bricked));
+  const Vec3 centre = world({6.3, 9.1, 5.2}, {0.5, 1, 2}, {3, 4, 5}, d);
+  EXPECT_EQ(inward_triangles(bricked, centre), 0u);
+}
+
 TEST(Orientation, PlacementsThatCannotBeWrittenAreRefused) {
   EXPECT_TRUE(placement_problem({4, 4, 4}, {1, 1, 1}, {0, 0, 0}, kIdentity) == std::nullopt);
   EXPECT_NE(placement_problem({4, 4, 4}, {1e308, 1, 1}, {0, 0, 0}, kIdentity), std::nullopt);  // beyond a float
@@ -206,6 +229,27 @@ TEST(Orientation, MetaImageTransformMatrix) {
   const Mesh bricked = cli_mesh(dir, dir.file("ball.mha"), "--memory-limit 64M --brick 8", "c.ply");
   EXPECT_EQ(bricked.triangle_count(), mha.triangle_count());
   EXPECT_EQ(inward_triangles(bricked, world({6.3, 9.1, 5.2}, {0.7, 0.9, 1}, {10, 20, 30}, {-1, 0, 0, 0, -1, 0, 0, 0, 1})), 0u);
+}
+
+// `brick` keeps the direction (as the .vdb transform and in its metadata): the bricked
+// file gives the mesh of the oriented file it came from.
+TEST(Orientation, BrickKeepsTheDirection) {
+  TempDir dir;
+  const std::string bytes = ball_bytes();
+  write_file(dir.file("ball.mha"),
+             "ObjectType = Image\nNDims = 3\nTransformMatrix = 0 1 0 1 0 0 0 0 -1\nOffset = 1 2 3\n"
+             "ElementSpacing = 0.5 0.25 2\nDimSize = 20 16 12\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n" +
+                 bytes);
+  ASSERT_EQ(run_cli("brick '" + dir.file("ball.mha") + "' -q -o '" + dir.file("ball.vdb") + "'").exit_code, 0);
+  const auto source = open_volume_source(dir.file("ball.vdb"));
+  EXPECT_EQ(source->info().direction, (Mat3{0, 1, 0, 1, 0, 0, 0, 0, -1}));
+  EXPECT_EQ(source->info().spacing, (Vec3{0.5, 0.25, 2}));
+  const Mesh a = cli_mesh(dir, dir.file("ball.mha"), "", "a.ply");
+  const Mesh b = cli_mesh(dir, dir.file("ball.vdb"), "", "b.ply");
+  EXPECT_EQ(a.triangle_count(), b.triangle_count());
+  const Vec3 centre = world({6.3, 9.1, 5.2}, {0.5, 0.25, 2}, {1, 2, 3}, {0, 1, 0, 1, 0, 0, 0, 0, -1});
+  EXPECT_EQ(inward_triangles(a, centre), 0u);
+  EXPECT_EQ(inward_triangles(b, centre), 0u);
 }
 
 // A MetaImage written by VTK (vtkMetaImageWriter: Offset, ElementSpacing printed to 17

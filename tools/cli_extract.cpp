@@ -111,7 +111,8 @@ nlohmann::json input_json(const std::string& path, const VolumeInfo& v) {
           {"dims", {v.dims[0], v.dims[1], v.dims[2]}},
           {"type", voxel_type_name(v.type)},
           {"spacing", {v.spacing[0], v.spacing[1], v.spacing[2]}},
-          {"origin", {v.origin[0], v.origin[1], v.origin[2]}}};
+          {"origin", {v.origin[0], v.origin[1], v.origin[2]}},
+          {"direction", v.direction}};
 }
 
 nlohmann::json cut_policy_json(const ExtractArgs& a, const ExtractStats& guard) {
@@ -245,7 +246,7 @@ void run_extract(const ExtractArgs& a) {
                      {"mvoxels_per_second", seconds > 0 ? double(view.voxel_count()) / seconds / 1e6 : 0.0},
                      {"read_seconds", read_seconds},
                      {"write_seconds", write_seconds}};
-  stats["input"] = input_json(a.input, VolumeInfo{view.dims, view.type, view.spacing, view.origin});
+  stats["input"] = input_json(a.input, VolumeInfo{view.dims, view.type, view.spacing, view.origin, view.direction});
   stats["isovalue"] = a.iso;
   stats["table"] = a.table;
   stats["cell"] = a.cell;

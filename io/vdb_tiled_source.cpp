@@ -155,8 +155,11 @@ class TiledSource final : public VolumeSource {
     const auto* tile = meta<openvdb::Int32Metadata>(first, kTileKey);
     const auto* count = meta<openvdb::Int32Metadata>(first, kGridsKey);
     const auto voxel_type = type ? parse_voxel_type(type->value()) : std::nullopt;
-    if (!dims || !voxel_type || !spacing || !origin || !brick || !tile || !count || tile->value() < 8 ||
-        tile->value() % 8 != 0)
+    // Brick and tile sizes as the writer allows them (io/vdb_writer.cpp, check_options): a
+    // tile is decoded whole, so its size bounds the memory a read takes.
+    if (!dims || !voxel_type || !spacing || !origin || !brick || !tile || !count || brick->value() < 8 ||
+        brick->value() % 8 != 0 || brick->value() > 4096 || tile->value() < brick->value() ||
+        tile->value() % brick->value() != 0 || tile->value() > 4096)
       bad_metadata("missing or inconsistent edgegroups metadata");
     tile_ = tile->value();
     std::int64_t expected = 1;
@@ -202,6 +205,8 @@ class TiledSource final : public VolumeSource {
     r.brick = brick;
     r.counts = grid.counts();
     const std::size_t n = std::size_t(grid.size());
+    if (n > text.size() / 2)  // two numbers per brick, each at least a digit and a blank
+      bad_metadata("edgegroups_brick_ranges holds fewer than " + std::to_string(2 * n) + " numbers");
     r.min.resize(n);
     r.max.resize(n);
     const char* p = text.c_str();

@@ -91,18 +91,22 @@ struct VdbWriteReport {
 VdbWriteReport convert_to_vdb(const std::string& input, const ReadOptions& read_options, const std::string& output,
                               const VdbWriteOptions& options = {}, const ProgressCallback& progress = {});
 
-// A VolumeSource over a .vdb file. With edgegroups metadata: the original dims, type,
-// placement and stored ranges. Without (a plain .vdb from another tool): the first grid
-// of a supported scalar type (float -> float32, double -> float64, int32 -> int32,
-// int64 -> float64, exact up to 2^53); dims are its active-voxel bounding box (tiles
-// included) and sample (0,0,0) is that box's minimum corner; every sample reads as
-// getValue (inactive voxels give their stored or background value); spacing and origin
-// come from the transform, which must be a scale and translation; no stored ranges.
-// ReadOptions spacing and origin override the file's. Leaf data is loaded on demand
-// (OpenVDB delayed loading) for a plain file; a converted file is read a tile grid at a
-// time, only the tiles a box touches, and the tiles used last are kept up to
-// ReadOptions::cache_bytes. Throws Error(InvalidInput) for a corrupt
-// or truncated file, Error(Unsupported) for a grid that is not scalar.
+// A VolumeSource over a .vdb file, after the structural check of io/vdb_validate.h.
+// With edgegroups metadata (and no ReadOptions::grid): the original dims, type,
+// placement (direction included) and stored ranges, read a tile grid at a time, only the
+// tiles a box touches, the tiles used last kept up to ReadOptions::cache_bytes.
+// Otherwise (a plain .vdb from another tool, or a grid named by ReadOptions::grid): that
+// grid, or the file's only grid of a supported scalar type (several are an
+// Error(InvalidInput) listing them): float -> float32, double -> float64, int32 -> int32,
+// int64 -> float64 (exact up to 2^53). Inactive voxels read as the background (or their
+// tile's value), as OpenVDB means them: the volume is the active-voxel bounding box
+// padded by one voxel on every side, so a fog volume or a level set closes; sample
+// (0,0,0) is the padded box's minimum corner. Spacing, direction and origin come from the
+// grid's transform, which must be linear (any affine map). A "level set" class grid sets
+// VolumeInfo::level_set. Leaf data is loaded on demand (OpenVDB delayed loading) once
+// every chunk has been checked. ReadOptions spacing and origin override the file's.
+// Throws Error(InvalidInput) for a corrupt or truncated file, Error(Unsupported) for a
+// grid that is not scalar.
 std::unique_ptr<VolumeSource> open_vdb_source(const std::string& path, const ReadOptions& options = {});
 
 }  // namespace eg::io

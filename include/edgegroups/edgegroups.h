@@ -209,11 +209,15 @@ struct MeshWriteOptions {
 // quantized to options.draco_bits, 1..30, else Error(InvalidArgument); vertices and
 // triangles renumbered by its Edgebreaker coding). The format follows the extension.
 // Writers go through a temporary file in the target directory and rename it, so a
-// failed write leaves no file behind.
+// failed write leaves no file behind (an O_TMPFILE one where the file system has it:
+// nothing is left even when the process is killed). A target that is a directory,
+// device, FIFO or socket throws Error(IoError); a symlink is replaced by the file.
 void write_mesh(const std::string& path, const Mesh& mesh, const MeshWriteOptions& options);
 void write_mesh(const std::string& path, const Mesh& mesh);
 // Reads PLY (ascii or binary), OBJ, STL (ascii or binary) and Draco. STL has no shared
-// vertices: its corners are welded by exact position.
+// vertices: its corners are welded by exact position. Strict: counts that disagree with
+// the data, indices out of range, faces of fewer than 3 vertices, statements that are
+// not OBJ, trailing bytes after a binary body throw Error(InvalidInput).
 Mesh read_mesh(const std::string& path);
 
 // ---------------------------------------------------------------------------------------
@@ -340,7 +344,8 @@ class VolumeSource {
   virtual std::uint64_t file_bytes_read() const { return 0; }
 };
 
-// Opens .vdb (OpenVDB; any scalar grid, metadata from `edgegroups brick` when present),
+// Opens .vdb (OpenVDB: the file's scalar grid or options.grid, every size checked before
+// OpenVDB reads it; metadata from `edgegroups brick` when present; io/vdb_volume.h),
 // .raw (needs dims and type, from options or the file name), and .nrrd/.nhdr/.mhd/.mha
 // with an uncompressed payload, reading boxes straight from the file. Compressed inputs
 // throw Error(Unsupported) naming `edgegroups brick` as the way to convert them.

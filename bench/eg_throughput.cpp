@@ -39,27 +39,38 @@ int main(int argc, char** argv) {
   try {
     egbench::Input input = egbench::load_input(options);
     if (options.complement) egbench::complement_in_place(input);
+    if (!options.write_volume.empty()) {  // e.g. the noisy field for the CLI
+      std::FILE* f = std::fopen(options.write_volume.c_str(), "wb");
+      const std::size_t bytes = std::size_t(input.view.voxel_count()) * eg::voxel_size(input.view.type);
+      const bool ok = f && std::fwrite(input.view.data, 1, bytes, f) == bytes;
+      if (f) std::fclose(f);
+      if (!ok) throw std::runtime_error("cannot write " + options.write_volume);
+      return 0;
+    }
 
-    // --mode sets the defaults, as the CLI's quality mode and --plain do
-    // (tools/cli_extract.cpp ExtractArgs); options given explicitly win.
-    const bool quality = options.mode != "plain";
-    eg::ExtractOptions eo;
-    eo.isovalue = input.iso;
+    // --mode picks the library's preset, as the CLI's quality mode and --plain do
+    // (eg::ExtractOptions::quality / plain); options given explicitly win.
+    eg::ExtractOptions eo = options.mode == "plain" ? eg::ExtractOptions::plain(input.iso)
+                                                    : eg::ExtractOptions::quality(input.iso);
+    eo.repair = options.mode != "plain" && options.mode != "quality";
     eo.threads = options.threads;
     eo.normals = options.normals;
-    const std::string table_arg = options.table_given ? options.table : (quality ? "dynamic" : "classic");
-    const std::optional<eg::Table> table = eg::parse_table(table_arg);
-    if (!table) throw std::runtime_error("unknown --table '" + table_arg + "'");
-    eo.table = *table;
-    eo.displace = options.displace.value_or(quality ? 0.3 : 0.0);
-    const std::string macet = options.macet.value_or(quality ? "projection" : "none");
-    eo.macet = macet == "projection" ? eg::Macet::Projection
-             : macet == "transform"  ? eg::Macet::Transform
-                                     : eg::Macet::None;
-    eo.macet_strength = options.macet_strength.value_or(quality ? 0.5 : eo.macet_strength);
-    eo.repair = options.repair.value_or(options.mode == "quality-repair");
+    if (options.table_given) {
+      const std::optional<eg::Table> table = eg::parse_table(options.table);
+      if (!table) throw std::runtime_error("unknown --table '" + options.table + "'");
+      eo.table = *table;
+    }
+    if (options.displace) eo.displace = *options.displace;
+    if (options.macet) {
+      const std::optional<eg::Macet> macet = eg::parse_macet(*options.macet);
+      if (!macet) throw std::runtime_error("unknown --macet '" + *options.macet + "'");
+      eo.macet = *macet;
+    }
+    if (options.macet_strength) eo.macet_strength = *options.macet_strength;
+    if (options.repair) eo.repair = *options.repair;
     if (options.repair_threshold) eo.repair_threshold = *options.repair_threshold;
     if (options.repair_passes) eo.repair_passes = *options.repair_passes;
+    const std::string macet = eg::macet_name(eo.macet);
 
     egbench::Runs runs;
     std::int64_t triangles = -1, vertices = -1;
@@ -99,12 +110,11 @@ int main(int argc, char** argv) {
     }
     if (options.stats) {
       // One more extraction, not timed, with eg::ExtractStats: what the guards and the
-      // repair pass did (the pass's own time is part of the timed runs too).
+      // repair pass did (the pass's own time is part of the timed runs too), and the
+      // mesh's quality.
       eg::ExtractStats st;
-      eg::ExtractOptions so = eo;
-      so.stats = &st;
       const auto s0 = std::chrono::steady_clock::now();
-      eg::Mesh mesh = eg::extract(input.view, so);
+      eg::Mesh mesh = eg::extract(input.view, eo, &st);
       const double s1 = std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
       json.add("stats_run_seconds", std::round(s1 * 1e6) / 1e6)
           .add("vertices_moved", st.vertices_moved)
@@ -112,6 +122,9 @@ int main(int argc, char** argv) {
           .add("repair_vertices_changed", st.repair.vertices_changed)
           .add("repair_sweeps", st.repair.passes)
           .add("repair_seconds", std::round(st.repair.seconds * 1e6) / 1e6);
+      // The worst radius ratio, as `edgegroups extract --stats` reports it (quality.min).
+      const eg::QualityReport report = eg::measure_quality(mesh);
+      json.add("quality_min", report.min).add("quality_p01", report.p01);
     }
     if (options.checksum) {
       char hex[17];

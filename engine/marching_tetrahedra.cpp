@@ -1,14 +1,5 @@
-// Marching Tetrahedra: one kernel, the lattice (Kuhn or BCC) given as data.
-//
-// A lattice is described relative to a base grid index (x, y, z):
-// - points: (kind, offset) with kind 0 a grid point (x, y, z) + offset and kind 1 the
-//   centre of cell (x, y, z) + offset, at grid coordinates + 1/2;
-// - edge types: from the point (kind, base) to a point (kind', base + d), d >= 0;
-// - tetrahedra of the cell (x, y, z): four points each, numbered as the canonical
-//   tetrahedron of engine/tet_groups.h. A tetrahedron exists when its four points do.
-// Everything else (which lattice edge each tetrahedron edge is, which tetrahedra use a
-// lattice edge, the triangles of the 16 sign cases with their winding and edge groups) is
-// derived from that description when the lattice is first used.
+// Marching Tetrahedra: one kernel, the lattice (Kuhn or BCC) given as data
+// (engine/tet_lattice.h).
 //
 // Passes, as in the cube kernel (rows are grid rows (y, z); the centres of cell row
 // (y, z) belong to grid row (y, z)):
@@ -28,13 +19,8 @@
 // contains it, so every vertex made is referenced: no compaction pass.
 #include "engine/marching_tetrahedra.h"
 
-#include "engine/row_passes.h"
-#include "engine/voxel_dispatch.h"
-
 #include <tbb/blocked_range.h>
-#include <tbb/info.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <array>
@@ -43,301 +29,20 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
-#include <mutex>
-#include <numeric>
-#include <string>
-#include <type_traits>
 #include <vector>
 
 #include "engine/progress.h"
 #include "engine/quality.h"
+#include "engine/row_passes.h"
+#include "engine/tet_lattice.h"
+#include "engine/vertex_placement.h"
+#include "engine/voxel_dispatch.h"
 
 namespace eg {
 namespace {
 
-// ---------------------------------------------------------------------------------------
-// Lattice description
-// ---------------------------------------------------------------------------------------
-using Offset = std::array<int, 3>;
+using namespace tet;  // the lattice description
 
-struct PointRef {
-  int kind = 0;  // 0 grid point, 1 cell centre
-  Offset d{0, 0, 0};
-  bool operator==(const PointRef& o) const { return kind == o.kind && d == o.d; }
-};
-
-struct EdgeType {
-  int from_kind = 0;  // the edge starts at (from_kind, base); its cut parameter runs from there
-  PointRef to;
-};
-
-struct TetEdgeRef {
-  int type = 0;     // lattice edge type
-  Offset anchor{};  // the lattice edge's base, relative to the cell
-  int rank_key = 0; // index into Lattice::rank_keys of (type, anchor y, anchor z)
-};
-
-struct TetTriangle {
-  std::array<std::int8_t, 3> edges{};  // local tetrahedron edges, wound along -grad f
-  std::uint8_t group = 0;              // edge group in tet::edge_groups(cell)
-};
-
-struct TetCase {
-  int count = 0;  // 0, 1 (a star) or 2 (a quad)
-  // tri[d][k]: triangle k of diagonal d. A star uses tri[0][0]; a quad has the two
-  // triangulations d = 0, 1 of its four cut points.
-  TetTriangle tri[2][2];
-};
-
-struct LatticeTet {
-  std::array<PointRef, 4> v;
-  std::array<TetEdgeRef, 6> edge;
-  Offset lim{};  // the tetrahedron of cell c exists iff c[a] + lim[a] < N[a] for every axis
-  std::array<TetCase, 16> cases;  // by sign mask: bit i set when vertex i is below
-};
-
-struct Occurrence {
-  int tet = 0;
-  Offset cell{};  // the lattice edge with base b is an edge of tetrahedron `tet` of cell b + cell
-};
-
-struct RankKey {
-  int type = 0, dy = 0, dz = 0;  // edges of `type` anchored in the grid row (y + dy, z + dz)
-};
-
-struct Lattice {
-  tet::Cell cell = tet::Cell::Kuhn;
-  bool centres = false;
-  std::vector<EdgeType> edges;
-  std::vector<std::vector<Occurrence>> occurrences;  // per edge type
-  std::vector<LatticeTet> tets;
-  std::vector<PointRef> cell_points;  // the distinct points of a cell's tetrahedra
-  std::vector<RankKey> rank_keys;
-  std::array<std::array<std::array<bool, 2>, 2>, 2> rows{};  // [kind][dy][dz]: state rows a cell row needs
-  // The samples a row's work at x reads lie in x .. x + reach (and likewise in y and z):
-  // 1 for Kuhn, 2 for BCC (the centre of the next cell).
-  int reach = 1;
-};
-
-using Vec = std::array<double, 3>;
-Vec position(const PointRef& p) {
-  return {p.d[0] + 0.5 * p.kind, p.d[1] + 0.5 * p.kind, p.d[2] + 0.5 * p.kind};
-}
-Vec sub(const Vec& a, const Vec& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec cross(const Vec& a, const Vec& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double dot(const Vec& a, const Vec& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-
-int group_of(tet::Cell cell, std::array<int, 3> edges) {
-  std::sort(edges.begin(), edges.end());
-  const auto& groups = tet::edge_groups(cell);
-  for (std::size_t g = 0; g < groups.size(); ++g)
-    for (const EdgeTriple& t : groups[g].triples)
-      if (t == edges) return int(g);
-  throw Error(ErrorCode::Internal, "a Marching Tetrahedra triangle in no edge group");
-}
-
-// The triangles of the 14 sign cases with a surface, wound so that their normal points
-// from the above vertices toward the below ones (the winding does not depend on where
-// the cut points lie inside their edges, so the edge midpoints decide it).
-void build_cases(tet::Cell cell, LatticeTet& t) {
-  Vec p[4];
-  for (int i = 0; i < 4; ++i) p[i] = position(t.v[i]);
-  const auto mid = [&](int e) {
-    const auto& ev = tet::kEdgeVertices[e];
-    return Vec{(p[ev[0]][0] + p[ev[1]][0]) / 2, (p[ev[0]][1] + p[ev[1]][1]) / 2, (p[ev[0]][2] + p[ev[1]][2]) / 2};
-  };
-  for (int mask = 0; mask < 16; ++mask) {
-    TetCase& c = t.cases[mask];
-    if (mask == 0 || mask == 15) continue;
-    Vec below{0, 0, 0}, above{0, 0, 0};
-    int nb = 0, na = 0;
-    for (int i = 0; i < 4; ++i) {
-      Vec& acc = (mask >> i & 1) ? below : above;
-      ((mask >> i & 1) ? nb : na) += 1;
-      for (int a = 0; a < 3; ++a) acc[a] += p[i][a];
-    }
-    Vec toward{};
-    for (int a = 0; a < 3; ++a) toward[a] = below[a] / nb - above[a] / na;
-    const auto oriented = [&](int e0, int e1, int e2) {
-      TetTriangle tri;
-      tri.edges = {std::int8_t(e0), std::int8_t(e1), std::int8_t(e2)};
-      const Vec n = cross(sub(mid(e1), mid(e0)), sub(mid(e2), mid(e0)));
-      const double s = dot(n, toward);
-      if (s == 0) throw Error(ErrorCode::Internal, "a flat Marching Tetrahedra triangle");
-      if (s < 0) std::swap(tri.edges[1], tri.edges[2]);
-      tri.group = std::uint8_t(group_of(cell, {e0, e1, e2}));
-      return tri;
-    };
-    std::vector<int> in, out;
-    for (int i = 0; i < 4; ++i) ((mask >> i & 1) ? in : out).push_back(i);
-    if (in.size() != 2) {  // a star: the lone vertex's three edges
-      const int lone = in.size() == 1 ? in[0] : out[0];
-      std::array<int, 3> e{};
-      int n = 0;
-      for (int j = 0; j < 4; ++j)
-        if (j != lone) e[n++] = tet::edge_between(lone, j);
-      c.count = 1;
-      c.tri[0][0] = oriented(e[0], e[1], e[2]);
-      continue;
-    }
-    // 2-2 split {a, b} | {c, d}: the quad of the cut points on a-c, c-b, b-d, d-a.
-    const int a = in[0], b = in[1], cc = out[0], d = out[1];
-    const int q[4] = {tet::edge_between(a, cc), tet::edge_between(cc, b), tet::edge_between(b, d),
-                      tet::edge_between(d, a)};
-    c.count = 2;
-    for (int diag = 0; diag < 2; ++diag) {  // the diagonal q[diag] - q[diag + 2]
-      const int p0 = q[diag], p1 = q[diag + 1], p2 = q[diag + 2], p3 = q[(diag + 3) % 4];
-      c.tri[diag][0] = oriented(p0, p1, p2);
-      c.tri[diag][1] = oriented(p2, p3, p0);
-    }
-  }
-}
-
-Lattice build_lattice(tet::Cell cell, std::vector<EdgeType> edges, std::vector<std::array<PointRef, 4>> tets,
-                      bool centres) {
-  Lattice l;
-  l.cell = cell;
-  l.centres = centres;
-  l.edges = std::move(edges);
-  l.occurrences.resize(l.edges.size());
-  const auto sub_offset = [](const Offset& a, const Offset& b) { return Offset{a[0] - b[0], a[1] - b[1], a[2] - b[2]}; };
-  for (const auto& points : tets) {
-    LatticeTet t;
-    t.v = points;
-    for (int a = 0; a < 3; ++a) {
-      t.lim[a] = 0;
-      for (const PointRef& p : points) t.lim[a] = std::max(t.lim[a], p.d[a] + p.kind);
-    }
-    const int index = int(l.tets.size());
-    for (int e = 0; e < 6; ++e) {
-      const PointRef& pi = points[tet::kEdgeVertices[e][0]];
-      const PointRef& pj = points[tet::kEdgeVertices[e][1]];
-      int found = -1;
-      Offset anchor{};
-      for (int k = 0; k < int(l.edges.size()); ++k) {
-        const EdgeType& et = l.edges[k];
-        for (int dir = 0; dir < 2; ++dir) {
-          const PointRef& from = dir ? pj : pi;
-          const PointRef& to = dir ? pi : pj;
-          if (et.from_kind == from.kind && et.to.kind == to.kind && et.to.d == sub_offset(to.d, from.d)) {
-            if (found >= 0) throw Error(ErrorCode::Internal, "a tetrahedron edge matches two lattice edges");
-            found = k;
-            anchor = from.d;
-          }
-        }
-      }
-      if (found < 0) throw Error(ErrorCode::Internal, "a tetrahedron edge is no lattice edge");
-      t.edge[e].type = found;
-      t.edge[e].anchor = anchor;
-      l.occurrences[found].push_back({index, Offset{-anchor[0], -anchor[1], -anchor[2]}});
-      // Rank arrays: the edges of this type anchored in row (dy, dz) of the cell row.
-      int key = -1;
-      for (int k = 0; k < int(l.rank_keys.size()); ++k)
-        if (l.rank_keys[k].type == found && l.rank_keys[k].dy == anchor[1] && l.rank_keys[k].dz == anchor[2]) key = k;
-      if (key < 0) {
-        key = int(l.rank_keys.size());
-        l.rank_keys.push_back({found, anchor[1], anchor[2]});
-      }
-      t.edge[e].rank_key = key;
-    }
-    for (const PointRef& p : points)
-      if (std::find(l.cell_points.begin(), l.cell_points.end(), p) == l.cell_points.end()) l.cell_points.push_back(p);
-    build_cases(cell, t);
-    l.tets.push_back(t);
-  }
-  // State rows needed by a row's work: tetrahedron points, the edges anchored in the row,
-  // and the edges the rank arrays count (anchored in rows dy, dz of the cell row).
-  const auto need = [&](int kind, int dy, int dz) {
-    if (dy > 1 || dz > 1 || dy < 0 || dz < 0) throw Error(ErrorCode::Internal, "a lattice reaching past the next row");
-    l.rows[kind][dy][dz] = true;
-  };
-  for (const PointRef& p : l.cell_points) need(p.kind, p.d[1], p.d[2]);
-  for (const EdgeType& e : l.edges) {
-    need(e.from_kind, 0, 0);
-    need(e.to.kind, e.to.d[1], e.to.d[2]);
-  }
-  for (const RankKey& k : l.rank_keys) {
-    const EdgeType& e = l.edges[k.type];
-    need(e.from_kind, k.dy, k.dz);
-    need(e.to.kind, k.dy + e.to.d[1], k.dz + e.to.d[2]);
-  }
-  for (const PointRef& p : l.cell_points)
-    for (int a = 0; a < 3; ++a) l.reach = std::max(l.reach, p.d[a] + p.kind);
-  for (const EdgeType& e : l.edges)
-    for (int a = 0; a < 3; ++a) l.reach = std::max({l.reach, e.from_kind, e.to.d[a] + e.to.kind});
-  return l;
-}
-
-PointRef grid(int x, int y, int z) { return {0, {x, y, z}}; }
-PointRef centre(int x, int y, int z) { return {1, {x, y, z}}; }
-
-const Lattice& kuhn_lattice() {
-  static const Lattice l = [] {
-    std::vector<EdgeType> edges;
-    for (const Offset& d : {Offset{1, 0, 0}, Offset{0, 1, 0}, Offset{0, 0, 1}, Offset{1, 1, 0}, Offset{1, 0, 1},
-                            Offset{0, 1, 1}, Offset{1, 1, 1}})
-      edges.push_back({0, {0, d}});
-    std::vector<std::array<PointRef, 4>> tets;
-    std::array<int, 3> axes = {0, 1, 2};
-    do {  // the path (0,0,0) -> +axes[0] -> +axes[1] -> +axes[2]
-      std::array<PointRef, 4> t;
-      Offset p{0, 0, 0};
-      t[0] = {0, p};
-      for (int k = 0; k < 3; ++k) {
-        p[axes[k]] = 1;
-        t[k + 1] = {0, p};
-      }
-      tets.push_back(t);
-    } while (std::next_permutation(axes.begin(), axes.end()));
-    return build_lattice(tet::Cell::Kuhn, edges, tets, false);
-  }();
-  return l;
-}
-
-const Lattice& bcc_lattice() {
-  static const Lattice l = [] {
-    std::vector<EdgeType> edges;
-    for (int a = 0; a < 3; ++a) {
-      Offset d{0, 0, 0};
-      d[a] = 1;
-      edges.push_back({0, {0, d}});
-    }
-    for (int o = 0; o < 8; ++o) edges.push_back({1, grid(o & 1, o >> 1 & 1, o >> 2 & 1)});
-    for (int a = 0; a < 3; ++a) {
-      Offset d{0, 0, 0};
-      d[a] = 1;
-      edges.push_back({1, {1, d}});
-    }
-    // The face between cell (0,0,0) and its +a neighbour: its 4 edges (u, the edge's axis;
-    // w, the third axis at 0 or 1), each with the two centres.
-    std::vector<std::array<PointRef, 4>> tets;
-    for (int a = 0; a < 3; ++a)
-      for (int u = 0; u < 3; ++u) {
-        if (u == a) continue;
-        const int w = 3 - a - u;
-        for (int s = 0; s < 2; ++s) {
-          Offset p0{0, 0, 0};
-          p0[a] = 1;
-          p0[w] = s;
-          Offset p1 = p0;
-          p1[u] = 1;
-          Offset c1{0, 0, 0};
-          c1[a] = 1;
-          tets.push_back({PointRef{0, p0}, PointRef{0, p1}, centre(0, 0, 0), PointRef{1, c1}});
-        }
-      }
-    return build_lattice(tet::Cell::Bcc, edges, tets, true);
-  }();
-  return l;
-}
-
-const Lattice& lattice(Cell cell) { return cell == Cell::Bcc ? bcc_lattice() : kuhn_lattice(); }
-
-// ---------------------------------------------------------------------------------------
-// The kernel
-// ---------------------------------------------------------------------------------------
 enum : std::uint8_t { kAbove = 0, kBelow = 1, kNaN = 2, kOutside = 4 };
 
 inline bool active(std::uint8_t a, std::uint8_t b) { return (a ^ b) == 1; }
@@ -366,13 +71,15 @@ enum : std::uint8_t { kSomeBelow = 1, kSomeAbove = 2, kSomeNaN = 4 };
 
 template <class T>
 class Kernel {
+  using Real = PlacementReal<T>;
+
  public:
   Kernel(const VolumeView& v, const MarchingTetrahedraParams& p)
       : lat_(lattice(p.cell)),
         data_(static_cast<const T*>(v.data)),
         X_(v.dims[0]), Y_(v.dims[1]), Z_(v.dims[2]),
         spacing_(v.spacing), origin_(v.origin),
-        iso_(p.isovalue), gain_(p.cut.gain), normals_(p.normals), face_groups_(p.face_groups),
+        iso_(p.isovalue), gain_(p.cut.gain), rule_(p.cut), normals_(p.normals), face_groups_(p.face_groups),
         types_(lat_.edges.size()),
         progress_(p.progress, 4.0 * double(v.dims[1] * v.dims[2])),
         stats_(p.stats) {}
@@ -600,20 +307,14 @@ class Kernel {
   }
 
   std::pair<std::size_t, std::size_t> prefix_sums() {
-    const std::size_t rows = rows_.size();
-    vertex_base_.resize(rows);
-    triangle_base_.resize(rows);
-    std::uint64_t v = 0, t = 0;
-    for (std::size_t r = 0; r < rows; ++r) {
-      vertex_base_[r] = v;
-      triangle_base_[r] = t;
-      for (std::size_t k = 0; k < types_; ++k) v += counts_[r * types_ + k];
-      t += rows_[r].triangles;
-    }
-    if (v > std::numeric_limits<std::uint32_t>::max())
-      throw Error(ErrorCode::Unsupported, "the mesh would have " + std::to_string(v) +
-                                              " vertices, more than 32-bit indices allow; extract a sub-volume");
-    return {std::size_t(v), std::size_t(t)};
+    return row_offsets(
+        rows_.size(),
+        [&](std::size_t r) {
+          std::uint64_t v = 0;
+          for (std::size_t k = 0; k < types_; ++k) v += counts_[r * types_ + k];
+          return v;
+        },
+        [&](std::size_t r) { return std::uint64_t(rows_[r].triangles); }, vertex_base_, triangle_base_);
   }
 
   // The first vertex id of the edges of `type` anchored in row r.
@@ -651,15 +352,16 @@ class Kernel {
     const EdgeType& e = lat_.edges[std::size_t(type)];
     const std::int64_t b[3] = {x + e.to.d[0], y + e.to.d[1], z + e.to.d[2]};
     const double f0 = value(e.from_kind, x, y, z), f1 = value(e.to.kind, b[0], b[1], b[2]);
-    double t_plain = linear_cut(f0, f1, iso_);
-    if (!(t_plain == t_plain)) t_plain = 0.5;  // infinite samples: the edge midpoint
-    const double t = gain_ > 0 ? clamp_cut(perlin_gain(gain_, t_plain)) : t_plain;
+    // The cube kernel's rule (engine/vertex_placement.h), so that Kuhn's axis edges get
+    // the cube's vertices bit for bit.
+    const Real t_plain = plain_cut(Real(f0), Real(f1), Real(iso_));
+    const Real t = cut_parameter(t_plain, rule_);
     const double ia[3] = {x + 0.5 * e.from_kind, y + 0.5 * e.from_kind, z + 0.5 * e.from_kind};
     const double ib[3] = {b[0] + 0.5 * e.to.kind, b[1] + 0.5 * e.to.kind, b[2] + 0.5 * e.to.kind};
     float* out = mesh.positions.data() + 3 * id;
     double len2 = 0;
     for (int a = 0; a < 3; ++a) {
-      out[a] = float(origin_[a] + (ia[a] + t * (ib[a] - ia[a])) * spacing_[a]);
+      out[a] = float(origin_[a] + ia[a] * spacing_[a] + double(t * Real((ib[a] - ia[a]) * spacing_[a])));
       len2 += (ib[a] - ia[a]) * (ib[a] - ia[a]);
     }
     if (t != t_plain) {
@@ -772,11 +474,12 @@ class Kernel {
     });
   }
 
-  const Lattice& lat_;
+  const TetLattice& lat_;
   const T* data_;
   const std::int64_t X_, Y_, Z_;
   const Vec3 spacing_, origin_;
   const double iso_, gain_;
+  const PlacementRule<Real> rule_;
   const bool normals_, face_groups_;
   const std::size_t types_;
   ProgressReporter progress_;
@@ -797,48 +500,12 @@ Mesh run_kernel(const VolumeView& v, const MarchingTetrahedraParams& p) {
 
 }  // namespace
 
-tet::Cell tet_cell(Cell cell) {
-  switch (cell) {
-    case Cell::Kuhn: return tet::Cell::Kuhn;
-    case Cell::Bcc: return tet::Cell::Bcc;
-    case Cell::Cube: break;
-  }
-  throw Error(ErrorCode::InvalidArgument, "the cube is not a tetrahedral cell");
-}
-
-const char* cell_name(Cell cell) noexcept {
-  switch (cell) {
-    case Cell::Cube: return "cube";
-    case Cell::Kuhn: return "kuhn";
-    case Cell::Bcc: return "bcc";
-  }
-  return "unknown";
-}
-
-int lattice_group_count(Cell cell) {
-  if (cell == Cell::Cube) return 8;
-  return int(tet::edge_groups(tet_cell(cell)).size());
-}
-
 Mesh marching_tetrahedra(const VolumeView& volume, const MarchingTetrahedraParams& params) {
   volume.validate();
-  if (params.cell != Cell::Kuhn && params.cell != Cell::Bcc)
-    throw Error(ErrorCode::InvalidArgument, "Marching Tetrahedra needs the kuhn or the bcc cell");
-  if (!std::isfinite(params.isovalue)) throw Error(ErrorCode::InvalidArgument, "the isovalue must be a finite number");
-  if (params.cut.macet != Macet::None)
-    throw Error(ErrorCode::Unsupported, "Macet is implemented for cube cells only (use no Macet with kuhn or bcc)");
-  if (!(params.cut.gain >= 0 && params.cut.gain < 1))
-    throw Error(ErrorCode::InvalidArgument, "the displacement gain must be in [0, 1)");
-  if (params.threads < 0) throw Error(ErrorCode::InvalidArgument, "threads must be 0 (all) or positive");
   if (volume.dims[0] < 2 || volume.dims[1] < 2 || volume.dims[2] < 2) return Mesh{};  // no cells
   if (volume.dims[0] > std::numeric_limits<std::int32_t>::max())
     throw Error(ErrorCode::Unsupported, "volumes wider than 2^31 samples in x are not supported");
-  lattice(params.cell);  // build the description outside the arena
-  const int threads = params.threads > 0 ? params.threads : tbb::info::default_concurrency();
-  tbb::task_arena arena(threads);
-  return arena.execute([&] {
-    return with_voxel_type(volume.type, [&](auto tag) { return run_kernel<voxel_of<decltype(tag)>>(volume, params); });
-  });
+  return with_voxel_type(volume.type, [&](auto tag) { return run_kernel<voxel_of<decltype(tag)>>(volume, params); });
 }
 
 }  // namespace eg

@@ -1,8 +1,6 @@
 #include "engine/repair.h"
 
-#include <tbb/info.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <chrono>
@@ -60,7 +58,7 @@ using repair::RepairCell;
 // The pass's colour classes: two edges of one axis whose lower samples have the same
 // coordinate parities share no cell (they differ by at least 2 in some coordinate).
 constexpr int kColours = 24;
-int colour_of(const repair::GridEdge& e) {
+int colour_of(const GridEdge& e) {
   return 8 * e.axis + int(e.p[0] & 1) + 2 * int(e.p[1] & 1) + 4 * int(e.p[2] & 1);
 }
 
@@ -109,20 +107,14 @@ struct Score {
   }
 };
 
-double triangle_quality(const Point3d& a, const Point3d& b, const Point3d& c) {
-  auto dist = [](const Point3d& p, const Point3d& q) {
-    return std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
-  };
-  return radius_ratio_from_sides(dist(b, c), dist(c, a), dist(a, b));
-}
-
 class Repairer {
  public:
   Repairer(Mesh& mesh, const Buffer<std::uint64_t>& vertex_edges, const Buffer<std::uint64_t>& triangle_cells,
            const CaseTable& table, double isovalue, const CutPolicy& used, const SampleField& field,
            const RepairParams& params)
       : mesh_(mesh), vertex_edges_(vertex_edges), table_(table), iso_(isovalue),
-        policies_(repair_candidate_policies(used)), field_(field), grid_(field.dims()), spacing_(field.spacing()),
+        policies_(repair_candidate_policies(used)), in_float_(places_in_float(field.type())),
+        float_rules_(policies_.begin(), policies_.end()), double_rules_(policies_.begin(), policies_.end()), field_(field), grid_(field.dims()), spacing_(field.spacing()),
         origin_(field.origin()), params_(params), by_cell_(triangle_cells), triangle_cells_(triangle_cells) {}
 
   ExtractStats::Repair run() {
@@ -164,7 +156,7 @@ class Repairer {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
       for (std::size_t t = r.begin(); t != r.end(); ++t) {
         const std::uint32_t* v = mesh_.triangles.data() + 3 * t;
-        flag[t] = triangle_quality(position(v[0]), position(v[1]), position(v[2])) < params_.threshold;
+        flag[t] = radius_ratio(position(v[0]), position(v[1]), position(v[2])) < params_.threshold;
       }
     });
     std::vector<std::uint64_t> cells;
@@ -182,7 +174,7 @@ class Repairer {
       const RepairCell& c = cells_[i];
       for (int s = 0; s < c.slot_count; ++s) {
         const std::uint32_t* v = mesh_.triangles.data() + 3 * c.slots[std::size_t(s)];
-        if (triangle_quality(position(v[0]), position(v[1]), position(v[2])) < params_.threshold) flag[i] = 1;
+        if (radius_ratio(position(v[0]), position(v[1]), position(v[2])) < params_.threshold) flag[i] = 1;
       }
     });
     std::vector<std::uint64_t> cells;
@@ -214,7 +206,7 @@ class Repairer {
       WorkVertex& w = work_[i];
       w.key = vertices[i].first;
       w.vertex = vertices[i].second;
-      const repair::GridEdge e = repair::decode_edge(w.key, grid_);
+      const GridEdge e = decode_edge(w.key, grid_);
       w.colour = colour_of(e);
       w.cell_count = repair::cells_around(e, grid_, around[i].data(), w.edge_in_cell);
       cell_ids.insert(cell_ids.end(), around[i].begin(), around[i].begin() + w.cell_count);
@@ -238,7 +230,7 @@ class Repairer {
   }
 
   std::vector<Candidate> candidates(const WorkVertex& w) const {
-    const repair::GridEdge e = repair::decode_edge(w.key, grid_);
+    const GridEdge e = decode_edge(w.key, grid_);
     const bool normals = !mesh_.normals.empty();
     std::vector<Candidate> out;
     out.reserve(policies_.size() + 1);
@@ -249,8 +241,9 @@ class Repairer {
     }
     out.push_back(now);
     ExtractStats ignored;
-    for (const CutPolicy& policy : policies_) {
-      const PlacedVertex p = place_vertex(field_, e.p, e.axis, iso_, policy, normals, false, ignored);
+    for (std::size_t k = 0; k < policies_.size(); ++k) {
+      const PlacedVertex p = in_float_ ? place_vertex(field_, e.p, e.axis, iso_, float_rules_[k], normals, false, ignored)
+                                       : place_vertex(field_, e.p, e.axis, iso_, double_rules_[k], normals, false, ignored);
       Candidate c{};
       bool finite = true;
       for (int a = 0; a < 3; ++a) {
@@ -309,7 +302,7 @@ class Repairer {
   Score score(const Move& m) const {
     Score s;
     auto add = [&](const RepairCell& cell, const Point3d& a, const Point3d& b, const Point3d& c) {
-      s.add(triangle_quality(a, b, c), repair::folded(cell, spacing_, origin_, a, b, c));
+      s.add(radius_ratio(a, b, c), repair::folded(cell, spacing_, origin_, a, b, c));
     };
     int index[8];
     std::uint16_t moved[8];
@@ -434,7 +427,7 @@ class Repairer {
     for (const RepairCell& cell : cells_)
       for (int s = 0; s < cell.slot_count; ++s) {
         const std::uint32_t* v = mesh_.triangles.data() + 3 * cell.slots[std::size_t(s)];
-        if (!(triangle_quality(position(v[0]), position(v[1]), position(v[2])) < params_.threshold)) continue;
+        if (!(radius_ratio(position(v[0]), position(v[1]), position(v[2])) < params_.threshold)) continue;
         std::uint64_t k[3] = {vertex_edges_[v[0]], vertex_edges_[v[1]], vertex_edges_[v[2]]};
         std::sort(k, k + 3);
         pairs.insert(pairs.end(), {{k[0], k[1]}, {k[0], k[2]}, {k[1], k[2]}});
@@ -491,6 +484,10 @@ class Repairer {
   const CaseTable& table_;
   const double iso_;
   const std::vector<CutPolicy> policies_;
+  // The policies in the field's placement precision (engine/vertex_placement.h).
+  const bool in_float_;
+  const std::vector<PlacementRule<float>> float_rules_;
+  const std::vector<PlacementRule<double>> double_rules_;
   const SampleField& field_;
   const Dims grid_;
   const Vec3 spacing_, origin_;
@@ -507,16 +504,10 @@ ExtractStats::Repair repair_mesh(Mesh& mesh, const Buffer<std::uint64_t>& vertex
                                  const Buffer<std::uint64_t>& triangle_cells, const CaseTable& table, double isovalue,
                                  const CutPolicy& used, const SampleField& field, const RepairParams& params) {
   const auto start = std::chrono::steady_clock::now();
-  if (!(params.threshold > 0 && params.threshold <= 1))
-    throw Error(ErrorCode::InvalidArgument, "the repair threshold must be in (0, 1]");
-  if (params.passes < 1) throw Error(ErrorCode::InvalidArgument, "the repair needs at least one pass");
-  if (params.threads < 0) throw Error(ErrorCode::InvalidArgument, "threads must be 0 (all) or positive");
   if (vertex_edges.size() != mesh.vertex_count() || triangle_cells.size() != mesh.triangle_count())
     throw Error(ErrorCode::InvalidArgument, "repair: one edge key per vertex and one cell per triangle are needed");
-  tbb::task_arena arena(params.threads > 0 ? params.threads : tbb::info::default_concurrency());
-  ExtractStats::Repair stats = arena.execute([&] {
-    return Repairer(mesh, vertex_edges, triangle_cells, table, isovalue, used, field, params).run();
-  });
+  ExtractStats::Repair stats =
+      Repairer(mesh, vertex_edges, triangle_cells, table, isovalue, used, field, params).run();
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return stats;
 }

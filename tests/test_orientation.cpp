@@ -96,8 +96,8 @@ void expect_moved(const Mat3& d, bool mirror) {
   const Vec3 centre = world({6.3, 9.1, 5.2}, s, o, d);
   EXPECT_EQ(inward_triangles(moved, centre), 0u);
   // The isovalue error maps world back to index space: the same numbers.
-  const IsovalueError a = isovalue_error(frame, view(bytes, s, o, kIdentity), 100.5);
-  const IsovalueError b = isovalue_error(moved, view(bytes, s, o, d), 100.5);
+  const IsovalueErrorReport a = isovalue_error(frame, view(bytes, s, o, kIdentity), 100.5);
+  const IsovalueErrorReport b = isovalue_error(moved, view(bytes, s, o, d), 100.5);
   EXPECT_NEAR(a.min, b.min, 1e-3);
   EXPECT_NEAR(a.max, b.max, 1e-3);
   EXPECT_EQ(a.samples, b.samples);

@@ -1,5 +1,5 @@
 // Bricked OpenVDB volumes (io/vdb_volume.h): convert_to_vdb keeps every voxel type
-// exactly, VdbSource reads any box back, stored ranges round-trip, many tile grids read
+// exactly, open_vdb_source reads any box back, stored ranges round-trip, many tile grids read
 // as one volume (also through a cache too small to keep any), plain .vdb files from
 // OpenVDB itself open, bad files fail with one line, and the `edgegroups brick` command.
 #include <gtest/gtest.h>
@@ -365,6 +365,13 @@ TEST(VdbVolume, BadOptionsAndInputsFailBeforeWriting) {
   write_file(dir.file("short_4x4x4_uint8.raw"), std::string(60, '\1'));
   EXPECT_THROW(io::convert_to_vdb(dir.file("short_4x4x4_uint8.raw"), {}, dir.file("o.vdb")), Error);
   EXPECT_THROW(io::convert_to_vdb(dir.file("v_4x4x4_uint8.raw"), {}, dir.file("nodir/o.vdb")), Error);
+  try {
+    io::convert_to_vdb(dir.file("v_4x4x4_uint8.raw"), {}, dir.file("o.ply"));
+    ADD_FAILURE() << "an output not ending in .vdb was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::InvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("must end with .vdb"), std::string::npos) << e.what();
+  }
   EXPECT_EQ(list_dir(dir.path()).size(), 2u);  // no output, no temporary
 }
 

@@ -2,7 +2,6 @@
 
 #include <cctype>
 #include <cmath>
-#include <cstdio>
 
 #include "io/text_excerpt.h"
 
@@ -50,17 +49,6 @@ double finite_isovalue(const char* flag, const std::string& text) {
     throw Error(ErrorCode::InvalidArgument,
                 std::string(flag) + " must be a finite number, got '" + io::excerpt(text) + "'");
   return value;
-}
-
-nlohmann::json isovalue_error_json(const IsovalueError& e) {
-  return {{"min", e.min}, {"max", e.max}, {"samples_per_triangle", e.samples_per_triangle}, {"samples", e.samples}};
-}
-
-std::string isovalue_error_text(const IsovalueError& e) {
-  char line[160];
-  std::snprintf(line, sizeof line, "isovalue error (value - iso, %d samples/triangle): min %.4f   max %.4f\n",
-                e.samples_per_triangle, e.min, e.max);
-  return line;
 }
 
 }  // namespace eg::cli

@@ -1,5 +1,6 @@
-// Volume inputs shared by the subcommands that read a volume (extract, quality --volume):
-// the raw-file flags --dims/--type/--spacing/--origin, and the isovalue error report.
+// Volume inputs shared by the subcommands that read a volume (extract, brick, quality
+// --volume): the raw-file flags --dims/--type/--spacing/--origin, --grid and
+// --allow-external-data, and the isovalue as text.
 #pragma once
 
 #include <cstdint>
@@ -7,10 +8,8 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 
 #include "edgegroups/edgegroups.h"
-#include "engine/isovalue_error.h"
 
 namespace eg::cli {
 
@@ -34,11 +33,5 @@ ReadOptions read_options(const VolumeArgs& args);
 // "--iso must be a finite number, got 'nan'" (CLI11 would take "" as 0 and nan or inf
 // as numbers).
 double finite_isovalue(const char* flag, const std::string& text);
-
-// {"min", "max", "samples_per_triangle", "samples"}: the "isovalue_error" value of the
-// reports (a contract: keys may be added, never renamed).
-nlohmann::json isovalue_error_json(const IsovalueError& e);
-// One line: "isovalue error (value - iso, 15 samples/triangle): min ... max ...\n".
-std::string isovalue_error_text(const IsovalueError& e);
 
 }  // namespace eg::cli

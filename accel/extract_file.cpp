@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "edgegroups/edgegroups.h"
+#include "engine/extract_options.h"
 #include "io/atomic_file.h"
 #include "io/mesh_formats.h"
 #include "io/volume_header.h"
@@ -26,6 +27,10 @@ void warn_if_outside(ExtractReport& report, double iso, const std::array<double,
 
 [[noreturn]] void isovalue_required() {
   throw Error(ErrorCode::InvalidArgument, "--iso is required (only an OpenVDB level set defaults to 0)");
+}
+
+void warn_if_threads_clamped(ExtractReport& report, int threads) {
+  if (const auto w = threads_warning(threads)) report.warnings.push_back(*w);
 }
 
 ExtractReport extract_in_core(const FileExtraction& job) {
@@ -61,6 +66,7 @@ ExtractReport extract_out_of_core(const FileExtraction& job) {
   }
   report.timing.seconds = seconds_since(start);
   report.bricks->memory_limit = job.memory_limit;
+  warn_if_threads_clamped(report, options.threads);
   if (report.quality.triangles == 0) {
     // An empty mesh: say whether the isovalue missed the data (the ranges are known).
     const std::optional<BrickRanges> ranges = source->stored_ranges(bricks.brick);
@@ -86,6 +92,7 @@ Mesh extract_measured(const VolumeView& view, const ExtractOptions& job_options,
   report = measure_extraction(mesh, view, options, stats);  // after the clock on purpose
   report.options.face_groups = job_options.face_groups;
   report.timing = {seconds, 0.0, 0.0};
+  warn_if_threads_clamped(report, options.threads);
   warn_if_outside(report, options.isovalue, value_range(view));
   if (!job_options.face_groups) mesh.face_groups = {};
   return mesh;

@@ -91,9 +91,17 @@ ExtractStats& ExtractStats::merge_guards(const ExtractStats& part) noexcept {
 }
 
 // ---- validation ------------------------------------------------------------------------
-int resolved_threads(int requested) noexcept {
-  const int n = requested > 0 ? requested : tbb::info::default_concurrency();
-  return std::clamp(n, 1, kMaxThreads);
+namespace {
+int thread_limit() noexcept { return std::clamp(tbb::info::default_concurrency(), 1, kMaxThreads); }
+}  // namespace
+
+int resolved_threads(int requested) noexcept { return requested > 0 ? std::min(requested, thread_limit()) : thread_limit(); }
+
+std::optional<std::string> threads_warning(int requested) {
+  const int limit = thread_limit();
+  if (requested <= limit) return std::nullopt;
+  return "threads: " + std::to_string(requested) + " asked for, " + std::to_string(limit) + " used (" +
+         (limit == kMaxThreads ? "the most an extraction takes" : "the hardware threads") + ")";
 }
 
 namespace {

@@ -4,6 +4,9 @@
 // plan_extraction, so the kernels and the repair pass take their parameters as valid.
 #pragma once
 
+#include <optional>
+#include <string>
+
 #include "edgegroups/edgegroups.h"
 #include "engine/marching_cubes.h"
 #include "engine/marching_tetrahedra.h"
@@ -15,8 +18,15 @@ namespace eg {
 // them, and every arena slot costs memory.
 inline constexpr int kMaxThreads = 256;
 
-// The arena size for ExtractOptions::threads: 0 means every hardware thread.
+// The arena size for ExtractOptions::threads: 0 means every hardware thread; more than
+// the hardware threads (oneTBB's default concurrency, which honours the process's CPU
+// affinity) or kMaxThreads are taken as the smaller of the two. oneTBB would start no
+// more workers than that anyway, and warns on stderr when an arena asks for them.
 int resolved_threads(int requested) noexcept;
+
+// The one-line warning when resolved_threads(requested) is not what was asked for
+// ("threads: 1000000 asked for, 2 used (the hardware threads)"), else nullopt.
+std::optional<std::string> threads_warning(int requested);
 
 // What validated options ask of the kernels.
 struct ExtractionPlan {

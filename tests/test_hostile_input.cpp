@@ -20,6 +20,7 @@
 #include <random>
 #include <thread>
 
+#include "engine/extract_options.h"
 #include "io/atomic_file.h"
 #include "support/error_of.h"
 #include "support/test_support.h"
@@ -82,6 +83,181 @@ TEST(HostileInput, SpacingsWhosePositionsAreNotFloatsAreRefused) {
   expect_input_error(run_cli("extract " + quoted(in) + " -o " + quoted(dir.file("m.ply")) + " --iso 100.5 --origin 1e39 0 0"),
                      "beyond what a float holds");
   EXPECT_THAT(list_dir(dir.path()), ::testing::ElementsAre("ball_16x16x16_uint8.raw"));
+}
+
+TEST(HostileInput, ThreadsBeyondTheHardwareAreClampedWithOneWarning) {
+  TempDir dir;
+  const std::string in = ball(dir);
+  const std::string used = std::to_string(resolved_threads(0));  // every hardware thread, at most 256
+  const char* why = resolved_threads(0) == kMaxThreads ? "the most an extraction takes" : "the hardware threads";
+  ASSERT_EQ(run_cli("extract " + quoted(in) + " -q -o " + quoted(dir.file("one.ply")) + " --iso 100.5 --threads 1").err, "");
+  for (const char* threads : {"1000000", "2147483647"})
+    for (const char* mode : {"", " --memory-limit 64M"}) {
+      const auto r = run_cli("extract " + quoted(in) + " -q -o " + quoted(dir.file("m.ply")) + " --iso 100.5 --threads " +
+                             threads + mode);
+      EXPECT_EQ(r.exit_code, 0) << r.err;
+      // One line, ours: oneTBB's own warning about workers it will not start is not reached.
+      EXPECT_EQ(r.err, std::string("edgegroups: warning: threads: ") + threads + " asked for, " + used + " used (" + why + ")\n");
+      EXPECT_EQ(read_file(dir.file("m.ply")), read_file(dir.file("one.ply"))) << threads << mode;
+    }
+  expect_input_error(run_cli("extract " + quoted(in) + " -o " + quoted(dir.file("m.ply")) + " --iso 100.5 --threads 99999999999"),
+                     "--threads");
+  expect_input_error(run_cli("extract " + quoted(in) + " -o " + quoted(dir.file("m.ply")) + " --iso 100.5 --threads -1"),
+                     "--threads");
+}
+
+TEST(HostileInput, SpacingTimesDimsBeyondAFloatIsRefusedBeforeWork) {
+  TempDir dir;
+  const std::string in = ball(dir);  // 16 samples: 15 cells per axis
+  // Each number is a float, the farthest sample (15 * 1.2e37 = 1.8e38) is not.
+  for (const char* mode : {"", " --memory-limit 64M", " --plain --cell bcc"})
+    expect_input_error(run_cli("extract " + quoted(in) + " -o " + quoted(dir.file("m.ply")) +
+                               " --iso 100.5 --spacing 1 1.2e37 1" + mode),
+                       in + ": spacing 1 1.2e+37 1 and origin 0 0 0 put samples beyond what a float holds "
+                            "(|coordinate| > 1.7e38)");
+  // Half of that fits: every coordinate and normal written is finite.
+  ASSERT_EQ(run_cli("extract " + quoted(in) + " -q --normals -o " + quoted(dir.file("m.ply")) + " --iso 100.5 --spacing 1 5e36 1").exit_code, 0);
+  const Mesh m = read_mesh(dir.file("m.ply"));
+  ASSERT_GT(m.triangle_count(), 0u);
+  for (float p : m.positions) ASSERT_TRUE(std::isfinite(p));
+  for (float n : m.normals) ASSERT_TRUE(std::isfinite(n));
+  EXPECT_THAT(list_dir(dir.path()), ::testing::UnorderedElementsAre("ball_16x16x16_uint8.raw", "m.ply"));
+}
+
+// ---- non-finite samples ----------------------------------------------------------------
+
+// Every mode of extraction: in core and out of core, with and without the repair pass,
+// both Macet variants, the other tables, both lattices.
+const char* const kRepairModes[] = {"", "--macet transform", "--table edgegroup", "--memory-limit 64M", "--brick 8"};
+const char* const kModesWithoutRepair[] = {"--no-repair",        "--plain",
+                                           "--macet transform --no-repair", "--table classic --no-repair",
+                                           "--cell bcc",         "--cell kuhn",
+                                           "--memory-limit 64M --no-repair", "--memory-limit 64M --plain"};
+
+std::string float_volume(const TempDir& dir, const std::string& stem, const Dims& d, const std::vector<float>& v) {
+  const std::string name = stem + "_" + std::to_string(d[0]) + "x" + std::to_string(d[1]) + "x" + std::to_string(d[2]) +
+                           "_float32.raw";
+  write_file(dir.file(name), std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(float)));
+  return dir.file(name);
+}
+
+// A sphere of radius 6 (positive inside) with a fixed 8% of its samples replaced by the
+// given values in turn.
+std::vector<float> sprinkled_sphere(const std::vector<float>& values) {
+  std::vector<float> v(20 * 20 * 20);
+  std::mt19937 rng(11);
+  std::size_t next = 0;
+  for (int z = 0; z < 20; ++z)
+    for (int y = 0; y < 20; ++y)
+      for (int x = 0; x < 20; ++x) {
+        float& f = v[std::size_t((z * 20 + y) * 20 + x)];
+        f = float(6.0 - std::sqrt((x - 9.3) * (x - 9.3) + (y - 9.7) * (y - 9.7) + (z - 8.1) * (z - 8.1)));
+        if (rng() % 100 < 8) f = values[next++ % values.size()];
+      }
+  return v;
+}
+
+// Extracts `in` at `iso` with `mode` and normals into OUT.ply; the mesh, every
+// coordinate and normal of which must be finite (and each normal of unit length).
+Mesh finite_mesh(const TempDir& dir, const std::string& in, const std::string& iso, const std::string& mode) {
+  const std::string out = dir.file("m.ply");
+  const auto r = run_cli("extract " + quoted(in) + " -q --normals -o " + quoted(out) + " --iso " + iso + " " + mode);
+  EXPECT_EQ(r.exit_code, 0) << mode << ": " << r.err;
+  if (r.exit_code != 0) return {};
+  Mesh m = read_mesh(out);
+  for (float p : m.positions) EXPECT_TRUE(std::isfinite(p)) << mode;
+  for (std::size_t v = 0; v < m.vertex_count(); ++v) {
+    const float* n = m.normals.data() + 3 * v;
+    EXPECT_NEAR(std::sqrt(double(n[0]) * n[0] + double(n[1]) * n[1] + double(n[2]) * n[2]), 1.0, 1e-5) << mode;
+  }
+  return m;
+}
+
+TEST(HostileInput, InfiniteSamplesAreBeyondEveryIsovalue) {
+  TempDir dir;
+  // 2 x 2 cells stacked along y and z, their x = 0 face at `lo`, their x = 1 face at
+  // `hi`: a plane where the plain cut puts it, whatever the mode: at the finite end of an
+  // edge to an infinity, in the middle between -inf and +inf.
+  const float inf = INFINITY, margin = 1.0f / 1024;
+  struct Case {
+    float lo, hi, x;
+  };
+  for (const Case& c : {Case{-1, inf, margin}, Case{-inf, 1, 1 - margin}, Case{-inf, inf, 0.5f}}) {
+    std::vector<float> v;
+    for (int i = 0; i < 9; ++i) v.insert(v.end(), {c.lo, c.hi});
+    const std::string in = float_volume(dir, "cells", {2, 3, 3}, v);
+    std::vector<const char*> modes(std::begin(kModesWithoutRepair), std::end(kModesWithoutRepair));
+    modes.insert(modes.end(), std::begin(kRepairModes), std::end(kRepairModes));
+    for (const char* mode : modes) {
+      const Mesh m = finite_mesh(dir, in, "0", mode);
+      // A bcc cell centre is the mean of its corners: NaN between -inf and +inf.
+      if (std::string(mode) == "--cell bcc" && c.lo == -inf && c.hi == inf)
+        EXPECT_EQ(m.triangle_count(), 0u);
+      else
+        EXPECT_GT(m.triangle_count(), 0u) << mode;
+      for (std::size_t v = 0; v < m.vertex_count(); ++v) {
+        const float* p = m.positions.data() + 3 * v;
+        // Bcc's centre vertices lie on the lattice's diagonal edges, the displacement
+        // moves cut points toward edge middles: exactly at x only for plain cuts.
+        if (std::string(mode) == "--plain" || std::string(mode) == "--memory-limit 64M --plain")
+          EXPECT_EQ(p[0], c.x) << mode;
+        EXPECT_TRUE(p[0] >= 0 && p[0] <= 1) << mode << ": x = " << p[0];
+        EXPECT_LT(m.normals[3 * v], 0.0f) << mode << ": normals point toward decreasing values (-x)";
+      }
+    }
+  }
+  // Infinities sprinkled over a sphere: in core, out of core and from a bricked .vdb the
+  // same mesh.
+  for (const std::vector<float>& values : {std::vector<float>{inf, -inf}, std::vector<float>{inf}, std::vector<float>{-inf}}) {
+    const std::string in = float_volume(dir, "sprinkled", {20, 20, 20}, sprinkled_sphere(values));
+    ASSERT_EQ(run_cli("brick " + quoted(in) + " -q -o " + quoted(dir.file("s.vdb"))).exit_code, 0);
+    for (const char* mode : {"", "--no-repair", "--macet transform", "--plain"}) {
+      const Mesh in_core = finite_mesh(dir, in, "0.5", mode);
+      ASSERT_GT(in_core.triangle_count(), 100u) << mode;
+      EXPECT_TRUE(identical(in_core, finite_mesh(dir, in, "0.5", std::string(mode) + " --memory-limit 64M"))) << mode;
+      EXPECT_TRUE(identical(in_core, finite_mesh(dir, dir.file("s.vdb"), "0.5", mode))) << mode;
+    }
+    for (const char* mode : kModesWithoutRepair) EXPECT_GT(finite_mesh(dir, in, "0.5", mode).triangle_count(), 100u) << mode;
+  }
+}
+
+// Two cells along x crossed by the plane y = 0.5; a NaN corner of the second.
+std::string nan_cells(const TempDir& dir) {
+  std::vector<float> v(3 * 2 * 2);
+  for (int z = 0; z < 2; ++z)
+    for (int y = 0; y < 2; ++y)
+      for (int x = 0; x < 3; ++x) v[std::size_t((z * 2 + y) * 3 + x)] = float(y);
+  v[2] = NAN;  // (2, 0, 0)
+  return float_volume(dir, "nan_cells", {3, 2, 2}, v);
+}
+
+void expect_no_triangles_in_nan_cells(const TempDir& dir, const std::string& mode) {
+  const Mesh m = finite_mesh(dir, nan_cells(dir), "0.5", mode);
+  const bool lattice = mode.find("--cell") != std::string::npos;
+  // Cubes: nothing in the second cell. Tetrahedra: none with the NaN point makes
+  // triangles, so no vertex on an edge from it (the nearest would be at (2, 0.5, 0)).
+  for (std::size_t v = 0; v < m.vertex_count(); ++v) {
+    const float* p = m.positions.data() + 3 * v;
+    if (!lattice) EXPECT_LE(p[0], 1.0f) << mode << ": a vertex in the NaN cell";
+    else EXPECT_GT(std::hypot(p[0] - 2.0, p[1], p[2]), 0.55) << mode << ": a vertex on an edge from the NaN point";
+  }
+  // Bcc needs two cell centres, and the second is NaN (the mean of its corners).
+  if (mode != "--cell bcc") EXPECT_GT(m.triangle_count(), 0u) << mode;
+  // NaN among many finite samples.
+  const std::string in = float_volume(dir, "nan_sphere", {20, 20, 20}, sprinkled_sphere({NAN, INFINITY, -INFINITY}));
+  EXPECT_GT(finite_mesh(dir, in, "0.5", mode).triangle_count(), 100u) << mode;
+}
+
+TEST(HostileInput, NanCellsGiveNoTriangles) {
+  TempDir dir;
+  for (const char* mode : kModesWithoutRepair) expect_no_triangles_in_nan_cells(dir, mode);
+}
+
+// The repair pass still refuses a mesh with NaN cells ("repair: the mesh does not match
+// the field at cell N: a corner sample is NaN"); enabled when engine/repair handles them.
+TEST(HostileInput, DISABLED_NanCellsGiveNoTrianglesWithTheRepairPass) {
+  TempDir dir;
+  for (const char* mode : kRepairModes) expect_no_triangles_in_nan_cells(dir, mode);
 }
 
 // ---- .vdb ------------------------------------------------------------------------------

@@ -22,6 +22,10 @@
 //   ever lands on a grid point: samples equal to the isovalue create neither holes nor
 //   coincident vertices.
 // - Cells with a NaN corner produce no triangles; edges with a NaN end get no vertex.
+// - Infinite samples are beyond every isovalue (+inf above, -inf below): an edge from a
+//   finite to an infinite end is cut at its finite end, one from -inf to +inf at its
+//   middle, and a normal whose gradient is not finite points along its edge. No written
+//   position or normal is ever NaN or infinite.
 // - Orientation: every triangle (v0, v1, v2) has its right-hand normal
 //   (v1 - v0) x (v2 - v0) pointing toward decreasing field values, i.e. along -grad f
 //   ("outward" for a bright object in a CT scan). Vertex normals follow the same
@@ -295,7 +299,7 @@ struct ExtractStats {
 // Marching Cubes (Bourke's table, linear cut points, no repair), the fastest.
 struct ExtractOptions {
   double isovalue = 0.0;
-  int threads = 0;         // 0: all hardware threads; more than 256 are taken as 256
+  int threads = 0;         // 0: all hardware threads; more than those (or 256) are taken as that many
   bool normals = false;    // per-vertex normals from central-difference gradients
   Table table = Table::Dynamic;
   bool face_groups = false;  // fill Mesh::face_groups

@@ -16,9 +16,11 @@
 #include <tuple>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <type_traits>
 #include <vector>
 
+#include "engine/box_rows.h"
 #include "engine/case_polygons.h"
 #include "engine/cube.h"
 #include "engine/dynamic_triangulation.h"
@@ -33,10 +35,6 @@
 namespace eg {
 namespace {
 
-// Sample states. An edge is active exactly when the xor of its end states is 1.
-enum : std::uint8_t { kAbove = 0, kBelow = 1, kNaN = 2 };
-
-inline bool active(std::uint8_t a, std::uint8_t b) { return (a ^ b) == 1; }
 
 // `value < iso` evaluated in the voxel's own type, so the classify loop vectorizes and
 // the result is exactly that of the comparison in double.
@@ -68,128 +66,8 @@ struct BelowTest {
   }
 };
 
-struct RowInfo {
-  std::int32_t lo = 0;  // points [0, lo] of the row share the state of point 0
-  std::int32_t hi = 0;  // points [hi, X-1] share the state of point X-1
-  std::uint8_t first = 0, last = 0;  // states of points 0 and X-1
-  bool has_nan = false;
-  std::uint32_t nx = 0, ny = 0, nz = 0;  // active edges whose lower end is in this row
-  std::uint32_t triangles = 0;           // triangles of the cell row starting here
-};
-
-// kSpread[m]: the 8 bits of m as 8 bytes of 0 or 1 (little-endian byte k = bit k).
-constexpr std::array<std::uint64_t, 256> make_spread() {
-  std::array<std::uint64_t, 256> t{};
-  for (int m = 0; m < 256; ++m)
-    for (int k = 0; k < 8; ++k) t[std::size_t(m)] |= std::uint64_t((m >> k) & 1) << (8 * k);
-  return t;
-}
-inline constexpr std::array<std::uint64_t, 256> kSpread = make_spread();
-
-// Bit 0 and bit 1 of 16 state bytes as two 16-bit masks.
-inline std::pair<std::uint32_t, std::uint32_t> pack16(const std::uint8_t* s) {
-#if defined(__SSE2__)
-  const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(s));
-  return {std::uint32_t(_mm_movemask_epi8(_mm_slli_epi16(v, 7))), std::uint32_t(_mm_movemask_epi8(_mm_slli_epi16(v, 6)))};
-#else
-  std::uint32_t lo = 0, hi = 0;
-  for (int j = 0; j < 16; ++j) lo |= std::uint32_t(s[j] & 1) << j, hi |= std::uint32_t((s[j] >> 1) & 1) << j;
-  return {lo, hi};
-#endif
-}
-
 // kFrameAxis[a][c]: the grid axis of component c of an edge along a (engine/vertex_placement.h).
 inline constexpr int kFrameAxis[3][3] = {{0, 1, 2}, {1, 2, 0}, {2, 0, 1}};
-
-// The sample states of the whole box, kept from pass 1 as bits (2 bits per sample: below,
-// NaN), so the later passes never read the voxels again to classify them: a fraction of
-// the volume's bytes for 8-bit data, a sixteenth for float32.
-class StateBits {
- public:
-  void resize(std::int64_t rows, std::int64_t X, bool with_nan) {
-    words_ = std::size_t((X + 63) / 64);
-    below_.resize(std::size_t(rows) * words_);
-    if (with_nan) nan_.resize(std::size_t(rows) * words_);
-  }
-  // Packs the byte states s[0, X) (kAbove, kBelow, kNaN) of a row; s must be readable to
-  // a multiple of 16 bytes.
-  void store(std::int64_t row, const std::uint8_t* s, std::int64_t X) {
-    std::uint64_t* b = below_.data() + std::size_t(row) * words_;
-    std::uint64_t* n = nan_.empty() ? nullptr : nan_.data() + std::size_t(row) * words_;
-    for (std::size_t w = 0; w < words_; ++w) {
-      std::uint64_t below = 0, nan = 0;
-      for (int part = 0; part < 4; ++part) {
-        const auto [lo, hi] = pack16(s + 64 * w + 16 * std::size_t(part));
-        below |= std::uint64_t(lo) << (16 * part);
-        nan |= std::uint64_t(hi) << (16 * part);
-      }
-      const std::int64_t valid = X - std::int64_t(w) * 64;  // bits past the row's end are 0
-      if (valid < 64) {
-        const std::uint64_t keep = (std::uint64_t(1) << valid) - 1;
-        below &= keep, nan &= keep;
-      }
-      b[w] = below;
-      if (n) n[w] = nan;
-    }
-  }
-
-  // x positions of the active x-edges (x, x+1) with lo <= x < hi of a row, ascending.
-  std::size_t active_x(std::int64_t row, std::int64_t lo, std::int64_t hi, std::int32_t* out) const {
-    const std::uint64_t* b = below_.data() + std::size_t(row) * words_;
-    const std::uint64_t* n = nan_.empty() ? nullptr : nan_.data() + std::size_t(row) * words_;
-    auto next = [&](const std::uint64_t* v, std::size_t w) { return w + 1 < words_ ? v[w + 1] << 63 : 0; };
-    std::size_t count = 0;
-    for (std::size_t w = std::size_t(lo >> 6); w <= std::size_t((hi - 1) >> 6) && lo < hi; ++w) {
-      std::uint64_t a = b[w] ^ ((b[w] >> 1) | next(b, w));
-      if (n) a &= ~(n[w] | (n[w] >> 1) | next(n, w));
-      a &= range_mask(w, lo, hi);
-      for (; a; a &= a - 1) out[count++] = std::int32_t(64 * w + std::size_t(__builtin_ctzll(a)));
-    }
-    return count;
-  }
-  // x positions in [first, last] where rows ra and rb differ in state and neither is NaN
-  // (the active edges between the two rows), ascending.
-  std::size_t active_between(std::int64_t ra, std::int64_t rb, std::int64_t first, std::int64_t last,
-                             std::int32_t* out) const {
-    const std::uint64_t* a0 = below_.data() + std::size_t(ra) * words_;
-    const std::uint64_t* b0 = below_.data() + std::size_t(rb) * words_;
-    const std::uint64_t* an = nan_.empty() ? nullptr : nan_.data() + std::size_t(ra) * words_;
-    const std::uint64_t* bn = nan_.empty() ? nullptr : nan_.data() + std::size_t(rb) * words_;
-    std::size_t count = 0;
-    for (std::size_t w = std::size_t(first >> 6); w <= std::size_t(last >> 6) && first <= last; ++w) {
-      std::uint64_t a = a0[w] ^ b0[w];
-      if (an) a &= ~(an[w] | bn[w]);
-      a &= range_mask(w, first, last + 1);
-      for (; a; a &= a - 1) out[count++] = std::int32_t(64 * w + std::size_t(__builtin_ctzll(a)));
-    }
-    return count;
-  }
-
-  // The byte states of samples [first, last] of a row into out[first..last].
-  void expand(std::int64_t row, std::int64_t first, std::int64_t last, bool nan, std::uint8_t* out) const {
-    const std::uint64_t* b = below_.data() + std::size_t(row) * words_;
-    const std::uint64_t* n = nan && !nan_.empty() ? nan_.data() + std::size_t(row) * words_ : nullptr;
-    std::int64_t x = first & ~std::int64_t(7);  // whole bytes of bits
-    for (; x <= last; x += 8) {
-      const std::size_t w = std::size_t(x >> 6), shift = std::size_t(x & 63);
-      std::uint64_t bytes = kSpread[(b[w] >> shift) & 0xff];
-      if (n) bytes |= kSpread[(n[w] >> shift) & 0xff] << 1;
-      std::memcpy(out + x, &bytes, 8);  // out has room for the whole last byte of bits
-    }
-  }
-
- private:
-  // The bits of word w that stand for x in [lo, hi).
-  static std::uint64_t range_mask(std::size_t w, std::int64_t lo, std::int64_t hi) {
-    const std::int64_t base = std::int64_t(64 * w);
-    const std::int64_t from = std::max<std::int64_t>(0, lo - base), to = std::min<std::int64_t>(64, hi - base);
-    if (from >= to) return 0;
-    const std::uint64_t upto = to == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << to) - 1;
-    return upto & ~((std::uint64_t(1) << from) - 1);
-  }
-  std::size_t words_ = 0;
-  Buffer<std::uint64_t> below_, nan_;
-};
 
 // Polygons of one size waiting for the dynamic table's choice (emit_dynamic).
 struct PolygonWork {
@@ -198,6 +76,7 @@ struct PolygonWork {
   std::uint32_t vertex[kCapacity][CaseTable::kMaxPolygonSize];
   const CaseTable::Polygon* polygon[kCapacity];
   std::size_t slot[kCapacity];  // first triangle of each
+  std::uint64_t cell[kCapacity];  // global id of each one's cell
 };
 
 // Per-task scratch: the states of up to four sample rows (never the whole volume) and the
@@ -225,6 +104,7 @@ struct Scratch {
     }
     return *w;
   }
+  std::vector<std::uint64_t> bad;  // cells holding a triangle below the repair threshold
   std::size_t batch_id[EdgeBatch<double>::kSize];  // vertex id of each batch entry
   std::array<std::int32_t, 4> batch_edge[EdgeBatch<double>::kSize];  // box x, y, z and axis
   template <class Real>
@@ -273,10 +153,12 @@ class Kernel {
         spacing_(v.spacing), origin_(v.origin),
         moves_(p.cut.gain > 0 || p.cut.macet != Macet::None),
         table_(p.table ? *p.table : classic_case_table()),
-        progress_(p.progress, 4.0 * double(Y_ * Z_)), stats_(p.stats) {}
+        progress_(p.progress, 4.0 * double(Y_ * Z_)), stats_(p.stats), bad_cells_(p.bad_cells),
+        bad_threshold_(float(p.bad_threshold)), rows_out_(p.rows_out) {}
 
   Mesh run() {
     const std::int64_t rows = Y_ * Z_;
+    box_->X = X_, box_->Y = Y_, box_->Z = Z_;
     rows_.resize(std::size_t(rows));
     bits_.resize(rows, X_, !std::is_integral_v<T>);
     for_rows(rows, [&](std::int64_t r, Scratch& s) { classify_row(r, s); });
@@ -287,9 +169,18 @@ class Kernel {
     if (triangle_cells_) triangle_cells_->resize(triangles);
     for_rows(rows, [&](std::int64_t r, Scratch& s) { place_vertices(r, s, mesh); },
              [&](Scratch& s) { place_batch(s, mesh); });
-    for_rows(rows, [&](std::int64_t r, Scratch& s) { emit_triangles(r, s, mesh); },
-             [&](Scratch& s) { flush_all_polygons(s, mesh); });
-    if (has_nan_) drop_unreferenced_vertices(mesh, vertex_edges_);
+    for_rows(rows, [&](std::int64_t r, Scratch& s) { emit_triangles(r, s, mesh); }, [&](Scratch& s) {
+      flush_all_polygons(s, mesh);
+      keep_bad_cells(s);
+    });
+    // An active edge all of whose cells touch a NaN got a vertex that no triangle uses.
+    if (has_nan_ && !rows_out_) compact_unreferenced(mesh, vertex_edges_);
+    if (bad_cells_) {
+      std::sort(bad_.begin(), bad_.end());
+      bad_.erase(std::unique(bad_.begin(), bad_.end()), bad_.end());
+      bad_cells_->assign(bad_.begin(), bad_.end());
+    }
+    if (rows_out_) *rows_out_ = box_;
     progress_.finish();
     if (stats_) *stats_ = tally_.total();
     return mesh;
@@ -373,92 +264,32 @@ class Kernel {
     info.nx = n;
   }
 
-  // Inclusive range of points outside which rows `rows` are constant and pairwise equal
-  // (so no edge between them, and no cell on them, is active there).
-  template <std::size_t N>
-  std::pair<std::int64_t, std::int64_t> span(const std::array<std::int64_t, N>& rows, std::size_t n) const {
-    std::int64_t first = X_ - 1, last = 0;
-    const RowInfo& r0 = rows_[std::size_t(rows[0])];
-    bool first_differs = false, last_differs = false;
-    for (std::size_t k = 0; k < n; ++k) {
-      const RowInfo& ri = rows_[std::size_t(rows[k])];
-      first = std::min<std::int64_t>(first, ri.lo);
-      last = std::max<std::int64_t>(last, ri.hi);
-      first_differs |= ri.first != r0.first;
-      last_differs |= ri.last != r0.last;
-    }
-    if (first_differs) first = 0;
-    if (last_differs) last = X_ - 1;
-    return {first, last};
-  }
-
-  // The sample rows a row's work touches: itself, (y+1), (z+1), (y+1, z+1) where they
-  // exist; their states over the span are put in scratch rows 0..3.
-  struct Neighbourhood {
-    std::array<std::int64_t, 4> rows{};
-    bool has_y = false, has_z = false;
-    std::int64_t first = 0, last = -1;  // span, inclusive
-  };
-  // The rows and span of row r's work (what load gives, without the states).
-  Neighbourhood span_of(std::int64_t r) const {
-    Neighbourhood n;
-    const std::int64_t y = r % Y_, z = r / Y_;
-    n.has_y = y + 1 < Y_;
-    n.has_z = z + 1 < Z_;
-    n.rows = {r, r + 1, r + Y_, r + Y_ + 1};
-    std::array<std::int64_t, 4> present{};
-    std::size_t count = 0;
-    for (int k = 0; k < 4; ++k)
-      if ((k & 1 ? n.has_y : true) && (k & 2 ? n.has_z : true)) present[count++] = n.rows[k];
-    std::tie(n.first, n.last) = span(present, count);
-    return n;
-  }
+  Neighbourhood span_of(std::int64_t r) const { return box_->neighbourhood(r); }
+  // The neighbourhood of row r with its states loaded into scratch rows 0..3 (none for a
+  // cell row on the box's last y or z layer when only cells are wanted).
   Neighbourhood load(std::int64_t r, Scratch& scratch, bool cells_only) const {
-    Neighbourhood n;
-    const std::int64_t y = r % Y_, z = r / Y_;
-    n.has_y = y + 1 < Y_;
-    n.has_z = z + 1 < Z_;
-    n.rows = {r, r + 1, r + Y_, r + Y_ + 1};
-    if (cells_only && !(n.has_y && n.has_z)) return n;
-    std::array<std::int64_t, 4> present{};
-    std::size_t count = 0;
-    for (int k = 0; k < 4; ++k)
-      if ((k & 1 ? n.has_y : true) && (k & 2 ? n.has_z : true)) present[count++] = n.rows[k];
-    std::tie(n.first, n.last) = span(present, count);
-    if (n.first > n.last) return n;
-    for (int k = 0; k < 4; ++k)
-      if ((k & 1 ? n.has_y : true) && (k & 2 ? n.has_z : true))
-        bits_.expand(n.rows[k], n.first, n.last, rows_[std::size_t(n.rows[k])].has_nan, scratch.row(k, X_));
+    Neighbourhood n = box_->neighbourhood(r);
+    if (cells_only && !(n.has_y && n.has_z)) {
+      n.first = 0, n.last = -1;
+      return n;
+    }
+    std::uint8_t* const states[4] = {scratch.row(0, X_), scratch.row(1, X_), scratch.row(2, X_), scratch.row(3, X_)};
+    box_->load_states(n, states);
     return n;
   }
-
   bool any_nan(const Neighbourhood& n) const {
-    if constexpr (std::is_integral_v<T>) {
-      return false;
-    } else {
-      for (std::int64_t row : n.rows)
-        if (rows_[std::size_t(row)].has_nan) return true;
-      return false;
-    }
+    if constexpr (std::is_integral_v<T>) return false;
+    return box_->any_nan(n);
+  }
+  void cell_cases(const Neighbourhood& n, Scratch& scratch) const {
+    const std::uint8_t* const states[4] = {scratch.row(0, X_), scratch.row(1, X_), scratch.row(2, X_), scratch.row(3, X_)};
+    box_->cell_cases(n, states, scratch.cases.data());
   }
 
   std::uint32_t count_pair(const std::uint8_t* a, const std::uint8_t* b, std::int64_t first, std::int64_t last) const {
     std::uint32_t n = 0;
     for (std::int64_t x = first; x <= last; ++x) n += active(a[x], b[x]);
     return n;
-  }
-
-  // Cases of the cells [first, last) of the cell row in n (cells touching a NaN get 0).
-  void cell_cases(const Neighbourhood& n, Scratch& scratch) const {
-    const std::uint8_t *s0 = scratch.row(0, X_), *s1 = scratch.row(1, X_), *s2 = scratch.row(2, X_), *s3 = scratch.row(3, X_);
-    std::uint8_t* c = scratch.cases.data();
-    // Corner numbering of engine/cube.h: 0 (x,y,z) 1 (x+1,y,z) 2 (x+1,y+1,z) 3 (x,y+1,z), 4-7 at z+1.
-    for (std::int64_t x = n.first; x < n.last; ++x)
-      c[x] = std::uint8_t(s0[x] | (s0[x + 1] << 1) | (s1[x + 1] << 2) | (s1[x] << 3) | (s2[x] << 4) | (s2[x + 1] << 5) |
-                          (s3[x + 1] << 6) | (s3[x] << 7));
-    if (!any_nan(n)) return;
-    for (std::int64_t x = n.first; x < n.last; ++x)
-      if ((s0[x] | s0[x + 1] | s1[x] | s1[x + 1] | s2[x] | s2[x + 1] | s3[x] | s3[x + 1]) & kNaN) c[x] = 0;
   }
 
   // Pass 2: active y- and z-edges of a sample row and triangles of its cell row.
@@ -690,7 +521,7 @@ class Kernel {
         if (table_.dynamic)
           emit_dynamic(c, id, mesh, out, scratch);
         else
-          emit_fixed(c, id, out);
+          emit_fixed(c, id, out, mesh, scratch);
       }
       ex0 += edges & 1;
       ex1 += (edges >> 2) & 1;
@@ -728,9 +559,14 @@ class Kernel {
     }
   };
 
-  void emit_fixed(int c, const std::uint32_t (&id)[12], TriangleWriter& out) const {
+  void emit_fixed(int c, const std::uint32_t (&id)[12], TriangleWriter& out, const Mesh& mesh, Scratch& scratch) const {
     const std::int8_t* tri = table_.triangles[c].data();
-    for (int t = 0; t < table_.triangle_count[c]; ++t, tri += 3) out.put(id[tri[0]], id[tri[1]], id[tri[2]], table_.groups[c][t]);
+    bool bad = false;
+    for (int t = 0; t < table_.triangle_count[c]; ++t, tri += 3) {
+      out.put(id[tri[0]], id[tri[1]], id[tri[2]], table_.groups[c][t]);
+      if (bad_cells_) bad |= triangle_ratio(mesh, id[tri[0]], id[tri[1]], id[tri[2]]) < bad_threshold_;
+    }
+    if (bad) scratch.bad.push_back(out.cell);
   }
 
   // Each polygon of four or more corners gets its triangulation by the dynamic table's
@@ -742,8 +578,9 @@ class Kernel {
     for (int i = 0; i < table_.polygon_count[c]; ++i) {
       const CaseTable::Polygon& poly = table_.polygons[c][i];
       if (poly.size == 3) {
-        out.put(id[poly.edges[0]], id[poly.edges[1]], id[poly.edges[2]],
-                face_groups_ ? edge_group(poly.edges[0], poly.edges[1], poly.edges[2]) : 0);
+        const std::uint32_t a = id[poly.edges[0]], b = id[poly.edges[1]], c3 = id[poly.edges[2]];
+        out.put(a, b, c3, face_groups_ ? edge_group(poly.edges[0], poly.edges[1], poly.edges[2]) : 0);
+        if (bad_cells_ && triangle_ratio(mesh, a, b, c3) < bad_threshold_) scratch.bad.push_back(out.cell);
         continue;
       }
       PolygonWork& work = scratch.polygon_work(poly.size);
@@ -758,15 +595,19 @@ class Kernel {
       }
       work.batch.legal[k] = poly.legal;
       work.polygon[k] = &poly;
+      work.cell[k] = out.cell;
       work.slot[k] = out.skip(poly.size - 2);
-      if (work.batch.count == PolygonWork::kCapacity) flush_polygons(work, mesh);
+      if (work.batch.count == PolygonWork::kCapacity) flush_polygons(work, mesh, scratch);
     }
   }
 
   // Chooses the waiting polygons' triangulations and writes their triangles.
-  void flush_polygons(PolygonWork& work, Mesh& mesh) const {
+  void flush_polygons(PolygonWork& work, Mesh& mesh, Scratch& scratch) const {
     if (work.batch.count == 0) return;
     choose_triangulations(work.batch);
+    if (bad_cells_)
+      for (std::size_t k = 0; k < work.batch.count; ++k)
+        if (work.batch.worst[k] < bad_threshold_) scratch.bad.push_back(work.cell[k]);
     const std::vector<Triangulation>& all = polygon_triangulations(work.batch.n);
     // The mesh's arrays are written only at these polygons' own slots.
     std::uint32_t* vertices = mesh.triangles.data();
@@ -785,29 +626,25 @@ class Kernel {
 
   void flush_all_polygons(Scratch& scratch, Mesh& mesh) const {
     for (auto& work : scratch.polygons)
-      if (work) flush_polygons(*work, mesh);
+      if (work) flush_polygons(*work, mesh, scratch);
   }
 
-  // An active edge all of whose cells touch a NaN got a vertex that no triangle uses.
-  // Rare (NaN volumes only), so a serial compaction that keeps the order is enough.
-  static void drop_unreferenced_vertices(Mesh& mesh, Buffer<std::uint64_t>* edges) {
-    const std::size_t n = mesh.vertex_count();
-    std::vector<std::uint32_t> remap(n, 0);
-    for (std::uint32_t v : mesh.triangles) remap[v] = 1;
-    std::uint32_t next = 0;
-    for (std::size_t v = 0; v < n; ++v) {
-      if (!remap[v]) continue;
-      remap[v] = next;
-      for (int a = 0; a < 3; ++a) mesh.positions[3 * next + a] = mesh.positions[3 * v + a];
-      if (!mesh.normals.empty())
-        for (int a = 0; a < 3; ++a) mesh.normals[3 * next + a] = mesh.normals[3 * v + a];
-      if (edges) (*edges)[next] = (*edges)[v];
-      ++next;
-    }
-    for (std::uint32_t& v : mesh.triangles) v = remap[v];
-    mesh.positions.resize(3 * std::size_t(next));
-    if (!mesh.normals.empty()) mesh.normals.resize(3 * std::size_t(next));
-    if (edges) edges->resize(next);
+  // The radius ratio of a written triangle, as the dynamic table rates it (float).
+  static float triangle_ratio(const Mesh& mesh, std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+    const float* p = mesh.positions.data();
+    auto side = [&](std::uint32_t u, std::uint32_t v) {
+      const float dx = p[3 * std::size_t(u)] - p[3 * std::size_t(v)], dy = p[3 * std::size_t(u) + 1] - p[3 * std::size_t(v) + 1],
+                  dz = p[3 * std::size_t(u) + 2] - p[3 * std::size_t(v) + 2];
+      return std::sqrt(dx * dx + dy * dy + dz * dz);
+    };
+    return radius_ratio_from_sides_f(side(b, c), side(c, a), side(a, b));
+  }
+
+  void keep_bad_cells(Scratch& scratch) {
+    if (scratch.bad.empty()) return;
+    std::lock_guard<std::mutex> lock(bad_mutex_);
+    bad_.insert(bad_.end(), scratch.bad.begin(), scratch.bad.end());
+    scratch.bad.clear();
   }
 
   // Active edges of a cell with a NaN corner: an edge with a NaN end is never active.
@@ -850,9 +687,17 @@ class Kernel {
   ProgressReporter progress_;
   ExtractStats* stats_;
   std::atomic<bool> has_nan_{false};
-  Buffer<RowInfo> rows_;
-  StateBits bits_;
-  Buffer<std::uint64_t> vertex_base_, triangle_base_;
+  Buffer<std::uint64_t>* const bad_cells_;
+  const float bad_threshold_;
+  std::shared_ptr<const BoxRows>* const rows_out_;
+  std::mutex bad_mutex_;
+  std::vector<std::uint64_t> bad_;
+  // The row bookkeeping (engine/box_rows.h), kept after the run for the repair pass.
+  const std::shared_ptr<BoxRows> box_ = std::make_shared<BoxRows>();
+  Buffer<RowInfo>& rows_ = box_->rows;
+  StateBits& bits_ = box_->bits;
+  Buffer<std::uint64_t>& vertex_base_ = box_->vertex_base;
+  Buffer<std::uint64_t>& triangle_base_ = box_->triangle_base;
 };
 
 template <class T>
@@ -887,6 +732,29 @@ MarchingCubesParams resolve_box(const VolumeView& volume, const MarchingCubesPar
 }
 
 }  // namespace
+
+bool compact_unreferenced(Mesh& mesh, Buffer<std::uint64_t>* edges) {
+  // Rare (NaN volumes only), so a serial compaction that keeps the order is enough.
+  const std::size_t n = mesh.vertex_count();
+  std::vector<std::uint32_t> remap(n, 0);
+  for (std::uint32_t v : mesh.triangles) remap[v] = 1;
+  std::uint32_t next = 0;
+  for (std::size_t v = 0; v < n; ++v) {
+    if (!remap[v]) continue;
+    remap[v] = next;
+    for (int a = 0; a < 3; ++a) mesh.positions[3 * next + a] = mesh.positions[3 * v + a];
+    if (!mesh.normals.empty())
+      for (int a = 0; a < 3; ++a) mesh.normals[3 * next + a] = mesh.normals[3 * v + a];
+    if (edges) (*edges)[next] = (*edges)[v];
+    ++next;
+  }
+  if (next == n) return false;
+  for (std::uint32_t& v : mesh.triangles) v = remap[v];
+  mesh.positions.resize(3 * std::size_t(next));
+  if (!mesh.normals.empty()) mesh.normals.resize(3 * std::size_t(next));
+  if (edges) edges->resize(next);
+  return true;
+}
 
 Mesh marching_cubes(const VolumeView& volume, const MarchingCubesParams& in) {
   volume.validate();

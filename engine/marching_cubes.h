@@ -11,6 +11,9 @@
 #pragma once
 
 #include "edgegroups/edgegroups.h"
+#include <memory>
+
+#include "engine/box_rows.h"
 #include "engine/case_table.h"
 #include "engine/cut_policy.h"
 #include "engine/grid_keys.h"
@@ -43,7 +46,21 @@ struct MarchingCubesParams {
   // (engine/grid_keys.h).
   Buffer<std::uint64_t>* vertex_edges = nullptr;
   Buffer<std::uint64_t>* triangle_cells = nullptr;
+
+  // For the repair pass (engine/repair.h): the cells holding a triangle with radius ratio
+  // below bad_threshold (global ids, ascending), rated as the triangles are made, and the
+  // kernel's row bookkeeping, to find any cell's vertices and triangles again
+  // (engine/cell_locator.h). With rows_out set, vertices that no triangle uses (on edges
+  // whose every cell touches a NaN) are kept, so that the bookkeeping's vertex ids stay
+  // valid: compact_unreferenced removes them after the pass.
+  Buffer<std::uint64_t>* bad_cells = nullptr;
+  double bad_threshold = 0.0;
+  std::shared_ptr<const BoxRows>* rows_out = nullptr;
 };
+
+// Removes the vertices no triangle uses, keeping the order of the others (and of
+// `vertex_edges` with them, when given). Returns whether any was removed.
+bool compact_unreferenced(Mesh& mesh, Buffer<std::uint64_t>* vertex_edges = nullptr);
 
 // The parameters come from plan_extraction (engine/extract_options.h), which validated
 // them; the brick fields are checked here. Runs in the caller's oneTBB arena. Throws

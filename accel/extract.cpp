@@ -26,12 +26,19 @@ Mesh extract(const VolumeView& volume, const ExtractOptions& options, ExtractSta
     params.progress = options.progress;
     params.stats = &guards;
     if (!plan.repair) return marching_cubes(volume, params);
-    Buffer<std::uint64_t> vertex_edges, triangle_cells;  // what the repair pass needs of the kernel
-    params.vertex_edges = &vertex_edges;
-    params.triangle_cells = &triangle_cells;
+    // The kernel rates its triangles and keeps its row bookkeeping, so the pass finds
+    // the bad cells and their neighbours without per-vertex keys.
+    Buffer<std::uint64_t> bad_cells;
+    std::shared_ptr<const BoxRows> rows;
+    params.bad_cells = &bad_cells;
+    params.bad_threshold = plan.repair_params.threshold;
+    params.rows_out = &rows;
     Mesh m = marching_cubes(volume, params);
-    guards.repair = repair_mesh(m, vertex_edges, triangle_cells, *params.table, params.isovalue, params.cut,
-                                *view_sample_field(volume), plan.repair_params);
+    const std::unique_ptr<RepairMesh> target = kernel_repair_mesh(m, rows, *params.table, Dims{0, 0, 0});
+    guards.repair = repair_mesh(*target, std::vector<std::uint64_t>(bad_cells.begin(), bad_cells.end()),
+                                *params.table, params.isovalue, params.cut, *view_sample_field(volume),
+                                plan.repair_params);
+    compact_unreferenced(m);
     return m;
   });
   if (stats) *stats = guards;

@@ -142,8 +142,10 @@ class Pipeline {
   void repair_whole_mesh() {
     whole_sink_->finish();
     const std::unique_ptr<SampleField> field = source_sample_field(source_);
-    tally_.repair = repair_mesh(whole_, vertex_edges_, triangle_cells_, *base_.table, base_.isovalue, base_.cut,
-                                *field, plan_.repair_params);
+    const std::unique_ptr<RepairMesh> target =
+        keyed_repair_mesh(whole_, vertex_edges_, triangle_cells_, *field, base_.isovalue);
+    tally_.repair = repair_mesh(*target, cells_below(whole_, triangle_cells_, plan_.repair_params.threshold),
+                                *base_.table, base_.isovalue, base_.cut, *field, plan_.repair_params);
     if (measure_) {
       const std::size_t n = whole_.triangle_count();
       const std::uint8_t* groups = whole_.face_groups.empty() ? nullptr : whole_.face_groups.data();

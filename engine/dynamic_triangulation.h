@@ -34,6 +34,16 @@ inline float radius_ratio_from_sides_f(float a, float b, float c) noexcept {
   return a > 0.0f ? (b > 0.0f ? (c > 0.0f ? q : 0.0f) : 0.0f) : 0.0f;
 }
 
+// The radius ratio of the triangle (a, b, c) of float points, as the kernel and the
+// repair pass rate the triangles they write (sides in the order of radius_ratio).
+inline float radius_ratio_f(const float* a, const float* b, const float* c) noexcept {
+  auto side = [](const float* u, const float* v) {
+    const float dx = u[0] - v[0], dy = u[1] - v[1], dz = u[2] - v[2];
+    return std::sqrt(dx * dx + dy * dy + dz * dz);
+  };
+  return radius_ratio_from_sides_f(side(b, c), side(c, a), side(a, b));
+}
+
 // Polygons of one size n (4..7) with their corners in structure-of-arrays form.
 template <std::size_t Capacity>
 struct PolygonBatch {

@@ -632,12 +632,7 @@ class Kernel {
   // The radius ratio of a written triangle, as the dynamic table rates it (float).
   static float triangle_ratio(const Mesh& mesh, std::uint32_t a, std::uint32_t b, std::uint32_t c) {
     const float* p = mesh.positions.data();
-    auto side = [&](std::uint32_t u, std::uint32_t v) {
-      const float dx = p[3 * std::size_t(u)] - p[3 * std::size_t(v)], dy = p[3 * std::size_t(u) + 1] - p[3 * std::size_t(v) + 1],
-                  dz = p[3 * std::size_t(u) + 2] - p[3 * std::size_t(v) + 2];
-      return std::sqrt(dx * dx + dy * dy + dz * dz);
-    };
-    return radius_ratio_from_sides_f(side(b, c), side(c, a), side(a, b));
+    return radius_ratio_f(p + 3 * std::size_t(a), p + 3 * std::size_t(b), p + 3 * std::size_t(c));
   }
 
   void keep_bad_cells(Scratch& scratch) {

@@ -1,13 +1,19 @@
 #include "engine/repair.h"
 
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
+#include <limits>
 #include <map>
+#include <set>
+#include <unordered_map>
 
 #include "engine/case_polygons.h"
+#include "engine/cube.h"
 #include "engine/dynamic_triangulation.h"
 #include "engine/edge_groups.h"
 #include "engine/quality.h"
@@ -55,38 +61,34 @@ namespace {
 
 using repair::RepairCell;
 
-// The pass's colour classes: two edges of one axis whose lower samples have the same
-// coordinate parities share no cell (they differ by at least 2 in some coordinate).
-constexpr int kColours = 24;
-int colour_of(const GridEdge& e) {
-  return 8 * e.axis + int(e.p[0] & 1) + 2 * int(e.p[1] & 1) + 4 * int(e.p[2] & 1);
-}
-
 struct Candidate {
   float position[3];
   float normal[3];
 };
 
-// A vertex the current pass visits.
+// A vertex a tile's pass visits.
 struct WorkVertex {
   std::uint64_t key = 0;
   std::uint32_t vertex = 0;
-  int colour = 0;
   int cell_count = 0;
-  int cells[4] = {0, 0, 0, 0};         // into the pass's cells
+  int cells[4] = {0, 0, 0, 0};         // into the tile's cells
   int edge_in_cell[4] = {0, 0, 0, 0};  // the vertex's cube edge in each
-  std::vector<Candidate> candidates;   // [0]: where it is now
-  std::array<float, 3> loaded{};       // where it was when the pass began
+  const std::vector<Candidate>* fixed = nullptr;  // its candidate positions other than where it is
+  Candidate now{};                     // where it is
   bool moved = false;                  // this pass
+  const Candidate& candidate(std::size_t k) const { return k == 0 ? now : (*fixed)[k - 1]; }
+  std::size_t candidate_count() const { return fixed->size() + 1; }
 };
 
 // What a position of one vertex does to the triangles its move can change: their
-// fold-overs, and their qualities clamped at the threshold, sorted ascending. Better is
-// fewer fold-overs, then the larger list in lexicographic order ("leximin"): a move that
-// lifts one of two equally bad triangles counts, so two bad triangles sharing a polygon
-// are repaired one vertex at a time. Clamping leaves triangles above the threshold alone.
+// fold-overs, and their qualities clamped at the threshold, sorted ascending. A move is
+// admissible when it adds no fold-over (fewer is allowed); better is the larger list in
+// lexicographic order ("leximin": a move that lifts one of two equally bad triangles
+// counts, so two bad triangles sharing a polygon are repaired one vertex at a time),
+// then fewer fold-overs. So the worst triangle a move changes never gets worse, and
+// fold-overs never increase. Clamping leaves triangles above the threshold alone.
 struct Score {
-  static constexpr int kMax = 4 * CaseTable::kMaxTriangles;  // four cells around an edge
+  static constexpr int kMax = 8 * CaseTable::kMaxTriangles;  // the cells around two edges
   int folds = 0;
   int count = 0;
   double q[kMax];
@@ -98,171 +100,216 @@ struct Score {
     for (int i = 0; i < count; ++i) q[i] = std::min(q[i], threshold);
     std::sort(q, q + count);
   }
-  double worst() const { return count ? q[0] : 1.0; }
   bool better_than(const Score& o) const {
-    if (folds != o.folds) return folds < o.folds;
     for (int i = 0; i < std::min(count, o.count); ++i)
       if (q[i] != o.q[i]) return q[i] > o.q[i];
+    return folds < o.folds;
+  }
+};
+
+// What the whole pass shares: the mesh, the rules, the field.
+struct RepairContext {
+  RepairMesh& target;
+  const CaseTable& table;
+  double iso;
+  std::vector<CutPolicy> policies;
+  bool in_float;  // the field's placement precision (engine/vertex_placement.h)
+  std::vector<PlacementRule<float>> float_rules;
+  std::vector<PlacementRule<double>> double_rules;
+  const SampleField& field;
+  Dims grid;
+  Vec3 spacing, origin;
+  RepairParams params;
+
+  Mesh& mesh() const { return target.mesh; }
+  Point3d position(std::uint32_t v) const {
+    const float* p = target.mesh.positions.data() + 3 * std::size_t(v);
+    return {p[0], p[1], p[2]};
+  }
+  // A triangle slot below the threshold, rated as the kernel rates it (float).
+  bool bad(std::uint64_t slot) const {
+    const std::uint32_t* v = target.mesh.triangles.data() + 3 * slot;
+    const float* p = target.mesh.positions.data();
+    return radius_ratio_f(p + 3 * std::size_t(v[0]), p + 3 * std::size_t(v[1]), p + 3 * std::size_t(v[2])) <
+           float(params.threshold);
+  }
+  bool bad(const RepairCell& cell) const {
+    for (int s = 0; s < cell.slot_count; ++s)
+      if (bad(cell.slots[std::size_t(s)])) return true;
     return false;
   }
 };
 
-class Repairer {
- public:
-  Repairer(Mesh& mesh, const Buffer<std::uint64_t>& vertex_edges, const Buffer<std::uint64_t>& triangle_cells,
-           const CaseTable& table, double isovalue, const CutPolicy& used, const SampleField& field,
-           const RepairParams& params)
-      : mesh_(mesh), vertex_edges_(vertex_edges), table_(table), iso_(isovalue),
-        policies_(repair_candidate_policies(used)), in_float_(places_in_float(field.type())),
-        float_rules_(policies_.begin(), policies_.end()), double_rules_(policies_.begin(), policies_.end()), field_(field), grid_(field.dims()), spacing_(field.spacing()),
-        origin_(field.origin()), params_(params), by_cell_(triangle_cells), triangle_cells_(triangle_cells) {}
+// What one tile's work leaves for the others and for the statistics.
+struct TileResult {
+  std::vector<std::pair<std::uint32_t, std::array<float, 3>>> moved;  // vertex, where it was before the tile
+  std::vector<std::uint64_t> visited;  // cells loaded
+  std::vector<std::uint64_t> touched;  // cells outside the tile whose triangles changed
+  int passes = 0;
+};
 
-  ExtractStats::Repair run() {
-    ExtractStats::Repair stats;
-    std::vector<std::uint64_t> bad = cells_with_bad_triangles();
-    std::map<std::uint32_t, std::array<float, 3>> original;  // first position of every vertex moved
-    std::vector<std::uint64_t> visited;
-    for (int pass = 1; pass <= params_.passes && !bad.empty(); ++pass) {
-      stats.passes = pass;
+// The repair of one tile: serial sweeps over the vertices of its bad cells, in edge-key
+// order, on the cells within kRepairReach of the tile.
+class TileRepair {
+ public:
+  TileRepair(const RepairContext& c, const std::int64_t tile[3]) : c_(c) {
+    for (int a = 0; a < 3; ++a) {
+      lo_[a] = tile[a] * kRepairTile;
+      hi_[a] = std::min(lo_[a] + kRepairTile, c_.grid[a] - 1);
+    }
+  }
+
+  TileResult run(const std::vector<std::uint64_t>& seeds) {
+    TileResult result;
+    std::vector<std::uint64_t> bad;
+    for (std::uint64_t id : seeds) {
+      const int i = cell(id);
+      if (i >= 0 && c_.bad(cells_[std::size_t(i)])) bad.push_back(id);
+    }
+    std::map<std::uint32_t, std::array<float, 3>> original;
+    std::set<std::uint64_t> touched;
+    for (int pass = 1; pass <= c_.params.passes && !bad.empty(); ++pass) {
+      result.passes = pass;
       load_pass(bad);
       sweep();
-      // Single moves are stuck: try the bad triangles' vertices in pairs.
-      if (!any_moved()) pair_sweep();
-      const std::size_t moved = record_moves(original);
-      std::vector<std::uint64_t> ids(cells_.size());
-      for (std::size_t i = 0; i < cells_.size(); ++i) ids[i] = cells_[i].id;
-      std::vector<std::uint64_t> merged;
-      std::set_union(visited.begin(), visited.end(), ids.begin(), ids.end(), std::back_inserter(merged));
-      visited.swap(merged);
-      if (moved == 0) break;
+      if (!any_moved()) pair_sweep();  // single moves are stuck: the bad triangles' vertices in pairs
+      bool moved = false;
+      for (const WorkVertex& w : work_) {
+        if (!w.moved) continue;
+        moved = true;
+        original.emplace(w.vertex, loaded_[std::size_t(&w - work_.data())]);
+        for (int k = 0; k < w.cell_count; ++k) touched.insert(cells_[std::size_t(w.cells[k])].id);
+      }
+      if (!moved) break;
       bad = still_bad();
     }
-    for (const auto& [v, p] : original)
-      stats.vertices_changed += !std::equal(p.begin(), p.end(), mesh_.positions.data() + 3 * std::size_t(v));
-    stats.foldovers = count_foldovers(visited);
-    return stats;
+    result.moved.assign(original.begin(), original.end());
+    for (const RepairCell& cell : cells_) result.visited.push_back(cell.id);
+    std::sort(result.visited.begin(), result.visited.end());
+    for (std::uint64_t id : touched)
+      if (!in_tile(id)) result.touched.push_back(id);
+    return result;
   }
 
  private:
-  Point3d position(std::uint32_t v) const {
-    const float* p = mesh_.positions.data() + 3 * std::size_t(v);
-    return {p[0], p[1], p[2]};
+  bool in_box(std::uint64_t id, std::int64_t margin) const {
+    std::int64_t q[3];
+    decode_cell(id, c_.grid, q);
+    for (int a = 0; a < 3; ++a)
+      if (q[a] < lo_[a] - margin || q[a] >= hi_[a] + margin) return false;
+    return true;
+  }
+  bool in_tile(std::uint64_t id) const { return in_box(id, 0); }
+
+  // The tile's index of cell id, loaded on first use; -1 when the mesh has no such cell.
+  int cell(std::uint64_t id) {
+    const auto it = cell_index_.find(id);
+    if (it != cell_index_.end()) return it->second;
+    RepairCell cell;
+    int index = -1;
+    if (repair::load_cell(id, c_.target, c_.table, c_.field, cell)) {
+      index = int(cells_.size());
+      cells_.push_back(cell);
+      changed_at_.push_back(0);
+    }
+    cell_index_.emplace(id, index);
+    return index;
   }
 
-  // Every cell holding a triangle below the threshold, ascending (the whole mesh once).
-  std::vector<std::uint64_t> cells_with_bad_triangles() const {
-    const std::size_t n = mesh_.triangle_count();
-    Buffer<std::uint8_t> flag(n);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
-      for (std::size_t t = r.begin(); t != r.end(); ++t) {
-        const std::uint32_t* v = mesh_.triangles.data() + 3 * t;
-        flag[t] = radius_ratio(position(v[0]), position(v[1]), position(v[2])) < params_.threshold;
-      }
-    });
-    std::vector<std::uint64_t> cells;
-    for (std::size_t t = 0; t < n; ++t)
-      if (flag[t]) cells.push_back(triangle_cells_[t]);
-    std::sort(cells.begin(), cells.end());
-    cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
-    return cells;
-  }
-
-  // The cells of this pass still holding a triangle below the threshold.
+  // The cells of this pass within reach of the tile still holding a bad triangle.
   std::vector<std::uint64_t> still_bad() const {
-    std::vector<std::uint8_t> flag(cells_.size(), 0);
-    tbb::parallel_for(std::size_t(0), cells_.size(), [&](std::size_t i) {
-      const RepairCell& c = cells_[i];
-      for (int s = 0; s < c.slot_count; ++s) {
-        const std::uint32_t* v = mesh_.triangles.data() + 3 * c.slots[std::size_t(s)];
-        if (radius_ratio(position(v[0]), position(v[1]), position(v[2])) < params_.threshold) flag[i] = 1;
-      }
-    });
-    std::vector<std::uint64_t> cells;
-    for (std::size_t i = 0; i < cells_.size(); ++i)
-      if (flag[i]) cells.push_back(cells_[i].id);
-    return cells;
+    std::vector<std::uint64_t> out;
+    for (const int i : pass_cells_) {
+      const RepairCell& cell = cells_[std::size_t(i)];
+      if (in_box(cell.id, kRepairReach) && c_.bad(cell)) out.push_back(cell.id);
+    }
+    std::sort(out.begin(), out.end());
+    return out;
   }
 
-  // The vertices of the bad cells' triangles (by edge key), the cells around them and
-  // their candidates.
+  // The vertices of the bad cells' triangles (by edge key) and the cells around them.
   void load_pass(const std::vector<std::uint64_t>& bad) {
     std::vector<std::pair<std::uint64_t, std::uint32_t>> vertices;  // (edge key, vertex)
-    for (std::uint64_t cell : bad) {
-      std::uint64_t slots[CaseTable::kMaxTriangles];
-      const int n = by_cell_.find(cell, slots);
-      for (int s = 0; s < n; ++s)
-        for (int k = 0; k < 3; ++k) {
-          const std::uint32_t v = mesh_.triangles[3 * slots[s] + k];
-          vertices.emplace_back(vertex_edges_[v], v);
-        }
+    for (std::uint64_t id : bad) {
+      const int i = cell(id);
+      if (i < 0) continue;
+      const RepairCell& cell = cells_[std::size_t(i)];
+      for (int e = 0; e < 12; ++e)
+        if (cell.vertex[std::size_t(e)] != kNoVertex && used_by_triangles(cell, e))
+          vertices.emplace_back(key_of_edge(cell, e), cell.vertex[std::size_t(e)]);
     }
     std::sort(vertices.begin(), vertices.end());
     vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
-
     work_.assign(vertices.size(), WorkVertex{});
-    std::vector<std::uint64_t> cell_ids;
-    std::vector<std::array<std::uint64_t, 4>> around(vertices.size());
+    loaded_.resize(vertices.size());
+    pass_cells_.clear();
     for (std::size_t i = 0; i < vertices.size(); ++i) {
       WorkVertex& w = work_[i];
       w.key = vertices[i].first;
       w.vertex = vertices[i].second;
-      const GridEdge e = decode_edge(w.key, grid_);
-      w.colour = colour_of(e);
-      w.cell_count = repair::cells_around(e, grid_, around[i].data(), w.edge_in_cell);
-      cell_ids.insert(cell_ids.end(), around[i].begin(), around[i].begin() + w.cell_count);
+      const GridEdge e = decode_edge(w.key, c_.grid);
+      std::uint64_t around[4];
+      int edge_in_cell[4];
+      const int n = repair::cells_around(e, c_.grid, around, edge_in_cell);
+      for (int k = 0; k < n; ++k) {
+        const int index = cell(around[k]);
+        if (index < 0 || cells_[std::size_t(index)].slot_count == 0) continue;
+        w.cells[w.cell_count] = index;
+        w.edge_in_cell[w.cell_count++] = edge_in_cell[k];
+        pass_cells_.push_back(index);
+      }
+      w.fixed = &candidates(w.key, e);
+      w.now = current(w.vertex);
+      std::copy(w.now.position, w.now.position + 3, loaded_[i].begin());
     }
-    std::sort(cell_ids.begin(), cell_ids.end());
-    cell_ids.erase(std::unique(cell_ids.begin(), cell_ids.end()), cell_ids.end());
-    cells_.assign(cell_ids.size(), RepairCell{});
-    tbb::parallel_for(std::size_t(0), cell_ids.size(), [&](std::size_t i) {
-      cells_[i] = repair::load_cell(cell_ids[i], mesh_, vertex_edges_, by_cell_, table_, iso_, field_);
-    });
-    for (std::size_t i = 0; i < work_.size(); ++i) {
-      WorkVertex& w = work_[i];
-      for (int k = 0; k < w.cell_count; ++k)
-        w.cells[k] = int(std::lower_bound(cell_ids.begin(), cell_ids.end(), around[i][std::size_t(k)]) - cell_ids.begin());
-    }
-    tbb::parallel_for(std::size_t(0), work_.size(), [&](std::size_t i) {
-      WorkVertex& w = work_[i];
-      w.candidates = candidates(w);
-      std::copy(w.candidates[0].position, w.candidates[0].position + 3, w.loaded.begin());
-    });
+    std::sort(pass_cells_.begin(), pass_cells_.end());
+    pass_cells_.erase(std::unique(pass_cells_.begin(), pass_cells_.end()), pass_cells_.end());
   }
 
-  std::vector<Candidate> candidates(const WorkVertex& w) const {
-    const GridEdge e = decode_edge(w.key, grid_);
-    const bool normals = !mesh_.normals.empty();
-    std::vector<Candidate> out;
-    out.reserve(policies_.size() + 1);
+  // Whether the cell's triangles use its cube edge e (an active edge of a NaN
+  // neighbour's cell has a vertex no triangle of this cell needs).
+  bool used_by_triangles(const RepairCell& cell, int e) const {
+    return cell.slot_count > 0 && ((cube::active_edges(cell.case_index) >> e) & 1);
+  }
+
+  std::uint64_t key_of_edge(const RepairCell& cell, int e) const {
+    const auto& o = cube::kEdgeOrigin[e];
+    return edge_key(c_.grid, cell.corner[0] + o[0], cell.corner[1] + o[1], cell.corner[2] + o[2], cube::kEdgeAxis[e]);
+  }
+
+  Candidate current(std::uint32_t v) const {
     Candidate now{};
+    const Mesh& m = c_.mesh();
     for (int a = 0; a < 3; ++a) {
-      now.position[a] = mesh_.positions[3 * std::size_t(w.vertex) + a];
-      if (normals) now.normal[a] = mesh_.normals[3 * std::size_t(w.vertex) + a];
+      now.position[a] = m.positions[3 * std::size_t(v) + a];
+      if (!m.normals.empty()) now.normal[a] = m.normals[3 * std::size_t(v) + a];
     }
-    out.push_back(now);
+    return now;
+  }
+
+  // The candidate positions of an edge's vertex (a pure function of the edge: computed
+  // once per tile).
+  const std::vector<Candidate>& candidates(std::uint64_t key, const GridEdge& e) {
+    auto it = candidates_.find(key);
+    if (it != candidates_.end()) return it->second;
+    const bool normals = !c_.mesh().normals.empty();
+    std::vector<Candidate> out;
+    out.reserve(c_.policies.size());
     ExtractStats ignored;
-    for (std::size_t k = 0; k < policies_.size(); ++k) {
-      const PlacedVertex p = in_float_ ? place_vertex(field_, e.p, e.axis, iso_, float_rules_[k], normals, false, ignored)
-                                       : place_vertex(field_, e.p, e.axis, iso_, double_rules_[k], normals, false, ignored);
-      Candidate c{};
+    for (std::size_t k = 0; k < c_.policies.size(); ++k) {
+      const PlacedVertex p =
+          c_.in_float ? place_vertex(c_.field, e.p, e.axis, c_.iso, c_.float_rules[k], normals, false, ignored)
+                      : place_vertex(c_.field, e.p, e.axis, c_.iso, c_.double_rules[k], normals, false, ignored);
+      Candidate cand{};
       bool finite = true;
       for (int a = 0; a < 3; ++a) {
-        c.position[a] = float(p.position[a]);
-        c.normal[a] = float(p.normal[a]);
-        finite &= std::isfinite(c.position[a]);
+        cand.position[a] = float(p.position[a]);
+        cand.normal[a] = float(p.normal[a]);
+        finite &= std::isfinite(cand.position[a]) && std::isfinite(cand.normal[a]);
       }
-      if (finite) out.push_back(c);
+      if (finite) out.push_back(cand);
     }
-    return out;
-  }
-
-  // The positions of a cell's polygon with the visited vertex at `at`.
-  void polygon_points(const RepairCell& cell, const CaseTable::Polygon& poly, std::uint32_t vertex, const Point3d& at,
-                      Point3d* p) const {
-    for (int k = 0; k < poly.size; ++k) {
-      const std::uint32_t v = cell.vertex[std::size_t(poly.edges[k])];
-      p[k] = v == vertex ? at : position(v);
-    }
+    return candidates_.emplace(key, std::move(out)).first->second;
   }
 
   // A tentative move of one or two work vertices to candidate positions.
@@ -275,7 +322,7 @@ class Repairer {
     void set(int i, WorkVertex& w, std::size_t k) {
       who[i] = &w;
       choice[i] = k;
-      const float* p = w.candidates[k].position;
+      const float* p = w.candidate(k).position;
       at[i] = {p[0], p[1], p[2]};
     }
     // The movers' cells, each once, with the cube edges of the movers in it.
@@ -298,42 +345,53 @@ class Repairer {
     }
   };
 
-  // Quality and fold-overs of the triangles the move can change.
-  Score score(const Move& m) const {
+  // Quality and fold-overs of the triangles the move can change. With a bound (the best
+  // so far; `folds` the most an admissible move may have): stops early, returning an
+  // inadmissible score, once the move cannot beat it (too many fold-overs, or a
+  // triangle below the bound's worst).
+  static constexpr int kInadmissible = std::numeric_limits<int>::max();
+  Score score(const Move& m, const Score* bound = nullptr, int folds = kInadmissible) const {
     Score s;
+    const double floor = bound && bound->count ? bound->q[0] : -1.0;
+    bool beaten = false;
     auto add = [&](const RepairCell& cell, const Point3d& a, const Point3d& b, const Point3d& c) {
-      s.add(radius_ratio(a, b, c), repair::folded(cell, spacing_, origin_, a, b, c));
+      const double q = radius_ratio(a, b, c);
+      s.add(q, repair::folded(cell, c_.spacing, c_.origin, a, b, c));
+      if (s.folds > folds || std::min(q, c_.params.threshold) < floor) beaten = true;
     };
     int index[8];
     std::uint16_t moved[8];
     const int n = m.cells(index, moved);
-    for (int k = 0; k < n; ++k) {
+    const Mesh& mesh = c_.mesh();
+    for (int k = 0; k < n && !beaten; ++k) {
       const RepairCell& cell = cells_[std::size_t(index[k])];
-      if (table_.dynamic) {
-        for (int i = 0; i < table_.polygon_count[cell.case_index]; ++i) {
-          const CaseTable::Polygon& poly = table_.polygons[cell.case_index][i];
+      if (c_.table.dynamic) {
+        for (int i = 0; i < c_.table.polygon_count[cell.case_index] && !beaten; ++i) {
+          const CaseTable::Polygon& poly = c_.table.polygons[cell.case_index][i];
           Point3d p[CaseTable::kMaxPolygonSize];
           bool touched = false;
-          for (int c = 0; c < poly.size; ++c) {
-            touched |= (moved[k] >> poly.edges[c]) & 1;
-            const std::uint32_t v = cell.vertex[std::size_t(poly.edges[c])];
-            p[c] = m.where(v, position(v));
+          for (int corner = 0; corner < poly.size; ++corner) {
+            touched |= (moved[k] >> poly.edges[corner]) & 1;
+            const std::uint32_t v = cell.vertex[std::size_t(poly.edges[corner])];
+            p[corner] = m.where(v, c_.position(v));
           }
           if (!touched) continue;  // this polygon keeps its corners and so its triangles
           const std::size_t best = best_triangulation(poly, p).index;
           for (const LocalTriangle& t : polygon_triangulations(poly.size)[best]) add(cell, p[t[0]], p[t[1]], p[t[2]]);
         }
       } else {
-        for (int j = 0; j < cell.slot_count; ++j) {
-          const std::uint32_t* v = mesh_.triangles.data() + 3 * cell.slots[std::size_t(j)];
-          const Point3d a = position(v[0]), b = position(v[1]), c = position(v[2]);
-          const Point3d ma = m.where(v[0], a), mb = m.where(v[1], b), mc = m.where(v[2], c);
-          if (ma == a && mb == b && mc == c && !moves_any(m, v)) continue;
-          add(cell, ma, mb, mc);
+        for (int j = 0; j < cell.slot_count && !beaten; ++j) {
+          const std::uint32_t* v = mesh.triangles.data() + 3 * cell.slots[std::size_t(j)];
+          if (!moves_any(m, v)) continue;
+          add(cell, m.where(v[0], c_.position(v[0])), m.where(v[1], c_.position(v[1])), m.where(v[2], c_.position(v[2])));
         }
       }
     }
-    s.finish(params_.threshold);
+    if (beaten) {
+      s.folds = kInadmissible;
+      return s;
+    }
+    s.finish(c_.params.threshold);
     return s;
   }
 
@@ -344,94 +402,144 @@ class Repairer {
   }
 
   // The cell's triangles by the dynamic rule on the current positions, written into its
-  // slots in ascending order (polygon by polygon, as the kernel emits them).
+  // slots in order (polygon by polygon, as the kernel emits them).
   void retriangulate(const RepairCell& cell) {
+    Mesh& mesh = c_.mesh();
     int slot = 0;
-    for (int i = 0; i < table_.polygon_count[cell.case_index]; ++i) {
-      const CaseTable::Polygon& poly = table_.polygons[cell.case_index][i];
+    for (int i = 0; i < c_.table.polygon_count[cell.case_index]; ++i) {
+      const CaseTable::Polygon& poly = c_.table.polygons[cell.case_index][i];
       Point3d p[CaseTable::kMaxPolygonSize];
-      for (int k = 0; k < poly.size; ++k) p[k] = position(cell.vertex[std::size_t(poly.edges[k])]);
+      for (int k = 0; k < poly.size; ++k) p[k] = c_.position(cell.vertex[std::size_t(poly.edges[k])]);
       const std::size_t best = poly.size > 3 ? best_triangulation(poly, p).index : 0;
       for (const LocalTriangle& t : polygon_triangulations(poly.size)[best]) {
         const std::uint64_t s = cell.slots[std::size_t(slot++)];
-        for (int k = 0; k < 3; ++k) mesh_.triangles[3 * s + k] = cell.vertex[std::size_t(poly.edges[t[k]])];
-        if (!mesh_.face_groups.empty())
-          mesh_.face_groups[s] = std::uint8_t(edge_group(poly.edges[t[0]], poly.edges[t[1]], poly.edges[t[2]]));
+        for (int k = 0; k < 3; ++k) mesh.triangles[3 * s + k] = cell.vertex[std::size_t(poly.edges[t[k]])];
+        if (!mesh.face_groups.empty())
+          mesh.face_groups[s] = std::uint8_t(edge_group(poly.edges[t[0]], poly.edges[t[1]], poly.edges[t[2]]));
       }
     }
   }
 
   void apply(const Move& m) {
+    Mesh& mesh = c_.mesh();
     for (int i = 0; i < m.count; ++i) {
       WorkVertex& w = *m.who[i];
       if (m.choice[i] == 0) continue;
-      const Candidate c = w.candidates[m.choice[i]];
-      std::copy(c.position, c.position + 3, mesh_.positions.data() + 3 * std::size_t(w.vertex));
-      if (!mesh_.normals.empty()) std::copy(c.normal, c.normal + 3, mesh_.normals.data() + 3 * std::size_t(w.vertex));
-      w.candidates[0] = c;  // candidate 0 is always where the vertex is
+      const Candidate c = w.candidate(m.choice[i]);
+      std::copy(c.position, c.position + 3, mesh.positions.data() + 3 * std::size_t(w.vertex));
+      if (!mesh.normals.empty()) std::copy(c.normal, c.normal + 3, mesh.normals.data() + 3 * std::size_t(w.vertex));
+      w.now = c;  // candidate 0 is always where the vertex is
       w.moved = true;
     }
-    if (!table_.dynamic) return;
     int index[8];
     std::uint16_t moved[8];
     const int n = m.cells(index, moved);
-    for (int k = 0; k < n; ++k) retriangulate(cells_[std::size_t(index[k])]);
+    ++clock_;
+    for (int k = 0; k < n; ++k) {
+      changed_at_[std::size_t(index[k])] = clock_;
+      if (c_.table.dynamic) retriangulate(cells_[std::size_t(index[k])]);
+    }
+  }
+
+  // Whether w's cells are as they were when it was last tried: its best choice is then
+  // still to stay (scores depend only on the positions in its cells), so trying it again
+  // is skipped. Exact: the pass's result is that of trying every vertex.
+  bool unchanged_since_tried(const WorkVertex& w) const {
+    const auto it = tried_at_.find(w.key);
+    if (it == tried_at_.end()) return false;
+    for (int k = 0; k < w.cell_count; ++k)
+      if (changed_at_[std::size_t(w.cells[k])] > it->second) return false;
+    return true;
   }
 
   // One vertex: the best candidate, applied when strictly better than staying.
-  bool improve(WorkVertex& w) {
+  void improve(WorkVertex& w) {
+    if (unchanged_since_tried(w)) return;
+    struct Tried {  // after the move, if any: staying is then its best
+      TileRepair& t;
+      const WorkVertex& w;
+      ~Tried() { t.tried_at_[w.key] = t.clock_; }
+    } tried{*this, w};
     Move stay;
     stay.count = 1;
     stay.set(0, w, 0);
     Score best = score(stay);
+    const int folds = best.folds;
     Move chosen = stay;
-    for (std::size_t k = 1; k < w.candidates.size(); ++k) {
+    for (std::size_t k = 1; k < w.candidate_count(); ++k) {
       Move m = stay;
       m.set(0, w, k);
       if (m.at[0] == stay.at[0]) continue;
-      const Score s = score(m);
-      if (s.better_than(best)) best = s, chosen = m;
+      const Score s = score(m, &best, folds);
+      if (s.folds <= folds && s.better_than(best)) best = s, chosen = m;
     }
-    if (chosen.choice[0] == 0) return false;
-    apply(chosen);
-    return true;
+    if (chosen.choice[0] != 0) apply(chosen);
   }
 
-  // Two vertices of a bad triangle at once: every pair of their candidates. For the
-  // local optima of single moves (each vertex alone would make some triangle worse).
-  bool improve_pair(WorkVertex& u, WorkVertex& w) {
+  // Two vertices of a bad triangle at once, for the local optima of single moves (each
+  // vertex alone would make some triangle worse): every pair of their kPairChoices best
+  // single candidates and staying.
+  static constexpr std::size_t kPairChoices = 6;
+  std::vector<std::size_t> pair_choices(WorkVertex& w) const {
+    std::vector<std::pair<Score, std::size_t>> rated;
+    Move single;
+    single.count = 1;
+    single.set(0, w, 0);
+    const int folds = score(single).folds;
+    for (std::size_t k = 1; k < w.candidate_count(); ++k) {
+      single.set(0, w, k);
+      if (single.at[0] == Point3d{w.now.position[0], w.now.position[1], w.now.position[2]}) continue;
+      rated.emplace_back(score(single), k);
+    }
+    std::stable_sort(rated.begin(), rated.end(), [&](const auto& a, const auto& b) {
+      const bool ok_a = a.first.folds <= folds, ok_b = b.first.folds <= folds;
+      return ok_a != ok_b ? ok_a : a.first.better_than(b.first);
+    });
+    std::vector<std::size_t> out{0};
+    for (std::size_t i = 0; i < rated.size() && i < kPairChoices; ++i) out.push_back(rated[i].second);
+    return out;
+  }
+
+  void improve_pair(WorkVertex& u, WorkVertex& w) {
     Move stay;
     stay.count = 2;
     stay.set(0, u, 0);
     stay.set(1, w, 0);
     Score best = score(stay);
+    const int folds = best.folds;
     Move chosen = stay;
-    for (std::size_t i = 0; i < u.candidates.size(); ++i)
-      for (std::size_t j = 0; j < w.candidates.size(); ++j) {
+    for (std::size_t i : pair_choices(u))
+      for (std::size_t j : pair_choices(w)) {
         if (i == 0 && j == 0) continue;
         Move m = stay;
         m.set(0, u, i);
         m.set(1, w, j);
         if (m.at[0] == stay.at[0] && m.at[1] == stay.at[1]) continue;
-        const Score s = score(m);
-        if (s.better_than(best)) best = s, chosen = m;
+        const Score s = score(m, &best, folds);
+        if (s.folds <= folds && s.better_than(best)) best = s, chosen = m;
       }
-    if (chosen.choice[0] == 0 && chosen.choice[1] == 0) return false;
-    apply(chosen);
-    return true;
+    if (chosen.choice[0] != 0 || chosen.choice[1] != 0) apply(chosen);
   }
 
-  // Serial, in key order: pairs of vertices of the triangles still below the threshold.
+  // In key order: pairs of vertices of the triangles still below the threshold.
   void pair_sweep() {
     std::vector<std::pair<std::uint64_t, std::uint64_t>> pairs;
-    for (const RepairCell& cell : cells_)
+    auto key_of = [&](std::uint32_t v) -> std::uint64_t {
+      for (const WorkVertex& w : work_)
+        if (w.vertex == v) return w.key;
+      return ~std::uint64_t(0);
+    };
+    const Mesh& mesh = c_.mesh();
+    for (const int i : pass_cells_) {
+      const RepairCell& cell = cells_[std::size_t(i)];
       for (int s = 0; s < cell.slot_count; ++s) {
-        const std::uint32_t* v = mesh_.triangles.data() + 3 * cell.slots[std::size_t(s)];
-        if (!(radius_ratio(position(v[0]), position(v[1]), position(v[2])) < params_.threshold)) continue;
-        std::uint64_t k[3] = {vertex_edges_[v[0]], vertex_edges_[v[1]], vertex_edges_[v[2]]};
+        if (!c_.bad(cell.slots[std::size_t(s)])) continue;
+        const std::uint32_t* v = mesh.triangles.data() + 3 * cell.slots[std::size_t(s)];
+        std::uint64_t k[3] = {key_of(v[0]), key_of(v[1]), key_of(v[2])};
         std::sort(k, k + 3);
         pairs.insert(pairs.end(), {{k[0], k[1]}, {k[0], k[2]}, {k[1], k[2]}});
       }
+    }
     std::sort(pairs.begin(), pairs.end());
     pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
     auto find = [&](std::uint64_t key) -> WorkVertex* {
@@ -441,73 +549,136 @@ class Repairer {
     };
     for (const auto& [a, b] : pairs) {
       WorkVertex *u = find(a), *w = find(b);
-      if (u && w) improve_pair(*u, *w);  // else a triangle that turned bad this pass: the next pass visits it
+      if (u && w) improve_pair(*u, *w);  // else a vertex not visited this pass: the next pass visits it
     }
   }
 
-  // One sweep over the work vertices, colour class by colour class (each in parallel:
-  // its vertices share no cell, so the result is that of a serial sweep).
   void sweep() {
-    std::vector<std::vector<std::size_t>> classes(kColours);
-    for (std::size_t i = 0; i < work_.size(); ++i) classes[std::size_t(work_[i].colour)].push_back(i);
-    for (const auto& members : classes)
-      tbb::parallel_for(std::size_t(0), members.size(), [&](std::size_t j) { improve(work_[members[j]]); });
+    for (WorkVertex& w : work_) improve(w);
   }
 
   bool any_moved() const {
     return std::any_of(work_.begin(), work_.end(), [](const WorkVertex& w) { return w.moved; });
   }
 
-  // Remembers where each vertex moved this pass was before it (the first time only);
-  // returns how many moved.
-  std::size_t record_moves(std::map<std::uint32_t, std::array<float, 3>>& original) const {
-    std::size_t count = 0;
-    for (const WorkVertex& w : work_)
-      if (w.moved) ++count, original.emplace(w.vertex, w.loaded);
-    return count;
-  }
-
-  std::size_t count_foldovers(const std::vector<std::uint64_t>& cells) const {
-    std::size_t folds = 0;
-    for (std::uint64_t id : cells) {
-      const RepairCell cell = repair::load_cell(id, mesh_, vertex_edges_, by_cell_, table_, iso_, field_);
-      for (int s = 0; s < cell.slot_count; ++s) {
-        const std::uint32_t* v = mesh_.triangles.data() + 3 * cell.slots[std::size_t(s)];
-        folds += repair::folded(cell, spacing_, origin_, position(v[0]), position(v[1]), position(v[2]));
-      }
-    }
-    return folds;
-  }
-
-  Mesh& mesh_;
-  const Buffer<std::uint64_t>& vertex_edges_;
-  const CaseTable& table_;
-  const double iso_;
-  const std::vector<CutPolicy> policies_;
-  // The policies in the field's placement precision (engine/vertex_placement.h).
-  const bool in_float_;
-  const std::vector<PlacementRule<float>> float_rules_;
-  const std::vector<PlacementRule<double>> double_rules_;
-  const SampleField& field_;
-  const Dims grid_;
-  const Vec3 spacing_, origin_;
-  const RepairParams params_;
-  const repair::TrianglesByCell by_cell_;
-  const Buffer<std::uint64_t>& triangle_cells_;
-  std::vector<WorkVertex> work_;  // this pass's vertices, by edge key
-  std::vector<RepairCell> cells_; // the cells around them, by id
+  const RepairContext& c_;
+  std::int64_t lo_[3], hi_[3];  // the tile's cells, [lo, hi)
+  std::vector<RepairCell> cells_;
+  std::vector<std::uint64_t> changed_at_;  // per cell: the clock of its last change
+  std::unordered_map<std::uint64_t, int> cell_index_;
+  std::uint64_t clock_ = 0;                // moves applied
+  std::unordered_map<std::uint64_t, std::uint64_t> tried_at_;  // per edge key: the clock when its vertex was last tried
+  std::unordered_map<std::uint64_t, std::vector<Candidate>> candidates_;
+  std::vector<WorkVertex> work_;               // this pass's vertices, by edge key
+  std::vector<std::array<float, 3>> loaded_;   // where each was when the pass began
+  std::vector<int> pass_cells_;                // the cells around them
 };
+
+// Tiles in global coordinates: index and level.
+struct TileGrid {
+  std::int64_t count[3];
+  explicit TileGrid(const Dims& grid) {
+    for (int a = 0; a < 3; ++a) count[a] = std::max<std::int64_t>(1, (grid[a] - 1 + kRepairTile - 1) / kRepairTile);
+  }
+  void of_cell(const Dims& grid, std::uint64_t id, std::int64_t t[3]) const {
+    std::int64_t q[3];
+    decode_cell(id, grid, q);
+    for (int a = 0; a < 3; ++a) t[a] = q[a] / kRepairTile;
+  }
+  static std::int64_t level(const std::int64_t t[3]) { return t[0] + 2 * t[1] + 4 * t[2]; }
+  std::uint64_t index(const std::int64_t t[3]) const {
+    return std::uint64_t(t[0] + count[0] * (t[1] + count[1] * t[2]));
+  }
+};
+
+std::size_t count_foldovers(const RepairContext& c, const std::vector<std::uint64_t>& cells) {
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, cells.size(), 256), std::size_t(0),
+      [&](const tbb::blocked_range<std::size_t>& r, std::size_t folds) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+          RepairCell cell;
+          if (!repair::load_cell(cells[i], c.target, c.table, c.field, cell)) continue;
+          for (int s = 0; s < cell.slot_count; ++s) {
+            const std::uint32_t* v = c.mesh().triangles.data() + 3 * cell.slots[std::size_t(s)];
+            folds += repair::folded(cell, c.spacing, c.origin, c.position(v[0]), c.position(v[1]), c.position(v[2]));
+          }
+        }
+        return folds;
+      },
+      std::plus<>());
+}
 
 }  // namespace
 
-ExtractStats::Repair repair_mesh(Mesh& mesh, const Buffer<std::uint64_t>& vertex_edges,
-                                 const Buffer<std::uint64_t>& triangle_cells, const CaseTable& table, double isovalue,
-                                 const CutPolicy& used, const SampleField& field, const RepairParams& params) {
+ExtractStats::Repair repair_mesh(RepairMesh& target, const std::vector<std::uint64_t>& bad_cells, const CaseTable& table,
+                                 double isovalue, const CutPolicy& used, const SampleField& field,
+                                 const RepairParams& params) {
   const auto start = std::chrono::steady_clock::now();
-  if (vertex_edges.size() != mesh.vertex_count() || triangle_cells.size() != mesh.triangle_count())
-    throw Error(ErrorCode::InvalidArgument, "repair: one edge key per vertex and one cell per triangle are needed");
-  ExtractStats::Repair stats =
-      Repairer(mesh, vertex_edges, triangle_cells, table, isovalue, used, field, params).run();
+  const std::vector<CutPolicy> policies = repair_candidate_policies(used);
+  const RepairContext c{target,
+                        table,
+                        isovalue,
+                        policies,
+                        places_in_float(field.type()),
+                        {policies.begin(), policies.end()},
+                        {policies.begin(), policies.end()},
+                        field,
+                        field.dims(),
+                        field.spacing(),
+                        field.origin(),
+                        params};
+  const TileGrid tiles(c.grid);
+  // Cells waiting for their tile, by level: (tile index, cell).
+  std::map<std::int64_t, std::vector<std::pair<std::uint64_t, std::uint64_t>>> pending;
+  auto enqueue = [&](std::uint64_t id) {
+    std::int64_t t[3];
+    tiles.of_cell(c.grid, id, t);
+    pending[TileGrid::level(t)].emplace_back(tiles.index(t), id);
+  };
+  for (std::uint64_t id : bad_cells) enqueue(id);
+
+  ExtractStats::Repair stats;
+  std::vector<std::pair<std::uint32_t, std::array<float, 3>>> moved;  // in tile order: the first entry of a vertex is its original
+  std::vector<std::uint64_t> visited;
+  while (!pending.empty()) {
+    const std::int64_t level = pending.begin()->first;
+    std::vector<std::pair<std::uint64_t, std::uint64_t>> cells = std::move(pending.begin()->second);
+    pending.erase(pending.begin());
+    std::sort(cells.begin(), cells.end());
+    cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+    std::vector<std::size_t> starts;  // of each tile's run
+    for (std::size_t i = 0; i < cells.size(); ++i)
+      if (i == 0 || cells[i].first != cells[i - 1].first) starts.push_back(i);
+    starts.push_back(cells.size());
+    std::vector<TileResult> results(starts.size() - 1);
+    tbb::parallel_for(std::size_t(0), results.size(), [&](std::size_t k) {
+      std::vector<std::uint64_t> seeds;
+      for (std::size_t i = starts[k]; i < starts[k + 1]; ++i) seeds.push_back(cells[i].second);
+      std::int64_t t[3];
+      tiles.of_cell(c.grid, seeds.front(), t);
+      results[k] = TileRepair(c, t).run(seeds);
+    });
+    for (TileResult& r : results) {
+      stats.passes = std::max(stats.passes, r.passes);
+      moved.insert(moved.end(), r.moved.begin(), r.moved.end());
+      visited.insert(visited.end(), r.visited.begin(), r.visited.end());
+      for (std::uint64_t id : r.touched) {
+        std::int64_t t[3];
+        tiles.of_cell(c.grid, id, t);
+        if (TileGrid::level(t) > level) enqueue(id);  // earlier levels are done
+      }
+    }
+  }
+  std::stable_sort(moved.begin(), moved.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  const Mesh& mesh = target.mesh;
+  for (std::size_t i = 0; i < moved.size(); ++i) {
+    if (i > 0 && moved[i].first == moved[i - 1].first) continue;
+    const float* now = mesh.positions.data() + 3 * std::size_t(moved[i].first);
+    stats.vertices_changed += !std::equal(moved[i].second.begin(), moved[i].second.end(), now);
+  }
+  std::sort(visited.begin(), visited.end());
+  visited.erase(std::unique(visited.begin(), visited.end()), visited.end());
+  stats.foldovers = count_foldovers(c, visited);
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return stats;
 }

@@ -1,5 +1,5 @@
-// The quality repair pass: after vertex placement, every vertex near a bad
-// triangle moves to the best of a few candidate positions of its own grid edge.
+// The quality repair pass: after vertex placement, every vertex near a bad triangle
+// moves to the best of a few candidate positions of its own grid edge.
 //
 // Candidates. Each vertex's candidates are the positions place_vertex
 // (engine/vertex_placement.h) gives its edge under the cut policies of
@@ -12,63 +12,95 @@
 // mesh stays welded (one vertex per active grid edge; only positions change) and keeps
 // the topology of the kernel's mesh.
 //
-// Sweep. The pass visits only the cells that hold a triangle with radius ratio below
-// the threshold, and in them the vertices of their triangles. A vertex takes the
-// candidate that maximises the worst radius ratio of the triangles its move can change
-// — its incident triangles, or with the dynamic table every triangle of the polygons it
-// is a corner of, triangulated by the kernel's rule (engine/dynamic_triangulation.h) —
-// among the candidates that add no fold-over (a triangle whose normal points along
-// +grad f of the cell's trilinear interpolant at its centroid; fewer is better first).
-// Qualities are compared as sorted lists clamped at the threshold ("leximin": lifting
-// one of two equally bad triangles counts). A vertex moves only when that is strictly
-// better than staying (ties: the earlier candidate), so a mesh without bad triangles is
-// returned unchanged, fold-overs never increase, and every move raises the sorted list
-// of all clamped qualities: the pass ends. When a sweep moves no vertex, the vertices
-// of each remaining bad triangle are tried in pairs (every pair of candidates; serial,
-// in edge-key order), for the local optima where either vertex alone makes some
-// triangle worse. Passes repeat on the cells still holding a bad triangle until
-// nothing moves or `passes` is reached.
+// Moves. A vertex takes the candidate that maximises the worst radius ratio of the
+// triangles its move can change — its incident triangles, or with the dynamic table
+// every triangle of the polygons it is a corner of, triangulated by the kernel's rule
+// (engine/dynamic_triangulation.h) — among the candidates that add no fold-over (a
+// triangle whose normal points along +grad f of the cell's trilinear interpolant at its
+// centroid). Qualities are compared as sorted lists clamped at the threshold ("leximin":
+// lifting one of two equally bad triangles counts), then by fewer fold-overs. A vertex
+// moves only when that is strictly better than staying (ties: the earlier candidate), so
+// a mesh without bad triangles is unchanged, the worst triangle a move changes never
+// gets worse and fold-overs never increase. When a sweep moves no vertex, the vertices
+// of each remaining bad triangle are tried in pairs (the six best single candidates of
+// each, and staying).
+// Bad cells are found by the kernel's float rating of its triangles.
 //
-// Determinism. Vertices are visited by their global edge key and cells identified by
-// their global index (never by vertex or triangle numbers), in 24 colour classes
-// (edge axis x parity of its lower sample's coordinates): two vertices of one class
-// share no cell, so each class runs in parallel with the result of a serial sweep (the
-// pair step is serial: it sees only the few triangles single moves could not fix). The
-// output is the same for any thread count and for any order of the input's vertices
-// and triangles (as sets; a cell whose triangulation changes gets its triangles
-// rewritten into its own slots in ascending slot order).
+// Where. The grid's cells are cut into repair tiles of kRepairTile^3 cells, fixed in
+// global coordinates. A tile's work starts from its cells that hold a bad triangle (the
+// kernel's list, and cells earlier tiles changed); sweeps over the vertices of the bad
+// cells' triangles (in edge-key order) repeat on the cells still bad, within
+// kRepairReach cells of the tile, for up to `passes` sweeps. Tiles are taken in the
+// order of their level x + 2y + 4z (tile coordinates); two tiles of one level are never
+// neighbours, and a tile's work reaches no further than its neighbours, so the tiles of
+// a level run in parallel and the result is that of a serial sweep over the tiles in
+// order: the same for any thread count, and in core and out of core alike (a tile can
+// be repaired as soon as the bricks around it are extracted).
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "edgegroups/edgegroups.h"
+#include "engine/box_rows.h"
 #include "engine/case_table.h"
+#include "engine/cell_locator.h"
 #include "engine/cut_policy.h"
 #include "engine/sample_field.h"
 
 namespace eg {
 
+inline constexpr std::int64_t kRepairTile = 16;  // cells per repair tile edge
+inline constexpr std::int64_t kRepairReach = 3;  // cells past its tile a tile's sweeps may reach
+
 struct RepairParams {
   double threshold = 0.35;  // visit the cells of triangles with radius ratio below this
-  int passes = 8;           // sweeps at most
+  int passes = 8;           // sweeps per tile at most
 };
+
+// The mesh the pass works on, cell by cell: where each cell's triangles and the vertices
+// on its edges are (global vertex ids and triangle slots of `mesh`).
+class RepairMesh {
+ public:
+  explicit RepairMesh(Mesh& mesh) : mesh(mesh) {}
+  virtual ~RepairMesh() = default;
+  // The layout of the cell with corner 0 at global sample q; false when the mesh has no
+  // such cell. Thread-safe.
+  virtual bool locate(const std::int64_t q[3], CellLayout& out) const = 0;
+  // The triangle slot of the cell's s-th triangle (0 <= s < out.triangle_count).
+  virtual std::uint64_t slot(const CellLayout& cell, int s) const { return cell.first_triangle + std::uint64_t(s); }
+  Mesh& mesh;
+};
+
+// In core: the kernel's row bookkeeping (MarchingCubesParams::rows_out).
+std::unique_ptr<RepairMesh> kernel_repair_mesh(Mesh& mesh, std::shared_ptr<const BoxRows> rows, const CaseTable& table,
+                                               const Dims& box_lo);
+// Any mesh whose vertex i lies on grid edge vertex_edges[i] and whose triangle t lies in
+// cell triangle_cells[t] (engine/grid_keys.h), in any order (a stitched
+// out-of-core mesh, or any permutation of a kernel's mesh). The case comes from the field.
+// The keys must outlive the returned object.
+std::unique_ptr<RepairMesh> keyed_repair_mesh(Mesh& mesh, const Buffer<std::uint64_t>& vertex_edges,
+                                              const Buffer<std::uint64_t>& triangle_cells, const SampleField& field,
+                                              double isovalue);
+
+// The cells of a keyed mesh holding a triangle with radius ratio below threshold
+// (ascending), for meshes whose kernel did not rate them.
+std::vector<std::uint64_t> cells_below(const Mesh& mesh, const Buffer<std::uint64_t>& triangle_cells, double threshold);
 
 // The per-edge cut policies whose positions are a vertex's candidates (besides its
 // current position), in tie-breaking order: least moved first. `used` is the policy the
 // mesh was made with; its gain (0.3 when it had none) and move limit are kept.
 std::vector<CutPolicy> repair_candidate_policies(const CutPolicy& used);
 
-// Repairs `mesh` in place. vertex_edges and triangle_cells are the kernel's optional
-// outputs for this mesh (engine/marching_cubes.h), keyed in the grid of `field`;
-// `table` and `isovalue` are those the mesh was extracted with (a fixed table keeps
-// its triangles; the dynamic table re-chooses them). Updates normals and face groups
-// when the mesh has them. Reads only samples of the visited cells and their edges'
-// stencils. The parameters come from plan_extraction (engine/extract_options.h), which
-// validated them. Runs in the caller's oneTBB arena. Throws Error(InvalidArgument) when
-// the mesh does not match the field.
-ExtractStats::Repair repair_mesh(Mesh& mesh, const Buffer<std::uint64_t>& vertex_edges,
-                                 const Buffer<std::uint64_t>& triangle_cells, const CaseTable& table, double isovalue,
-                                 const CutPolicy& used, const SampleField& field, const RepairParams& params);
+// Repairs the mesh in place, starting from `bad_cells` (global cell ids, ascending). The
+// table and isovalue are those it was extracted with (a fixed table keeps its triangles;
+// the dynamic table re-chooses them); normals and face groups are updated when the mesh
+// has them. Reads only samples of the visited cells and their edges' stencils. The
+// parameters come from plan_extraction (engine/extract_options.h). Runs in the caller's
+// oneTBB arena.
+ExtractStats::Repair repair_mesh(RepairMesh& target, const std::vector<std::uint64_t>& bad_cells, const CaseTable& table,
+                                 double isovalue, const CutPolicy& used, const SampleField& field,
+                                 const RepairParams& params);
 
 }  // namespace eg

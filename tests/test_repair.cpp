@@ -87,8 +87,16 @@ Extraction extract_surface(const Surface& s, Table table, const CutPolicy& cut) 
   return e;
 }
 
+// The pass on the mesh found through its keys (as out of core).
+ExtractStats::Repair repair_keyed(Mesh& mesh, const Buffer<std::uint64_t>& edges, const Buffer<std::uint64_t>& cells,
+                                  const SampleField& field, Table table, double iso, const CutPolicy& cut,
+                                  const RepairParams& params) {
+  const auto target = keyed_repair_mesh(mesh, edges, cells, field, iso);
+  return repair_mesh(*target, cells_below(mesh, cells, params.threshold), case_table(table), iso, cut, field, params);
+}
+
 ExtractStats::Repair repair(Extraction& e, Table table, const CutPolicy& cut, RepairParams params = {}) {
-  return repair_mesh(e.mesh, e.edges, e.cells, case_table(table), 0.0, cut, *view_sample_field(e.view), params);
+  return repair_keyed(e.mesh, e.edges, e.cells, *view_sample_field(e.view), table, 0.0, cut, params);
 }
 
 std::array<double, 3> corner(const Mesh& m, std::uint32_t v) {
@@ -180,6 +188,41 @@ TEST_P(EveryTableAndPolicy, GivesTheSameMeshForAnyThreadCount) {
       first = e.mesh;
     else
       EXPECT_TRUE(test::identical(first, e.mesh)) << threads << " threads";
+  }
+}
+
+// The two ways of finding a cell's vertices and triangles (the kernel's row bookkeeping,
+// in core; the keys, out of core) give the same mesh.
+TEST_P(EveryTableAndPolicy, KernelBookkeepingAndKeysGiveTheSameMesh) {
+  for (const Surface& s : {sphere(), torus()}) {
+    SCOPED_TRACE(s.name);
+    Extraction e = extract_surface(s, table(), cut());
+    const ExtractStats::Repair keyed = repair(e, table(), cut());
+
+    Extraction k;
+    k.samples = e.samples;
+    k.view = test::view_of(k.samples, s.dims);
+    MarchingCubesParams p;
+    p.table = &case_table(table());
+    p.cut = cut();
+    p.face_groups = true;
+    p.normals = true;
+    Buffer<std::uint64_t> bad;
+    std::shared_ptr<const BoxRows> rows;
+    p.bad_cells = &bad;
+    p.bad_threshold = RepairParams{}.threshold;
+    p.rows_out = &rows;
+    k.mesh = marching_cubes(k.view, p);
+    EXPECT_EQ(std::vector<std::uint64_t>(bad.begin(), bad.end()),
+              cells_below(k.mesh, extract_surface(s, table(), cut()).cells, RepairParams{}.threshold));
+    const auto target = kernel_repair_mesh(k.mesh, rows, case_table(table()), Dims{0, 0, 0});
+    const ExtractStats::Repair kernel = repair_mesh(*target, std::vector<std::uint64_t>(bad.begin(), bad.end()),
+                                                    case_table(table()), 0.0, cut(), *view_sample_field(k.view), {});
+    compact_unreferenced(k.mesh);
+    EXPECT_TRUE(test::identical(e.mesh, k.mesh));
+    EXPECT_EQ(keyed.vertices_changed, kernel.vertices_changed);
+    EXPECT_EQ(keyed.passes, kernel.passes);
+    EXPECT_EQ(keyed.foldovers, kernel.foldovers);
   }
 }
 
@@ -282,7 +325,7 @@ TEST(Repair, TouchesOnlyTheNeighbourhoodsOfBadTriangles) {
   RepairParams one;
   one.passes = 1;
   one.threshold = threshold;
-  const auto stats = repair_mesh(e.mesh, e.edges, e.cells, dynamic_case_table(), 0.0, plain, recording, one);
+  const auto stats = repair_keyed(e.mesh, e.edges, e.cells, recording, Table::Dynamic, 0.0, plain, one);
   EXPECT_EQ(stats.passes, 1);
   EXPECT_GT(stats.vertices_changed, 0u);
   for (std::size_t v = 0; v < e.mesh.vertex_count(); ++v)
@@ -336,9 +379,9 @@ TEST(Repair, RejectsAMeshThatDoesNotMatchItsKeys) {
   Extraction e = extract_surface(s, Table::Dynamic, CutPolicy{});
   Buffer<std::uint64_t> short_edges(e.edges.begin(), e.edges.end() - 1);
   const auto field = view_sample_field(e.view);
-  EXPECT_THROW(repair_mesh(e.mesh, short_edges, e.cells, dynamic_case_table(), 0.0, CutPolicy{}, *field, {}), Error);
+  EXPECT_THROW(repair_keyed(e.mesh, short_edges, e.cells, *field, Table::Dynamic, 0.0, CutPolicy{}, {}), Error);
   // Another isovalue: other cases in the cells, so the triangles do not fit.
-  EXPECT_THROW(repair_mesh(e.mesh, e.edges, e.cells, dynamic_case_table(), 2.5, CutPolicy{}, *field, {}), Error);
+  EXPECT_THROW(repair_keyed(e.mesh, e.edges, e.cells, *field, Table::Dynamic, 2.5, CutPolicy{}, {}), Error);
 }
 
 TEST(Repair, ExtractRunsItOnCubesOnlyAndReportsIt) {
@@ -363,6 +406,37 @@ TEST(Repair, ExtractRunsItOnCubesOnlyAndReportsIt) {
   o.repair_threshold = 0.35;
   o.repair_passes = 0;
   EXPECT_THROW(extract(test::view_of(samples, s.dims), o), Error);
+}
+
+// NaN samples: their cells have no triangles and the pass leaves them alone (the default
+// mode extracts the rest), with every position finite.
+TEST(Repair, DefaultModeSkipsTheCellsOfNaNSamples) {
+  const Surface s = torus();
+  auto samples = test::sample_field(s.dims, [&](double x, double y, double z) { return float(s.f(x, y, z)); });
+  std::size_t nans = 0;
+  for (std::int64_t z = 0; z < s.dims[2]; ++z)
+    for (std::int64_t y = 0; y < s.dims[1]; ++y)
+      for (std::int64_t x = 0; x < s.dims[0]; ++x)
+        if ((x * 7 + y * 3 + z * 5) % 41 == 0) {
+          samples[std::size_t(x + s.dims[0] * (y + s.dims[1] * z))] = std::nanf("");
+          ++nans;
+        }
+  ASSERT_GT(nans, 100u);
+  ExtractStats stats;
+  const Mesh m = extract(test::view_of(samples, s.dims), ExtractOptions{0.0}, &stats);
+  EXPECT_GT(m.triangle_count(), 1000u);
+  EXPECT_TRUE(all_finite(m));
+  const QualityReport q = measure_quality(m);
+  EXPECT_EQ(q.unreferenced_vertices, 0u);
+  EXPECT_EQ(q.duplicate_vertices, 0u);
+  EXPECT_GE(stats.repair.passes, 1);
+  // The same cells hold triangles as without the repair (only positions and the dynamic
+  // table's choices change).
+  ExtractOptions no_repair{0.0};
+  no_repair.repair = false;
+  const Mesh kernel = extract(test::view_of(samples, s.dims), no_repair);
+  EXPECT_EQ(kernel.triangle_count(), m.triangle_count());
+  EXPECT_EQ(kernel.vertex_count(), m.vertex_count());
 }
 
 const std::string kDemo = std::string(EG_SOURCE_DIR) + "/data/silicium_98x34x34_uint8.raw.gz";

@@ -17,6 +17,7 @@
 #include <mutex>
 #include <string>
 
+#include "accel/repair_window.h"
 #include "accel/source_field.h"
 #include "accel/span_index.h"
 #include "accel/stitcher.h"
@@ -46,6 +47,7 @@ struct Piece {
   Mesh mesh;
   Buffer<std::uint64_t> vertex_edges;
   Buffer<std::uint64_t> triangle_cells;  // with the repair pass only
+  Buffer<std::uint64_t> bad_cells;       // likewise: cells holding a triangle below its threshold
   ExtractStats stats;
   TriangleMeasures measures;             // when measuring, without the repair pass
   IsovalueErrorReport isovalue_error;    // likewise
@@ -74,10 +76,17 @@ class Pipeline {
            bool measure)
       : source_(source), info_(source.info()), options_(options), grid_(info_.dims, bricks.brick),
         plan_(plan_extraction(options)), base_(plan_.cubes), measure_(measure),
-        quality_(edge_group_count(options.cell)), whole_sink_(mesh_memory_sink(whole_)),
-        stitcher_(grid_, options.repair ? *whole_sink_ : sink, options.face_groups || options.repair,
-                  measure && !options.repair ? &topology_ : nullptr),
-        sink_(sink) {
+        quality_(edge_group_count(options.cell)), sink_(sink) {
+    if (options.repair) {  // the pass as the bricks go (accel/repair_window.h)
+      field_ = source_sample_field(source_);
+      pass_ = std::make_unique<TiledRepair>(*base_.table, base_.isovalue, base_.cut, *field_, plan_.repair_params);
+      const WindowMeasures measures =
+          measure ? WindowMeasures{&quality_, &topology_, &isovalue_error_} : WindowMeasures{};
+      window_ = std::make_unique<RepairWindow>(grid_, *pass_, *field_, base_.isovalue, sink, options.face_groups, measures);
+    }
+    stitcher_ = std::make_unique<Stitcher>(grid_, options.repair ? static_cast<MeshSink&>(*window_) : sink,
+                                           options.face_groups || options.repair,
+                                           measure && !options.repair ? &topology_ : nullptr);
     if (options.cell != Cell::Cube)
       throw Error(ErrorCode::Unsupported, "bricked extraction supports cube cells only (not Kuhn or BCC tetrahedra)");
     base_.face_groups = options.face_groups || measure;  // the report counts edge groups
@@ -109,13 +118,17 @@ class Pipeline {
     run_graph();
     progress.check();
     if (error_) std::rethrow_exception(error_);
-    if (options_.repair) repair_whole_mesh();
+    if (options_.repair) {
+      window_->close();
+      tally_.repair = pass_->stats();
+    }
     sink_.finish();
     progress.finish();
     BrickStats done;
     done.bricks = std::size_t(grid_.size());
     done.active_bricks = active_.size();
     done.bytes_read = bytes_read_;
+    if (window_) done.repair_window_vertices = window_->peak_vertices();
     done.file_bytes_read = source_.file_bytes_read() - file_bytes_before;
     done.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (stats) *stats = done;
@@ -133,28 +146,6 @@ class Pipeline {
     r.edge_groups = quality_.edge_groups();
     r.isovalue_error = isovalue_error_;
     r.bricks = ExtractReport::OutOfCore{done, grid_.brick(), 0, source_.cache_bytes()};
-  }
-
-  // The repair pass needs every triangle around a vertex, also across seams: it runs on
-  // the welded mesh, which is then held whole (the pass is order-independent, so the
-  // result equals extract()'s). Samples come from the source, tile by tile, only
-  // around the bad triangles.
-  void repair_whole_mesh() {
-    whole_sink_->finish();
-    const std::unique_ptr<SampleField> field = source_sample_field(source_);
-    const std::unique_ptr<RepairMesh> target =
-        keyed_repair_mesh(whole_, vertex_edges_, triangle_cells_, *field, base_.isovalue);
-    tally_.repair = repair_mesh(*target, cells_below(whole_, triangle_cells_, plan_.repair_params.threshold),
-                                *base_.table, base_.isovalue, base_.cut, *field, plan_.repair_params);
-    if (measure_) {
-      const std::size_t n = whole_.triangle_count();
-      const std::uint8_t* groups = whole_.face_groups.empty() ? nullptr : whole_.face_groups.data();
-      quality_.add(measure_triangles(whole_.positions.data(), whole_.triangles.data(), n), groups, n);
-      topology_.add_mesh(whole_);
-      isovalue_error_ = isovalue_error(whole_.positions.data(), whole_.triangles.data(), n, *field, base_.isovalue);
-    }
-    if (!options_.face_groups) whole_.face_groups = {};
-    sink_.append(whole_piece(whole_));
   }
 
   void run_graph() {
@@ -211,7 +202,11 @@ class Pipeline {
       params.box_lo = box.lo;
       params.box_hi = box.hi;
       params.vertex_edges = &piece->vertex_edges;
-      if (options_.repair) params.triangle_cells = &piece->triangle_cells;
+      if (options_.repair) {
+        params.triangle_cells = &piece->triangle_cells;
+        params.bad_cells = &piece->bad_cells;
+        params.bad_threshold = plan_.repair_params.threshold;
+      }
       piece->mesh = marching_cubes(view, params);
       if (measure_ && !options_.repair) {
         const Mesh& m = piece->mesh;
@@ -229,8 +224,13 @@ class Pipeline {
   void stitch_piece(Piece& piece) {
     if (piece.failed || failed_.load()) return;
     try {
-      stitcher_.add(piece.brick, piece.mesh, piece.vertex_edges, options_.repair ? &vertex_edges_ : nullptr);
-      if (options_.repair) triangle_cells_.insert(triangle_cells_.end(), piece.triangle_cells.begin(), piece.triangle_cells.end());
+      if (options_.repair) {
+        window_->begin_brick(piece.brick);
+        stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, &window_->vertex_edges());
+        window_->end_brick(piece.triangle_cells, piece.bad_cells);
+      } else {
+        stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges);
+      }
       bytes_read_ += piece.bytes_read;
       tally_.merge_guards(piece.stats);
       if (measure_ && !options_.repair) {
@@ -260,10 +260,11 @@ class Pipeline {
   QualityTally quality_;
   TopologyTally topology_;
   IsovalueErrorReport isovalue_error_;
-  Mesh whole_;  // the welded mesh, with the repair pass only
-  const std::unique_ptr<MeshSink> whole_sink_;
-  Buffer<std::uint64_t> vertex_edges_, triangle_cells_;  // of whole_
-  Stitcher stitcher_;
+  // The repair pass, with the repair only.
+  std::unique_ptr<SampleField> field_;
+  std::unique_ptr<TiledRepair> pass_;
+  std::unique_ptr<RepairWindow> window_;
+  std::unique_ptr<Stitcher> stitcher_;
   MeshSink& sink_;
   std::int64_t halo_ = 0;
   std::size_t in_flight_ = 1;

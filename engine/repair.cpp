@@ -610,40 +610,55 @@ std::size_t count_foldovers(const RepairContext& c, const std::vector<std::uint6
 
 }  // namespace
 
-ExtractStats::Repair repair_mesh(RepairMesh& target, const std::vector<std::uint64_t>& bad_cells, const CaseTable& table,
-                                 double isovalue, const CutPolicy& used, const SampleField& field,
-                                 const RepairParams& params) {
-  const auto start = std::chrono::steady_clock::now();
-  const std::vector<CutPolicy> policies = repair_candidate_policies(used);
-  const RepairContext c{target,
-                        table,
-                        isovalue,
-                        policies,
-                        places_in_float(field.type()),
-                        {policies.begin(), policies.end()},
-                        {policies.begin(), policies.end()},
-                        field,
-                        field.dims(),
-                        field.spacing(),
-                        field.origin(),
-                        params};
-  const TileGrid tiles(c.grid);
+struct TiledRepair::State {
   // Cells waiting for their tile, by level: (tile index, cell).
   std::map<std::int64_t, std::vector<std::pair<std::uint64_t, std::uint64_t>>> pending;
-  auto enqueue = [&](std::uint64_t id) {
-    std::int64_t t[3];
-    tiles.of_cell(c.grid, id, t);
-    pending[TileGrid::level(t)].emplace_back(tiles.index(t), id);
-  };
-  for (std::uint64_t id : bad_cells) enqueue(id);
-
+  std::unordered_map<std::uint32_t, std::array<float, 3>> original;  // of every vertex moved, where it was first
+  std::set<std::uint64_t> visited;  // cells loaded, until settled
   ExtractStats::Repair stats;
-  std::vector<std::pair<std::uint32_t, std::array<float, 3>>> moved;  // in tile order: the first entry of a vertex is its original
-  std::vector<std::uint64_t> visited;
-  while (!pending.empty()) {
-    const std::int64_t level = pending.begin()->first;
-    std::vector<std::pair<std::uint64_t, std::uint64_t>> cells = std::move(pending.begin()->second);
-    pending.erase(pending.begin());
+};
+
+TiledRepair::TiledRepair(const CaseTable& table, double isovalue, const CutPolicy& used, const SampleField& field,
+                         const RepairParams& params)
+    : table_(table), iso_(isovalue), policies_(repair_candidate_policies(used)), field_(field), params_(params),
+      state_(std::make_unique<State>()) {}
+
+TiledRepair::~TiledRepair() = default;
+
+void TiledRepair::add_bad_cells(const std::vector<std::uint64_t>& cells) {
+  const TileGrid tiles(field_.dims());
+  for (std::uint64_t id : cells) {
+    std::int64_t t[3];
+    tiles.of_cell(field_.dims(), id, t);
+    state_->pending[TileGrid::level(t)].emplace_back(tiles.index(t), id);
+  }
+}
+
+void TiledRepair::run(RepairMesh& target, std::int64_t tile_z_end) {
+  const auto start = std::chrono::steady_clock::now();
+  const RepairContext c{target,
+                        table_,
+                        iso_,
+                        policies_,
+                        places_in_float(field_.type()),
+                        {policies_.begin(), policies_.end()},
+                        {policies_.begin(), policies_.end()},
+                        field_,
+                        field_.dims(),
+                        field_.spacing(),
+                        field_.origin(),
+                        params_};
+  const TileGrid tiles(c.grid);
+  auto tile_z = [&](std::uint64_t tile) { return std::int64_t(tile / std::uint64_t(tiles.count[0] * tiles.count[1])); };
+  State& st = *state_;
+  for (auto level = st.pending.begin(); level != st.pending.end();) {
+    std::vector<std::pair<std::uint64_t, std::uint64_t>> cells, later;
+    for (const auto& entry : level->second) (tile_z(entry.first) < tile_z_end ? cells : later).push_back(entry);
+    if (cells.empty()) {
+      ++level;
+      continue;
+    }
+    level->second.swap(later);
     std::sort(cells.begin(), cells.end());
     cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
     std::vector<std::size_t> starts;  // of each tile's run
@@ -658,29 +673,66 @@ ExtractStats::Repair repair_mesh(RepairMesh& target, const std::vector<std::uint
       tiles.of_cell(c.grid, seeds.front(), t);
       results[k] = TileRepair(c, t).run(seeds);
     });
-    for (TileResult& r : results) {
-      stats.passes = std::max(stats.passes, r.passes);
-      moved.insert(moved.end(), r.moved.begin(), r.moved.end());
-      visited.insert(visited.end(), r.visited.begin(), r.visited.end());
+    for (TileResult& r : results) {  // in tile order: the first record of a vertex is where it was
+      st.stats.passes = std::max(st.stats.passes, r.passes);
+      for (const auto& m : r.moved) st.original.emplace(m.first, m.second);
+      st.visited.insert(r.visited.begin(), r.visited.end());
       for (std::uint64_t id : r.touched) {
         std::int64_t t[3];
         tiles.of_cell(c.grid, id, t);
-        if (TileGrid::level(t) > level) enqueue(id);  // earlier levels are done
+        if (TileGrid::level(t) > level->first)  // earlier levels are done
+          st.pending[TileGrid::level(t)].emplace_back(tiles.index(t), id);
       }
     }
+    const auto done = level++;
+    if (done->second.empty()) st.pending.erase(done);
   }
-  std::stable_sort(moved.begin(), moved.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  st.stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+void TiledRepair::settle(RepairMesh& target, std::uint32_t vertex_end, std::int64_t cell_z_end) {
+  const auto start = std::chrono::steady_clock::now();
+  State& st = *state_;
   const Mesh& mesh = target.mesh;
-  for (std::size_t i = 0; i < moved.size(); ++i) {
-    if (i > 0 && moved[i].first == moved[i - 1].first) continue;
-    const float* now = mesh.positions.data() + 3 * std::size_t(moved[i].first);
-    stats.vertices_changed += !std::equal(moved[i].second.begin(), moved[i].second.end(), now);
+  for (auto it = st.original.begin(); it != st.original.end();) {
+    if (it->first >= vertex_end) {
+      ++it;
+      continue;
+    }
+    const float* now = mesh.positions.data() + 3 * std::size_t(it->first);
+    st.stats.vertices_changed += !std::equal(it->second.begin(), it->second.end(), now);
+    it = st.original.erase(it);
   }
-  std::sort(visited.begin(), visited.end());
-  visited.erase(std::unique(visited.begin(), visited.end()), visited.end());
-  stats.foldovers = count_foldovers(c, visited);
-  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return stats;
+  const Dims grid = field_.dims();
+  const std::int64_t plane = grid[0] * grid[1];
+  const std::uint64_t cell_end = cell_z_end >= grid[2] ? ~std::uint64_t(0) : std::uint64_t(cell_z_end * plane);
+  const auto last = st.visited.lower_bound(cell_end);
+  const std::vector<std::uint64_t> cells(st.visited.begin(), last);
+  st.visited.erase(st.visited.begin(), last);
+  const RepairContext c{target, table_, iso_, {}, false, {}, {}, field_, grid, field_.spacing(), field_.origin(), params_};
+  st.stats.foldovers += count_foldovers(c, cells);
+  st.stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+void TiledRepair::renumber(std::uint32_t removed) {
+  std::unordered_map<std::uint32_t, std::array<float, 3>> shifted;
+  for (const auto& [v, p] : state_->original) {
+    if (v < removed) throw Error(ErrorCode::InvalidArgument, "repair: a vertex still moving was removed");
+    shifted.emplace(v - removed, p);
+  }
+  state_->original.swap(shifted);
+}
+
+ExtractStats::Repair TiledRepair::stats() const { return state_->stats; }
+
+ExtractStats::Repair repair_mesh(RepairMesh& target, const std::vector<std::uint64_t>& bad_cells, const CaseTable& table,
+                                 double isovalue, const CutPolicy& used, const SampleField& field,
+                                 const RepairParams& params) {
+  TiledRepair pass(table, isovalue, used, field, params);
+  pass.add_bad_cells(bad_cells);
+  pass.run(target, std::numeric_limits<std::int64_t>::max());
+  pass.settle(target, std::numeric_limits<std::uint32_t>::max(), std::numeric_limits<std::int64_t>::max());
+  return pass.stats();
 }
 
 }  // namespace eg

@@ -53,6 +53,8 @@ namespace eg {
 
 inline constexpr std::int64_t kRepairTile = 16;  // cells per repair tile edge
 inline constexpr std::int64_t kRepairReach = 3;  // cells past its tile a tile's sweeps may reach
+// Cells past its tile a tile reads or changes: the cells around the vertices it moves.
+inline constexpr std::int64_t kRepairMargin = kRepairReach + 1;
 
 struct RepairParams {
   double threshold = 0.35;  // visit the cells of triangles with radius ratio below this
@@ -92,6 +94,40 @@ std::vector<std::uint64_t> cells_below(const Mesh& mesh, const Buffer<std::uint6
 // current position), in tie-breaking order: least moved first. `used` is the policy the
 // mesh was made with; its gain (0.3 when it had none) and move limit are kept.
 std::vector<CutPolicy> repair_candidate_policies(const CutPolicy& used);
+
+// The pass run in steps as a mesh arrives in z order (out of core; accel/repair_window.h):
+// bad cells are added as they are found, tile rows run once the mesh holds the cells
+// they reach, and the statistics of the part no later tile touches settle before it is
+// written out. The result equals repair_mesh's on the whole mesh.
+class TiledRepair {
+ public:
+  // As repair_mesh; the field must outlive the pass.
+  TiledRepair(const CaseTable& table, double isovalue, const CutPolicy& used, const SampleField& field,
+              const RepairParams& params);
+  ~TiledRepair();
+  // Cells holding a triangle below the threshold (global ids, any order).
+  void add_bad_cells(const std::vector<std::uint64_t>& cells);
+  // Runs the tiles of tile rows z < tile_z_end (tile coordinates) in level order. The
+  // mesh must hold every cell within kRepairMargin cells of those tiles.
+  void run(RepairMesh& target, std::int64_t tile_z_end);
+  // Counts the vertices below vertex_end (mesh ids) and the visited cells with z below
+  // cell_z_end into the statistics, and forgets them. They must be final: no tile still
+  // to run reaches them (cells z < tile_z_end * kRepairTile - kRepairMargin after
+  // run(target, tile_z_end)).
+  void settle(RepairMesh& target, std::uint32_t vertex_end, std::int64_t cell_z_end);
+  // The mesh dropped its first `removed` vertices (all settled): later ids shift down.
+  void renumber(std::uint32_t removed);
+  ExtractStats::Repair stats() const;
+
+ private:
+  struct State;
+  const CaseTable& table_;
+  double iso_;
+  std::vector<CutPolicy> policies_;
+  const SampleField& field_;
+  RepairParams params_;
+  std::unique_ptr<State> state_;
+};
 
 // Repairs the mesh in place, starting from `bad_cells` (global cell ids, ascending). The
 // table and isovalue are those it was extracted with (a fixed table keeps its triangles;

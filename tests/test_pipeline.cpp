@@ -2,6 +2,9 @@
 // for every table and cut-point policy, and the same bytes for any thread count.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <random>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -156,9 +159,53 @@ TEST(Pipeline, RepairedBrickedEqualsRepairedInCore) {
     EXPECT_GT(in_stats.repair.vertices_changed, 0u) << measure_quality(in_core).min << " " << in_stats.repair.passes;
     EXPECT_EQ(in_stats.repair.vertices_changed, ooc_stats.repair.vertices_changed);
     EXPECT_EQ(in_stats.repair.passes, ooc_stats.repair.passes);
+    EXPECT_EQ(in_stats.repair.foldovers, ooc_stats.repair.foldovers);
     expect_same_mesh_up_to_order(in_core, bricked);
     o.face_groups = true;
     expect_same_report(measure_extraction(extract(view, o), view, o, in_stats), report);
+  }
+}
+
+// The default mode streams: the pass runs tile rows as the brick slabs arrive and holds a
+// window of the mesh, and the result is the in-core one for every brick size and thread
+// count, on an open surface (a noisy field cut by the volume's faces) crossing many
+// brick corners and on a closed one.
+TEST(Pipeline, DefaultModeStreamsAndEqualsInCoreForAnyBrickSize) {
+  const Dims dims{40, 36, 100};
+  std::vector<float> noisy(std::size_t(dims[0] * dims[1] * dims[2]));
+  std::mt19937 rng(11);
+  std::normal_distribution<float> noise(0.0f, 0.35f);
+  for (std::int64_t z = 0; z < dims[2]; ++z)
+    for (std::int64_t y = 0; y < dims[1]; ++y)
+      for (std::int64_t x = 0; x < dims[0]; ++x)
+        noisy[std::size_t(x + dims[0] * (y + dims[1] * z))] =
+            float(std::sin(0.31 * x) + std::cos(0.27 * y) + std::sin(0.11 * z + 0.2 * x)) + noise(rng);
+  std::vector<float> torus = test::torus_field(dims, {20.5, 17.7, 50.2}, 12.0, 5.0);
+  for (const std::vector<float>* f : {&noisy, &torus}) {
+    const VolumeView view = view_of(*f, dims);
+    const auto source = view_source(view);
+    ExtractOptions o{0.0};  // the default mode, with work for the pass on the torus too
+    o.repair_threshold = 0.5;
+    ExtractStats in_stats;
+    const Mesh in_core = extract(view, o, &in_stats);
+    ASSERT_GT(in_stats.repair.vertices_changed, 0u);
+    for (std::int64_t brick : {4, 7, 16, 64}) {
+      for (int threads : {1, 2}) {
+        SCOPED_TRACE("brick " + std::to_string(brick) + ", threads " + std::to_string(threads));
+        ExtractOptions t = o;
+        t.threads = threads;
+        ExtractReport report;
+        BrickStats stats;
+        const Mesh bricked = extract_bricked(*source, t, BrickOptions{brick, 0}, &stats, &report);
+        EXPECT_EQ(in_stats.repair.vertices_changed, report.stats.repair.vertices_changed);
+        EXPECT_EQ(in_stats.repair.passes, report.stats.repair.passes);
+        EXPECT_EQ(in_stats.repair.foldovers, report.stats.repair.foldovers);
+        expect_same_mesh_up_to_order(in_core, bricked);
+        if (f == &noisy && brick <= 8) {  // a surface through every slab: the window holds a part of it
+          EXPECT_LT(stats.repair_window_vertices, bricked.vertex_count() / 2);
+        }
+      }
+    }
   }
 }
 

@@ -404,6 +404,9 @@ struct BrickStats {
   std::size_t bytes_read = 0;     // voxel bytes read from the source, halos included
   std::uint64_t file_bytes_read = 0;  // bytes the source read from its file meanwhile (0: cannot tell)
   double seconds = 0.0;
+  // With the repair pass: the most vertices the pass held at once (a few brick slabs of
+  // the mesh, not the whole of it: the pass streams with the bricks).
+  std::size_t repair_window_vertices = 0;
 };
 
 struct ExtractReport;  // below, with the quality measures

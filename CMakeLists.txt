@@ -32,9 +32,10 @@ if(EG_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "EG_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")
   endif()
-  # vptr off as for EG_SANITIZE (oneTBB's flow graph).
+  # vptr off as for EG_SANITIZE (oneTBB's flow graph). -Wno-pass-failed: at -O1 with the
+  # sanitizers clang cannot vectorize the kernels' `omp simd` loops and says so for each.
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize=vptr -fno-sanitize-recover=all
-                      -fno-omit-frame-pointer -g)
+                      -fno-omit-frame-pointer -g -Wno-pass-failed)
   add_link_options(-fsanitize=address,undefined -fno-sanitize=vptr)
 endif()
 

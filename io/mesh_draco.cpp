@@ -10,9 +10,12 @@
 // and triangle order carry no meaning for a welded isosurface. It renumbers vertices and
 // triangles; the geometry is the same up to quantization.
 //
-// Reading: any Draco mesh or point cloud with positions; vertices are the position
+// Reading: any Draco triangle mesh with positions; vertices are the position
 // attribute's values (so points that differ only in another attribute, e.g. the two
-// sides of a face-group seam, stay one vertex).
+// sides of a face-group seam, stay one vertex). Point clouds are refused: they hold no
+// triangles, and Draco's point-cloud decoders size their buffers by counts in the file
+// without checking them against its data (a 44-byte file found by fuzzing made Draco
+// 1.5.5 allocate 1.1 GB); its mesh decoders check theirs.
 #include <draco/compression/decode.h>
 #include <draco/compression/encode.h>
 #include <draco/mesh/mesh.h>
@@ -80,10 +83,10 @@ const draco::PointAttribute* group_attribute(const draco::PointCloud& pc) {
   return att && att->num_components() == 1 ? att : nullptr;
 }
 
-Mesh from_draco(const std::string& path, const draco::PointCloud& pc, const draco::Mesh* faces) {
-  const draco::PointAttribute* position = pc.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+Mesh from_draco(const std::string& path, const draco::Mesh& dm) {
+  const draco::PointAttribute* position = dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
   if (!position || position->num_components() != 3) throw_invalid(path, "Draco file has no 3D positions");
-  const draco::PointAttribute* normal = pc.GetNamedAttribute(draco::GeometryAttribute::NORMAL);
+  const draco::PointAttribute* normal = dm.GetNamedAttribute(draco::GeometryAttribute::NORMAL);
   if (normal && normal->num_components() != 3) normal = nullptr;
   const std::size_t vertices = position->size();
   if (vertices > UINT32_MAX) throw Error(ErrorCode::Unsupported, path + ": more than 2^32 - 1 vertices");
@@ -96,19 +99,18 @@ Mesh from_draco(const std::string& path, const draco::PointCloud& pc, const drac
   if (normal) {
     // A vertex's normal is that of any of its points (a file we wrote has one each).
     mesh.normals.assign(3 * vertices, 0.0f);
-    for (draco::PointIndex p(0); p < pc.num_points(); ++p)
+    for (draco::PointIndex p(0); p < dm.num_points(); ++p)
       normal->ConvertValue<float, 3>(normal->mapped_index(p), &mesh.normals[3 * position->mapped_index(p).value()]);
   }
-  if (!faces) return mesh;
 
-  const std::size_t triangles = faces->num_faces();
+  const std::size_t triangles = dm.num_faces();
   mesh.triangles.resize(3 * triangles);
-  for (draco::FaceIndex f(0); f < faces->num_faces(); ++f)
-    for (int k = 0; k < 3; ++k) mesh.triangles[3 * f.value() + k] = position->mapped_index(faces->face(f)[k]).value();
-  if (const draco::PointAttribute* groups = group_attribute(pc)) {
+  for (draco::FaceIndex f(0); f < dm.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) mesh.triangles[3 * f.value() + k] = position->mapped_index(dm.face(f)[k]).value();
+  if (const draco::PointAttribute* groups = group_attribute(dm)) {
     mesh.face_groups.resize(triangles);
-    for (draco::FaceIndex f(0); f < faces->num_faces(); ++f)
-      groups->ConvertValue<std::uint8_t, 1>(groups->mapped_index(faces->face(f)[0]), &mesh.face_groups[f.value()]);
+    for (draco::FaceIndex f(0); f < dm.num_faces(); ++f)
+      groups->ConvertValue<std::uint8_t, 1>(groups->mapped_index(dm.face(f)[0]), &mesh.face_groups[f.value()]);
   }
   return mesh;
 }
@@ -185,13 +187,9 @@ Mesh read_drc(const std::string& path, std::string_view bytes) {
   if (type.value() == draco::TRIANGULAR_MESH) {
     auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
     if (!decoded.ok()) throw_invalid(path, "corrupt Draco mesh (" + decoded.status().error_msg_string() + ")");
-    return from_draco(path, *decoded.value(), decoded.value().get());
+    return from_draco(path, *decoded.value());
   }
-  if (type.value() == draco::POINT_CLOUD) {
-    auto decoded = decoder.DecodePointCloudFromBuffer(&buffer);
-    if (!decoded.ok()) throw_invalid(path, "corrupt Draco point cloud (" + decoded.status().error_msg_string() + ")");
-    return from_draco(path, *decoded.value(), nullptr);
-  }
+  if (type.value() == draco::POINT_CLOUD) throw_invalid(path, "a Draco point cloud, not a triangle mesh (not read)");
   throw_invalid(path, "unknown Draco geometry type");
 }
 

@@ -2,6 +2,8 @@
 // its draco_decoder tool, to the same mesh up to quantization; read_mesh reads it back;
 // bad options and corrupt files are errors, not crashes.
 #include <draco/compression/decode.h>
+#include <draco/compression/encode.h>
+#include <draco/point_cloud/point_cloud_builder.h>
 #include <draco/mesh/mesh.h>
 
 #include <algorithm>
@@ -237,6 +239,25 @@ TEST(Draco, CorruptFilesAreInvalidInput) {
   }
   test::write_file(dir.file("ply.drc"), test::read_file(dir.file("m.drc")).replace(0, 5, "ply\nx"));
   EXPECT_THAT(error_of([&] { read_mesh(dir.file("ply.drc")); }, ErrorCode::InvalidInput), HasSubstr("not a Draco file"));
+}
+
+// A point cloud has no triangles, and Draco sizes its point-cloud buffers by counts it
+// does not check (corpus/drc/crash_point_cloud_claiming_1GB.drc): refused.
+TEST(Draco, PointCloudsAreRefused) {
+  test::TempDir dir;
+  draco::PointCloudBuilder builder;
+  builder.Start(3);
+  const int position = builder.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
+  const float xyz[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  for (int p = 0; p < 3; ++p) builder.SetAttributeValueForPoint(position, draco::PointIndex(p), xyz + 3 * p);
+  const std::unique_ptr<draco::PointCloud> cloud = builder.Finalize(false);
+  ASSERT_TRUE(cloud);
+  draco::Encoder encoder;
+  draco::EncoderBuffer buffer;
+  ASSERT_TRUE(encoder.EncodePointCloudToBuffer(*cloud, &buffer).ok());
+  test::write_file(dir.file("cloud.drc"), std::string(buffer.data(), buffer.size()));
+  EXPECT_EQ(error_of([&] { read_mesh(dir.file("cloud.drc")); }, ErrorCode::InvalidInput),
+            dir.file("cloud.drc") + ": a Draco point cloud, not a triangle mesh (not read)");
 }
 
 }  // namespace

@@ -248,15 +248,9 @@ void expect_no_triangles_in_nan_cells(const TempDir& dir, const std::string& mod
   EXPECT_GT(finite_mesh(dir, in, "0.5", mode).triangle_count(), 100u) << mode;
 }
 
-TEST(HostileInput, NanCellsGiveNoTriangles) {
+TEST(HostileInput, NanCellsGiveNoTrianglesInEveryMode) {
   TempDir dir;
   for (const char* mode : kModesWithoutRepair) expect_no_triangles_in_nan_cells(dir, mode);
-}
-
-// The repair pass still refuses a mesh with NaN cells ("repair: the mesh does not match
-// the field at cell N: a corner sample is NaN"); enabled when engine/repair handles them.
-TEST(HostileInput, DISABLED_NanCellsGiveNoTrianglesWithTheRepairPass) {
-  TempDir dir;
   for (const char* mode : kRepairModes) expect_no_triangles_in_nan_cells(dir, mode);
 }
 

@@ -12,10 +12,11 @@
 //
 // Reading: any Draco triangle mesh with positions; vertices are the position
 // attribute's values (so points that differ only in another attribute, e.g. the two
-// sides of a face-group seam, stay one vertex). Point clouds are refused: they hold no
-// triangles, and Draco's point-cloud decoders size their buffers by counts in the file
-// without checking them against its data (a 44-byte file found by fuzzing made Draco
-// 1.5.5 allocate 1.1 GB); its mesh decoders check theirs.
+// sides of a face-group seam, stay one vertex). Draco's decoders size their buffers by
+// the counts a file declares, unchecked: those are checked against the file's size
+// first (io/mesh_draco_header.h). Point clouds are refused: they hold no triangles, and
+// Draco's point-cloud decoders have counts of their own (a 44-byte file found by fuzzing
+// made Draco 1.5.5 allocate 1.1 GB).
 #include <draco/compression/decode.h>
 #include <draco/compression/encode.h>
 #include <draco/mesh/mesh.h>
@@ -30,6 +31,7 @@
 #include <string>
 
 #include "edgegroups/edgegroups.h"
+#include "io/mesh_draco_header.h"
 #include "io/mesh_formats.h"
 
 namespace eg::io {
@@ -73,6 +75,14 @@ std::unique_ptr<draco::Mesh> to_draco(const Mesh& mesh) {
   return out;
 }
 
+// Whether an attribute's values are numbers Draco converts. Its converter reads a bool
+// attribute's bytes as C++ bool, and a byte other than 0 or 1 is then undefined behaviour
+// (a fuzzed file with bool positions): such attributes are not read.
+bool numeric(const draco::PointAttribute& att) {
+  const draco::DataType t = att.data_type();
+  return t != draco::DT_BOOL && t != draco::DT_INVALID && t < draco::DT_TYPES_COUNT;
+}
+
 // The face groups attribute of a decoded mesh, or null.
 const draco::PointAttribute* group_attribute(const draco::PointCloud& pc) {
   const draco::GeometryMetadata* metadata = pc.GetMetadata();
@@ -80,14 +90,15 @@ const draco::PointAttribute* group_attribute(const draco::PointCloud& pc) {
   const draco::AttributeMetadata* entry = metadata->GetAttributeMetadataByStringEntry("name", kGroupName);
   if (!entry) return nullptr;
   const draco::PointAttribute* att = pc.GetAttributeByUniqueId(entry->att_unique_id());
-  return att && att->num_components() == 1 ? att : nullptr;
+  return att && att->num_components() == 1 && numeric(*att) ? att : nullptr;
 }
 
 Mesh from_draco(const std::string& path, const draco::Mesh& dm) {
   const draco::PointAttribute* position = dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
-  if (!position || position->num_components() != 3) throw_invalid(path, "Draco file has no 3D positions");
+  if (!position || position->num_components() != 3 || !numeric(*position))
+    throw_invalid(path, "Draco file has no 3D positions (of a number type)");
   const draco::PointAttribute* normal = dm.GetNamedAttribute(draco::GeometryAttribute::NORMAL);
-  if (normal && normal->num_components() != 3) normal = nullptr;
+  if (normal && (normal->num_components() != 3 || !numeric(*normal))) normal = nullptr;
   const std::size_t vertices = position->size();
   if (vertices > UINT32_MAX) throw Error(ErrorCode::Unsupported, path + ": more than 2^32 - 1 vertices");
 
@@ -179,18 +190,12 @@ void write_drc(AtomicFile& file, const Mesh& mesh, const MeshWriteOptions& optio
 }
 
 Mesh read_drc(const std::string& path, std::string_view bytes) {
+  draco_mesh_counts(path, bytes);  // a mesh of bitstream 2.2 whose counts the file can hold
   draco::DecoderBuffer buffer;
   buffer.Init(bytes.data(), bytes.size());
-  const auto type = draco::Decoder::GetEncodedGeometryType(&buffer);
-  if (!type.ok()) throw_invalid(path, "not a Draco file (" + type.status().error_msg_string() + ")");
-  draco::Decoder decoder;
-  if (type.value() == draco::TRIANGULAR_MESH) {
-    auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
-    if (!decoded.ok()) throw_invalid(path, "corrupt Draco mesh (" + decoded.status().error_msg_string() + ")");
-    return from_draco(path, *decoded.value());
-  }
-  if (type.value() == draco::POINT_CLOUD) throw_invalid(path, "a Draco point cloud, not a triangle mesh (not read)");
-  throw_invalid(path, "unknown Draco geometry type");
+  auto decoded = draco::Decoder().DecodeMeshFromBuffer(&buffer);
+  if (!decoded.ok()) throw_invalid(path, "corrupt Draco mesh (" + decoded.status().error_msg_string() + ")");
+  return from_draco(path, *decoded.value());
 }
 
 }  // namespace eg::io

@@ -19,6 +19,7 @@
 #include <gtest/gtest.h>
 
 #include "edgegroups/edgegroups.h"
+#include "io/mesh_draco_header.h"
 #include "support/error_of.h"
 #include "support/mesh_pieces.h"
 #include "support/test_support.h"
@@ -258,6 +259,60 @@ TEST(Draco, PointCloudsAreRefused) {
   test::write_file(dir.file("cloud.drc"), std::string(buffer.data(), buffer.size()));
   EXPECT_EQ(error_of([&] { read_mesh(dir.file("cloud.drc")); }, ErrorCode::InvalidInput),
             dir.file("cloud.drc") + ": a Draco point cloud, not a triangle mesh (not read)");
+}
+
+// The counts read before decoding are Draco's own: every mesh encoding and traversal,
+// with metadata (the face groups' name) and without.
+TEST(Draco, DeclaredCountsAreWhatDracoDecodes) {
+  test::TempDir dir;
+  write_mesh(dir.file("m.drc"), sphere_mesh());
+  const std::string ours = test::read_file(dir.file("m.drc"));
+  draco::DecoderBuffer in;
+  in.Init(ours.data(), ours.size());
+  const std::unique_ptr<draco::Mesh> mesh = draco::Decoder().DecodeMeshFromBuffer(&in).value();
+  ASSERT_GT(mesh->num_faces(), 10000u);
+  ASSERT_NE(mesh->GetMetadata(), nullptr);
+  for (const int method : {draco::MESH_SEQUENTIAL_ENCODING, draco::MESH_EDGEBREAKER_ENCODING})
+    for (const int speed : {0, 5, 10}) {  // speed 0: Edgebreaker's valence traversal
+      SCOPED_TRACE(std::to_string(method) + " speed " + std::to_string(speed));
+      draco::Encoder encoder;
+      encoder.SetEncodingMethod(method);
+      encoder.SetSpeedOptions(speed, speed);
+      encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, 14);
+      draco::EncoderBuffer out;
+      ASSERT_TRUE(encoder.EncodeMeshToBuffer(*mesh, &out).ok());
+      const std::string bytes(out.data(), out.size());
+      const io::DracoCounts counts = io::draco_mesh_counts("m.drc", bytes);
+      draco::DecoderBuffer again;
+      again.Init(bytes.data(), bytes.size());
+      const std::unique_ptr<draco::Mesh> decoded = draco::Decoder().DecodeMeshFromBuffer(&again).value();
+      EXPECT_EQ(counts.edgebreaker, method == draco::MESH_EDGEBREAKER_ENCODING);
+      EXPECT_EQ(counts.faces, decoded->num_faces());
+      if (!counts.edgebreaker) EXPECT_EQ(counts.vertices, decoded->num_points());
+      EXPECT_LE(counts.vertices, decoded->num_points());  // Edgebreaker adds the points of attribute seams
+    }
+  // Our own files, the empty one too.
+  EXPECT_EQ(io::draco_mesh_counts("m.drc", ours).faces, mesh->num_faces());
+  write_mesh(dir.file("e.drc"), Mesh{});
+  EXPECT_EQ(io::draco_mesh_counts("e.drc", test::read_file(dir.file("e.drc"))).faces, 0u);
+}
+
+// Counts no data could back, and bitstreams before 2.2, are refused before Draco
+// allocates for them.
+TEST(Draco, CountsBeyondTheFileAreRefused) {
+  test::TempDir dir;
+  // Header (2.2, mesh, Edgebreaker, no flags), standard traversal, 1000 vertices,
+  // 100000 faces, no attribute data, one symbol, no split symbol.
+  const std::string claim = std::string("DRACO\x02\x02\x01\x01\x00\x00", 11) + std::string("\x00\xe8\x07\xa0\x8d\x06\x00\x01\x00", 9);
+  test::write_file(dir.file("claim.drc"), claim);
+  EXPECT_EQ(error_of([&] { read_mesh(dir.file("claim.drc")); }, ErrorCode::InvalidInput),
+            dir.file("claim.drc") + ": corrupt Draco mesh: it claims 100000 faces and 1000 vertices in 20 bytes");
+  write_mesh(dir.file("m.drc"), sphere_mesh());
+  std::string old = test::read_file(dir.file("m.drc"));
+  old[5] = 1;  // bitstream 1.2
+  test::write_file(dir.file("old.drc"), old);
+  EXPECT_EQ(error_of([&] { read_mesh(dir.file("old.drc")); }, ErrorCode::InvalidInput),
+            dir.file("old.drc") + ": Draco bitstream 1.2 is not read (only 2.2, which Draco writes since 1.3)");
 }
 
 }  // namespace

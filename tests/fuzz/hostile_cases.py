@@ -325,6 +325,14 @@ def main():
     row("PLY face with 2 vertices", ["quality", "f.ply"])
     write("g.obj", b"\x7fELF\x02\x01\x01\n\x00\x00garbage")
     row("garbage named .obj (raw bytes quoted)", ["quality", "g.obj"])
+    # Draco files found by fuzzing (tests/fuzz/corpus/drc).
+    corpus = os.path.join(ROOT, "tests", "fuzz", "corpus", "drc")
+    for name, what in (("crash_point_cloud_claiming_1GB.drc", "Draco point cloud that made Draco allocate 1.1 GB"),
+                       ("crash_edgebreaker_claiming_16GB.drc", "Draco 1.2 mesh that made Draco fill 16 GB"),
+                       ("crash_bool_positions.drc", "Draco mesh with bool positions (UB in Draco)")):
+        row(what, ["quality", os.path.join(corpus, name)], peak, shown="quality corpus/drc/" + name)
+    write("claim.drc", b"DRACO\x02\x02\x01\x01\x00\x00" + b"\x00\xe8\x07\xa0\x8d\x06\x00\x01\x00")
+    row("Draco 2.2 mesh claiming 100000 faces in 20 bytes", ["quality", "claim.drc"], peak)
     # Outputs.
     row("--stats equal to -o", ["extract", B, "-o", "m.ply", "--iso", "100.5", "--stats", "./m.ply"])
     row("--stats equal to the input", ["extract", B, "-o", "x.ply", "--iso", "100.5", "--stats", B])
@@ -351,7 +359,7 @@ def main():
     print("| case | command | exit | stderr | check |")
     print("|---|---|---|---|---|")
     for case, cmd, code, message, result in ROWS:
-        cell = lambda t: str(t).replace("|", "\\|").replace(TMP + "/", "")
+        cell = lambda t: str(t).replace("|", "\\|").replace(TMP + "/", "$TMP/").replace(ROOT + "/tests/fuzz/", "")
         print("| %s | `%s` | %s | %s | %s |" % (cell(case), cell(cmd), code, cell(message), cell(result)))
     subprocess.run(["rm", "-rf", TMP])
 

@@ -1,0 +1,116 @@
+#include "tools/cli_extract_args.h"
+
+#include "tools/cli_byte_size.h"
+
+namespace eg::cli {
+namespace {
+
+// The library's defaults, shown by --help (one home: ExtractOptions, edgegroups.h).
+const ExtractOptions kDefaults = ExtractOptions::quality(0.0);
+
+}  // namespace
+
+ExtractArgs::ExtractArgs()
+    : table(table_name(kDefaults.table)),
+      displace(kDefaults.displace),
+      macet(macet_name(kDefaults.macet)),
+      macet_max_move(kDefaults.macet_max_move),
+      macet_strength(kDefaults.macet_strength),
+      cell(cell_name(kDefaults.cell)),
+      repair(kDefaults.repair),
+      repair_threshold(kDefaults.repair_threshold),
+      repair_passes(kDefaults.repair_passes),
+      brick(BrickOptions{}.brick),
+      draco_bits(MeshWriteOptions{}.draco_bits) {}
+
+void add_extract_flags(CLI::App* cmd, ExtractArgs& args) {
+  cmd->add_option("input", args.input, "Volume file to read")->required();
+  cmd->add_option("-o,--output", args.output, "Mesh file to write (.ply, .obj, .stl or .drc)")->required();
+  cmd->add_option("--iso", args.iso, "Isovalue: samples below it are inside (Bourke's rule)")->required();
+  add_volume_options(cmd, args.volume);
+  cmd->add_option("--threads", args.threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--normals", args.normals, "Write per-vertex normals from central-difference gradients");
+  cmd->add_option("--table", args.table,
+                  "How cells are triangulated: classic (Bourke's table), edgegroup (the paper's table\n"
+                  "avoiding edge group 2), dynamic (per cell, the best worst radius ratio)")
+      ->check(CLI::IsMember({"classic", "edgegroup", "dynamic"}))
+      ->capture_default_str();
+  cmd->add_option("--displace", args.displace,
+                  "Perlin gain G on each cut parameter, pulling cut points toward edge middles\n"
+                  "(the paper's displacement; 0.3 when given without a value)")
+      ->expected(0, 1)
+      ->default_str("0.3")
+      ->check(CLI::Range(0.0, 0.999));
+  cmd->add_option("--macet", args.macet,
+                  "Move vertices: none; projection (edge midpoint projected onto the tangent plane at\n"
+                  "the cut point, the paper's Section 4.2); transform (our reconstruction of the original\n"
+                  "Macet edge transformations: gradient push and tangential turn of each active edge,\n"
+                  "then a cut on the trilinear interpolant; engine/macet_transform.h)")
+      ->check(CLI::IsMember({"none", "projection", "transform"}))
+      ->capture_default_str();
+  cmd->add_option("--macet-max-move", args.macet_max_move,
+                  "Macet guard: a projection (or transform push) longer than this many cells is shortened to it")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--macet-strength", args.macet_strength,
+                  "Fraction of the projection's move that is made (1 = the paper's full projection);\n"
+                  "for transform, the strength of both transformations")
+      ->check(CLI::Range(0.001, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--cell", args.cell,
+                  "Cells: cube (Marching Cubes), kuhn (Marching Tetrahedra, 6 Kuhn tetrahedra per cube)\n"
+                  "or bcc (Marching Tetrahedra on the body-centred cubic lattice: grid points and cell\n"
+                  "centres). --table, --macet and --repair apply to cube only (kuhn and bcc default to none)")
+      ->check(CLI::IsMember({"cube", "kuhn", "bcc"}))
+      ->capture_default_str();
+  cmd->add_flag("--face-groups", args.face_groups,
+                "Write each triangle's edge group (cube 0-7, kuhn 0-9, bcc 0-3) as a PLY face property 'edge_group'");
+  cmd->add_option("--stats", args.stats, "Write the report (quality, timing, ...) as JSON to this file");
+  cmd->add_flag("-q,--quiet", args.quiet, "No progress and no report on stdout");
+  cmd->add_option("--memory-limit", args.memory_limit,
+                  "Extract out of core, brick by brick, keeping the bricks and mesh pieces in flight\n"
+                  "(and, for a .vdb, the tiles it caches: half of it) under this size (e.g. 512M, 2G);\n"
+                  "the mesh streams to OUT")
+      ->check([](const std::string& s) { return valid_byte_size(s) ? std::string() : "expected a size like 512M or 2G"; });
+  cmd->add_option("--brick", args.brick,
+                  "Cells per brick edge out of core (default: the size a .vdb stored its ranges for, else 64);\n"
+                  "also extracts out of core")
+      ->check(CLI::Range(std::int64_t(4), std::int64_t(1024)))
+      ->capture_default_str();
+  cmd->add_option("--draco-bits", args.draco_bits, "Position quantization bits of .drc output")
+      ->check(CLI::Range(1, 30))
+      ->capture_default_str();
+  cmd->add_flag("--repair,!--no-repair", args.repair,
+                "The repair pass (default on for cube cells): vertices near triangles with radius\n"
+                "ratio below --repair-threshold move to the best of a few positions on their edge");
+  cmd->add_option("--repair-threshold", args.repair_threshold, "Radius ratio below which a triangle is repaired")
+      ->check(CLI::Range(0.001, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--repair-passes", args.repair_passes, "Repair sweeps at most")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  cmd->add_flag("--plain", args.plain,
+                "Plain Marching Cubes: makes --table classic, no --displace, --macet none and\n"
+                "--no-repair the defaults (options given explicitly still win). Fastest; worst\n"
+                "triangles near 0.");
+}
+
+ExtractOptions extract_options(const ExtractArgs& a, const CLI::App& cmd) {
+  const Cell cell = *parse_cell(a.cell);  // the names are checked by CLI11
+  ExtractOptions o = a.plain ? ExtractOptions::plain(a.iso, cell) : ExtractOptions::quality(a.iso, cell);
+  auto given = [&](const char* flag) { return cmd.count(flag) > 0; };
+  if (given("--table")) o.table = *parse_table(a.table);
+  if (given("--displace")) o.displace = a.displace;
+  if (given("--macet")) o.macet = *parse_macet(a.macet);
+  if (given("--repair")) o.repair = a.repair;  // either spelling
+  o.macet_max_move = a.macet_max_move;
+  o.macet_strength = a.macet_strength;
+  o.repair_threshold = a.repair_threshold;
+  o.repair_passes = a.repair_passes;
+  o.threads = a.threads;
+  o.normals = a.normals;
+  o.face_groups = a.face_groups;
+  return o;
+}
+
+}  // namespace eg::cli

@@ -1,0 +1,50 @@
+// The flags of `extract`, shared by the two executables that extract a volume file:
+// `edgegroups extract` (tools/cli_extract.cpp) and `edgegroups-mpi extract`
+// (mpi/mpi_main.cpp). One home for their names, help texts, checks and defaults.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "edgegroups/edgegroups.h"
+#include "tools/cli_volume_args.h"
+
+namespace eg::cli {
+
+struct ExtractArgs {
+  std::string input, output, stats;
+  double iso = 0.0;
+  VolumeArgs volume;  // --dims, --type, --spacing, --origin (tools/cli_volume_args.h)
+  int threads = 0;
+  bool normals = false;
+  bool quiet = false;
+  std::string table;
+  bool face_groups = false;
+  double displace = 0.0;
+  std::string macet;
+  double macet_max_move = 0.0;
+  double macet_strength = 0.0;
+  bool plain = false;
+  std::string cell;
+  bool repair = false;
+  double repair_threshold = 0.0;
+  int repair_passes = 0;
+  std::string memory_limit;  // "512M", "2G", ... (empty: none)
+  std::int64_t brick = 0;
+  int draco_bits = 0;
+
+  ExtractArgs();  // the library's defaults (ExtractOptions, BrickOptions, MeshWriteOptions)
+};
+
+// Adds every extract flag (input, -o, --iso, the volume flags, the mode and its options,
+// --stats, -q, --memory-limit, --brick, --draco-bits) to cmd, storing into args (which
+// must outlive the parse).
+void add_extract_flags(CLI::App* cmd, ExtractArgs& args);
+
+// The mode's options (quality, or --plain), with every flag given explicitly on top. No
+// progress callback: the caller decides how to show progress.
+ExtractOptions extract_options(const ExtractArgs& args, const CLI::App& cmd);
+
+}  // namespace eg::cli

@@ -5,7 +5,8 @@
 //        └──────────────────────── one brick done ◄─────────────────────────────┘
 //
 // The limiter keeps the bricks and mesh pieces in flight under the memory limit; the
-// sequencer restores brick order so the welded output is the same for any thread count.
+// sequencer restores the global brick order (accel/brick_order.h) so the welded output
+// is the same for any thread count.
 #include <tbb/flow_graph.h>
 #include <tbb/info.h>
 #include <tbb/task_arena.h>
@@ -17,8 +18,9 @@
 #include <mutex>
 #include <string>
 
+#include "accel/brick_order.h"
+#include "accel/pipeline.h"
 #include "accel/source_field.h"
-#include "accel/span_index.h"
 #include "accel/stitcher.h"
 #include "edgegroups/edgegroups.h"
 #include "engine/brick_grid.h"
@@ -70,9 +72,9 @@ std::string megabytes(std::size_t bytes) { return std::to_string((bytes + (1u <<
 
 class Pipeline {
  public:
-  Pipeline(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks, MeshSink& sink,
-           bool measure)
-      : source_(source), info_(source.info()), options_(options), grid_(info_.dims, bricks.brick),
+  Pipeline(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks, const BrickRun& run,
+           MeshSink& sink, bool measure)
+      : source_(source), run_(run), info_(source.info()), options_(options), grid_(info_.dims, bricks.brick),
         plan_(plan_extraction(options)), base_(plan_.cubes), measure_(measure),
         quality_(edge_group_count(options.cell)), whole_sink_(mesh_memory_sink(whole_)),
         stitcher_(grid_, options.repair ? *whole_sink_ : sink, options.face_groups || options.repair,
@@ -80,6 +82,8 @@ class Pipeline {
         sink_(sink) {
     if (options.cell != Cell::Cube)
       throw Error(ErrorCode::Unsupported, "bricked extraction supports cube cells only (not Kuhn or BCC tetrahedra)");
+    if (run.bricks && options.repair)
+      throw Error(ErrorCode::Unsupported, "the repair pass needs the whole welded mesh, not a run of its bricks");
     base_.face_groups = options.face_groups || measure;  // the report counts edge groups
     halo_ = (base_.normals || base_.cut.macet != Macet::None) ? 1 : 0;
     const std::size_t budget = brick_budget(bricks.brick, halo_, info_.type);
@@ -98,12 +102,15 @@ class Pipeline {
   void run(BrickStats* stats, ExtractReport* report) {
     const auto start = std::chrono::steady_clock::now();
     const std::uint64_t file_bytes_before = source_.file_bytes_read();
-    std::optional<BrickRanges> ranges = source_.stored_ranges(grid_.brick());
-    if (!ranges) ranges = compute_brick_ranges(source_, grid_.brick());
-    if (ranges->counts != grid_.counts() || ranges->min.size() != std::size_t(grid_.size()))
-      throw Error(ErrorCode::InvalidInput, "the volume's stored brick ranges do not match its dimensions");
-    const bool has_cells = info_.dims[0] > 1 && info_.dims[1] > 1 && info_.dims[2] > 1;
-    if (has_cells) active_ = SpanIndex(value_spans(*ranges)).active(options_.isovalue);
+    if (run_.bricks) {
+      active_ = *run_.bricks;
+    } else {
+      std::optional<BrickRanges> ranges = source_.stored_ranges(grid_.brick());
+      if (!ranges) ranges = compute_brick_ranges(source_, grid_.brick());
+      if (ranges->counts != grid_.counts() || ranges->min.size() != std::size_t(grid_.size()))
+        throw Error(ErrorCode::InvalidInput, "the volume's stored brick ranges do not match its dimensions");
+      active_ = ordered_active_bricks(grid_, *ranges, options_.isovalue);
+    }
     ProgressReporter progress(options_.progress, double(active_.size()));
     progress_ = &progress;
     run_graph();
@@ -227,7 +234,7 @@ class Pipeline {
   void stitch_piece(Piece& piece) {
     if (piece.failed || failed_.load()) return;
     try {
-      stitcher_.add(piece.brick, piece.mesh, piece.vertex_edges, options_.repair ? &vertex_edges_ : nullptr);
+      stitcher_.add(piece.brick, piece.mesh, piece.vertex_edges, options_.repair ? &vertex_edges_ : run_.vertex_edges);
       if (options_.repair) triangle_cells_.insert(triangle_cells_.end(), piece.triangle_cells.begin(), piece.triangle_cells.end());
       bytes_read_ += piece.bytes_read;
       tally_.merge_guards(piece.stats);
@@ -249,6 +256,7 @@ class Pipeline {
   }
 
   const VolumeSource& source_;
+  const BrickRun run_;
   const VolumeInfo info_;
   const ExtractOptions& options_;
   const BrickGrid grid_;
@@ -276,11 +284,16 @@ class Pipeline {
 
 }  // namespace
 
-void extract_bricked(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,
-                     MeshSink& sink, BrickStats* stats, ExtractReport* report) {
-  Pipeline pipeline(source, options, bricks, sink, report != nullptr);
+void extract_brick_run(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,
+                       const BrickRun& run, MeshSink& sink, BrickStats* stats, ExtractReport* report) {
+  Pipeline pipeline(source, options, bricks, run, sink, report != nullptr);
   tbb::task_arena arena(pipeline.threads());
   arena.execute([&] { pipeline.run(stats, report); });
+}
+
+void extract_bricked(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,
+                     MeshSink& sink, BrickStats* stats, ExtractReport* report) {
+  extract_brick_run(source, options, bricks, BrickRun{}, sink, stats, report);
 }
 
 Mesh extract_bricked(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,

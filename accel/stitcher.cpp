@@ -7,18 +7,16 @@
 namespace eg {
 
 std::uint32_t Stitcher::sharers(std::uint64_t key) const {
-  const GridEdge e = decode_edge(key, grid_.dims());
-  const Dims& d = grid_.dims();
-  std::uint32_t n = 1;
-  for (int a = 0; a < 3; ++a)
-    if (a != e.axis && e.p[a] % grid_.brick() == 0 && e.p[a] > 0 && e.p[a] < d[a] - 1) n *= 2;  // on a seam across a
-  return n;
+  std::int64_t bricks[4];
+  return std::uint32_t(grid_.edge_bricks(decode_edge(key, grid_.dims()), bricks));
 }
 
 void Stitcher::add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint64_t>& vertex_edges,
                    Buffer<std::uint64_t>* new_vertex_edges) {
-  if (brick <= last_brick_) throw Error(ErrorCode::Internal, "bricks reached the stitcher out of order");
-  last_brick_ = brick;
+  const std::uint64_t code = morton_code(grid_.coords(brick));
+  if (stitched_any_ && code <= last_code_) throw Error(ErrorCode::Internal, "bricks reached the stitcher out of order");
+  stitched_any_ = true;
+  last_code_ = code;
   const std::size_t n = mesh.vertex_count();
   const bool with_normals = !mesh.normals.empty();
   global_.resize(n);

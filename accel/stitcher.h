@@ -1,9 +1,9 @@
 // Welds brick meshes into one mesh: exactly one output vertex per active grid edge.
 // Bricks share the grid edges on their common faces; both compute the same vertex
-// (engine/vertex_placement.h), and the first brick in brick order that has it gives it
-// its global id. Only edges on brick seams are remembered, and each is forgotten once
-// every brick sharing it has been stitched, so memory follows the seams in flight, not
-// the mesh.
+// (engine/vertex_placement.h), and the first brick in the global brick order
+// (accel/brick_order.h) that has it gives it its global id. Only edges on brick seams
+// are remembered, and each is forgotten once every brick sharing it has been stitched,
+// so memory follows the seams in flight, not the mesh.
 #pragma once
 
 #include <cstdint>
@@ -25,7 +25,8 @@ class Stitcher {
       : grid_(grid), sink_(sink), face_groups_(face_groups), topology_(topology) {}
 
   // Adds the mesh of one brick, whose vertex i lies on grid edge vertex_edges[i]
-  // (engine/grid_keys.h). Bricks must come in increasing brick order. Passes the brick's
+  // (engine/grid_keys.h). Bricks must come in the global order (accel/brick_order.h),
+  // possibly with gaps (a run of it). Passes the brick's
   // new vertices and its triangles, in global ids, to the sink, and appends the new
   // vertices' edge keys to new_vertex_edges when given.
   void add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint64_t>& vertex_edges,
@@ -50,7 +51,8 @@ class Stitcher {
   std::unordered_map<std::uint64_t, SeamVertex> seams_;
   std::uint64_t next_id_ = 0;
   std::uint64_t triangles_ = 0;
-  std::int64_t last_brick_ = -1;
+  std::uint64_t last_code_ = 0;  // Morton code of the last brick stitched
+  bool stitched_any_ = false;
   // Scratch reused across bricks.
   Buffer<std::uint32_t> global_, triangles_out_;
   Buffer<float> positions_, normals_;

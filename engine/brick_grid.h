@@ -8,6 +8,7 @@
 #include <cstdint>
 
 #include "edgegroups/edgegroups.h"
+#include "engine/grid_keys.h"
 
 namespace eg {
 
@@ -42,6 +43,23 @@ class BrickGrid {
     return b;
   }
 
+  // The bricks whose boxes contain grid edge `e` (1, 2 or 4: one per side of every brick
+  // seam the edge lies on), into out; returns how many.
+  int edge_bricks(const GridEdge& e, std::int64_t out[4]) const {
+    std::int64_t lo[3], hi[3];  // brick coordinates that contain the edge, per axis
+    for (int a = 0; a < 3; ++a) {
+      const std::int64_t c = std::min(e.p[a] / brick_, counts_[a] - 1);
+      lo[a] = hi[a] = c;
+      // On a seam across a (not along it): the brick below holds it too.
+      if (a != e.axis && e.p[a] % brick_ == 0 && e.p[a] > 0 && e.p[a] < dims_[a] - 1) lo[a] = c - 1;
+    }
+    int n = 0;
+    for (std::int64_t k = lo[2]; k <= hi[2]; ++k)
+      for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
+        for (std::int64_t i = lo[0]; i <= hi[0]; ++i) out[n++] = index({i, j, k});
+    return n;
+  }
+
   // The box grown by `halo` samples on every side, clipped to the grid.
   BrickBox with_halo(const BrickBox& b, std::int64_t halo) const {
     BrickBox h;
@@ -57,5 +75,21 @@ class BrickGrid {
   std::int64_t brick_;
   Dims counts_{1, 1, 1};
 };
+
+// The Z-order (Morton) code of brick coordinates: their bits interleaved, x lowest (21
+// bits per axis). Out of core, bricks go in this order (accel/brick_order.h), so that a
+// contiguous run of them is a compact block of the volume.
+inline std::uint64_t morton_code(const Dims& c) {
+  auto spread = [](std::uint64_t v) {  // bit i to bit 3i
+    v &= 0x1fffff;
+    v = (v | v << 32) & 0x1f00000000ffffULL;
+    v = (v | v << 16) & 0x1f0000ff0000ffULL;
+    v = (v | v << 8) & 0x100f00f00f00f00fULL;
+    v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+    v = (v | v << 2) & 0x1249249249249249ULL;
+    return v;
+  };
+  return spread(std::uint64_t(c[0])) | spread(std::uint64_t(c[1])) << 1 | spread(std::uint64_t(c[2])) << 2;
+}
 
 }  // namespace eg

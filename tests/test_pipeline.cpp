@@ -10,7 +10,10 @@
 #include <tuple>
 #include <vector>
 
+#include "accel/brick_order.h"
 #include "engine/brick_grid.h"
+#include "engine/brick_ranges.h"
+#include "engine/grid_keys.h"
 #include "edgegroups/edgegroups.h"
 #include "support/test_support.h"
 
@@ -319,6 +322,47 @@ TEST(Pipeline, BrickGridCoversEveryCellOnce) {
       for (int c : cells) EXPECT_EQ(c, 1);
     }
   }
+}
+
+TEST(Pipeline, EdgeBricksAreTheBricksWhoseBoxesHoldTheEdge) {
+  for (const Dims& dims : {Dims{17, 9, 13}, Dims{9, 9, 9}, Dims{2, 5, 6}}) {
+    const BrickGrid grid(dims, 4);
+    for (std::int64_t z = 0; z < dims[2]; ++z)
+      for (std::int64_t y = 0; y < dims[1]; ++y)
+        for (std::int64_t x = 0; x < dims[0]; ++x)
+          for (int axis = 0; axis < 3; ++axis) {
+            const std::int64_t p[3] = {x, y, z};
+            if (p[axis] + 1 >= dims[axis]) continue;
+            std::vector<std::int64_t> expected;
+            for (std::int64_t b = 0; b < grid.size(); ++b) {
+              const BrickBox box = grid.box(b);
+              bool inside = true;
+              for (int a = 0; a < 3; ++a)
+                inside = inside && box.lo[a] <= p[a] && p[a] + (a == axis) <= box.hi[a];
+              if (inside) expected.push_back(b);
+            }
+            std::int64_t got[4];
+            const int n = grid.edge_bricks(decode_edge(edge_key(dims, x, y, z, axis), dims), got);
+            std::vector<std::int64_t> found(got, got + n);
+            std::sort(found.begin(), found.end());
+            ASSERT_EQ(found, expected) << x << " " << y << " " << z << " axis " << axis;
+          }
+  }
+}
+
+TEST(Pipeline, BricksGoInMortonOrder) {
+  EXPECT_EQ(morton_code({0, 0, 0}), 0u);
+  EXPECT_EQ(morton_code({1, 0, 0}), 1u);
+  EXPECT_EQ(morton_code({0, 1, 0}), 2u);
+  EXPECT_EQ(morton_code({0, 0, 1}), 4u);
+  EXPECT_EQ(morton_code({3, 5, 6}), 0b110101011u);  // z2 y2 x2 z1 y1 x1 z0 y0 x0: 1 1 0 1 0 1 0 1 1
+  const std::vector<float> field = test::wavy_field(kDims);
+  const auto source = view_source(view_of(field, kDims));
+  const BrickGrid grid(kDims, 8);
+  const std::vector<std::uint32_t> order = ordered_active_bricks(grid, compute_brick_ranges(*source, 8), 0.1);
+  ASSERT_GT(order.size(), 20u);
+  for (std::size_t i = 1; i < order.size(); ++i)
+    EXPECT_LT(morton_code(grid.coords(order[i - 1])), morton_code(grid.coords(order[i])));
 }
 
 }  // namespace

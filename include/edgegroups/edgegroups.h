@@ -411,9 +411,10 @@ struct ExtractReport;  // below, with the quality measures
 // Marching Cubes brick by brick: only bricks active at the isovalue are read (from the
 // stored ranges, or a first pass over the source that computes them), extracted in
 // parallel with the same kernels and options as extract(), and welded into one mesh
-// delivered to `sink` in brick order. The result equals extract() on the whole volume
-// up to vertex and triangle order, and is the same for any thread count. Cell must be
-// Cube. Progress and cancellation as for extract(). With options.repair the welded mesh
+// delivered to `sink` brick after brick, in the Morton (Z-order) order of the brick
+// coordinates, so any contiguous run of bricks is a compact block. The result equals
+// extract() on the whole volume up to vertex and triangle order, and is the same for
+// any thread count. Cell must be Cube. Progress and cancellation as for extract(). With options.repair the welded mesh
 // is held whole for the repair pass (which needs the triangles on both sides of every
 // seam) and delivered as one piece: memory_limit then bounds the bricks in flight, not
 // the mesh. `report`, when given, is filled as the pieces stream, as

@@ -1,0 +1,29 @@
+// The out-of-core pipeline (accel/pipeline.cpp) over a chosen run of bricks: what
+// eg::extract_bricked runs over every active brick, and what one rank of a distributed
+// extraction (mpi/) runs over its share of them.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "edgegroups/edgegroups.h"
+
+namespace eg {
+
+struct BrickRun {
+  // The bricks to extract: a run of the global order (accel/brick_order.h), whose
+  // vertices are welded among themselves only. Null: every active brick (from the
+  // source's stored ranges, or a pass that computes them).
+  const std::vector<std::uint32_t>* bricks = nullptr;
+  // When given, receives the grid edge (engine/grid_keys.h) of every vertex passed to the
+  // sink, in vertex id order.
+  Buffer<std::uint64_t>* vertex_edges = nullptr;
+};
+
+// eg::extract_bricked over `run`. A run with explicit bricks cannot take the repair pass
+// (which needs the whole welded mesh): Error(Unsupported).
+void extract_brick_run(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,
+                       const BrickRun& run, MeshSink& sink, BrickStats* stats = nullptr,
+                       ExtractReport* report = nullptr);
+
+}  // namespace eg

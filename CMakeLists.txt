@@ -7,6 +7,8 @@ option(EG_BUILD_BENCH "Build the benchmarks (bench/)" ON)
 option(EG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 set(EG_BUILD_PYTHON AUTO CACHE STRING "Build the Python module (python/): AUTO when Python 3 and pybind11 are found, ON, OFF")
 set_property(CACHE EG_BUILD_PYTHON PROPERTY STRINGS AUTO ON OFF)
+set(EG_BUILD_MPI AUTO CACHE STRING "Build edgegroups-mpi (mpi/, tools/mpi/): AUTO when MPI is found, ON, OFF")
+set_property(CACHE EG_BUILD_MPI PROPERTY STRINGS AUTO ON OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -63,12 +65,40 @@ target_include_directories(edgegroups_internal INTERFACE ${PROJECT_SOURCE_DIR})
 target_link_libraries(edgegroups_internal INTERFACE edgegroups TBB::tbb ZLIB::ZLIB OpenVDB::openvdb)
 
 # ---- the CLI: tools/ on top of every layer -------------------------------------------
+# The extract flags and the report text, shared by edgegroups and edgegroups-mpi.
+set(EG_CLI_SHARED_SOURCES ${PROJECT_SOURCE_DIR}/tools/cli_extract_args.cpp
+  ${PROJECT_SOURCE_DIR}/tools/cli_volume_args.cpp ${PROJECT_SOURCE_DIR}/tools/cli_report.cpp)
+add_library(edgegroups_cli_shared STATIC ${EG_CLI_SHARED_SOURCES})
+target_link_libraries(edgegroups_cli_shared PUBLIC edgegroups_internal CLI11::CLI11)
+eg_warnings(edgegroups_cli_shared)
 file(GLOB EG_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tools/cli_*.cpp)
+list(REMOVE_ITEM EG_CLI_SOURCES ${EG_CLI_SHARED_SOURCES})
 add_executable(edgegroups_cli ${PROJECT_SOURCE_DIR}/tools/edgegroups.cpp ${EG_CLI_SOURCES})
 set_target_properties(edgegroups_cli PROPERTIES OUTPUT_NAME edgegroups
   RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-target_link_libraries(edgegroups_cli PRIVATE edgegroups_internal CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(edgegroups_cli PRIVATE edgegroups_cli_shared nlohmann_json::nlohmann_json)
 eg_warnings(edgegroups_cli)
+
+# ---- edgegroups-mpi: extraction over the ranks of an MPI job, when MPI is found ---------
+#   edgegroups_mpi   mpi/   partition, seam welding, collective output (above accel)
+#   edgegroups-mpi   tools/mpi/edgegroups_mpi.cpp
+if(EG_BUILD_MPI STREQUAL "ON")
+  find_package(MPI REQUIRED COMPONENTS CXX)
+elseif(EG_BUILD_MPI STREQUAL "AUTO")
+  find_package(MPI COMPONENTS CXX)
+endif()
+if(MPI_CXX_FOUND AND NOT EG_BUILD_MPI STREQUAL "OFF")
+  eg_add_layer(NAME edgegroups_mpi DIR mpi ALLOWS engine io accel
+    PUBLIC_LINKS edgegroups_accel MPI::MPI_CXX)
+  add_executable(edgegroups_mpi_cli ${PROJECT_SOURCE_DIR}/tools/mpi/edgegroups_mpi.cpp)
+  set_target_properties(edgegroups_mpi_cli PROPERTIES OUTPUT_NAME edgegroups-mpi
+    RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+  target_link_libraries(edgegroups_mpi_cli PRIVATE edgegroups_mpi edgegroups_cli_shared nlohmann_json::nlohmann_json)
+  eg_warnings(edgegroups_mpi_cli)
+  include(GNUInstallDirs)
+  install(TARGETS edgegroups_mpi_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  set(EG_HAVE_MPI ON)
+endif()
 
 # Table generators and plotting helpers (tools/gen_*.cpp, tools/plot_*.cpp): one executable each.
 file(GLOB EG_GENERATORS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tools/gen_*.cpp ${PROJECT_SOURCE_DIR}/tools/plot_*.cpp)

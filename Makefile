@@ -29,9 +29,11 @@ test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
 
 # The whole suite under AddressSanitizer + UndefinedBehaviorSanitizer; any report fails.
+# Without edgegroups-mpi: Open MPI's runtime itself leaks at exit, which LeakSanitizer
+# reports in every rank.
 sanitize: deps
 	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
-	  -DEG_SANITIZE=ON -DEG_BUILD_BENCH=OFF -DEG_BUILD_PYTHON=OFF $(CMAKE_ARGS)
+	  -DEG_SANITIZE=ON -DEG_BUILD_BENCH=OFF -DEG_BUILD_PYTHON=OFF -DEG_BUILD_MPI=OFF $(CMAKE_ARGS)
 	cmake --build $(ASAN_BUILD) -j $(JOBS)
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
 	  ctest --test-dir $(ASAN_BUILD) --output-on-failure -j $(JOBS)

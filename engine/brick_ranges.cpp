@@ -2,6 +2,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -35,16 +36,23 @@ Span span_of(const T* v, std::size_t n) {
 }  // namespace
 
 BrickRanges compute_brick_ranges(const VolumeSource& source, std::int64_t brick, const ProgressCallback& progress) {
+  const BrickGrid grid(source.info().dims, brick);
+  return compute_brick_ranges(source, brick, 0, grid.counts()[1] * grid.counts()[2], progress);
+}
+
+BrickRanges compute_brick_ranges(const VolumeSource& source, std::int64_t brick, std::int64_t row_begin,
+                                 std::int64_t row_end, const ProgressCallback& progress) {
   const VolumeInfo& info = source.info();
   const BrickGrid grid(info.dims, brick);
   BrickRanges out;
   out.brick = brick;
   out.counts = grid.counts();
-  out.min.assign(std::size_t(grid.size()), 0.0);
-  out.max.assign(std::size_t(grid.size()), 0.0);
-  const std::int64_t rows = grid.counts()[1] * grid.counts()[2];
-  ProgressReporter reporter(progress, double(rows));
-  tbb::parallel_for(std::int64_t(0), rows, [&](std::int64_t row) {
+  out.min.assign(std::size_t(grid.size()), std::nan(""));
+  out.max.assign(std::size_t(grid.size()), std::nan(""));
+  row_begin = std::max<std::int64_t>(0, row_begin);
+  row_end = std::min(grid.counts()[1] * grid.counts()[2], row_end);
+  ProgressReporter reporter(progress, double(std::max<std::int64_t>(0, row_end - row_begin)));
+  tbb::parallel_for(row_begin, std::max(row_begin, row_end), [&](std::int64_t row) {
     if (reporter.cancelled()) return;
     const std::int64_t first = row * grid.counts()[0];
     BrickBox box = grid.box(first);

@@ -12,4 +12,11 @@ namespace eg {
 // Runs in the caller's oneTBB arena.
 BrickRanges compute_brick_ranges(const VolumeSource& source, std::int64_t brick, const ProgressCallback& progress = {});
 
+// The same for the brick rows [row_begin, row_end) only (row j + counts[1] * k holds the
+// bricks (0..counts[0] - 1, j, k), contiguous in brick index), which are all it reads:
+// the ranks of a distributed extraction share the pass. The other bricks' entries are
+// NaN, NaN.
+BrickRanges compute_brick_ranges(const VolumeSource& source, std::int64_t brick, std::int64_t row_begin,
+                                 std::int64_t row_end, const ProgressCallback& progress = {});
+
 }  // namespace eg

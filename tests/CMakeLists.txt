@@ -15,6 +15,9 @@ target_compile_definitions(eg_test_support PRIVATE ${EG_TEST_DEFINITIONS})
 
 # One test executable per tests/test_<stage>.cpp.
 file(GLOB EG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+if(NOT EG_HAVE_MPI)
+  list(REMOVE_ITEM EG_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_mpi.cpp)
+endif()
 foreach(src ${EG_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
@@ -29,3 +32,11 @@ endforeach()
 
 # test_draco decodes our .drc files with the Draco library itself.
 target_link_libraries(test_draco PRIVATE draco::draco)
+
+# test_mpi runs edgegroups-mpi under mpirun and the MPI layer's partition directly.
+if(EG_HAVE_MPI)
+  target_link_libraries(test_mpi PRIVATE edgegroups_mpi)
+  target_compile_definitions(test_mpi PRIVATE EG_MPI_CLI="$<TARGET_FILE:edgegroups_mpi_cli>"
+    EG_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+  add_dependencies(test_mpi edgegroups_mpi_cli)
+endif()

@@ -1,6 +1,6 @@
 // The flags of `extract`, shared by the two executables that extract a volume file:
 // `edgegroups extract` (tools/cli_extract.cpp) and `edgegroups-mpi extract`
-// (mpi/mpi_main.cpp). One home for their names, help texts, checks and defaults.
+// (tools/mpi/edgegroups_mpi.cpp). One home for their names, help texts, checks and defaults.
 #pragma once
 
 #include <cstdint>

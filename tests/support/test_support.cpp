@@ -70,10 +70,12 @@ VolumeView view_of(const std::vector<float>& field, const Dims& dims, Vec3 spaci
   return VolumeView{field.data(), dims, VoxelType::Float32, spacing, origin};
 }
 
-CliResult run_cli(const std::string& args) {
+CliResult run_cli(const std::string& args) { return run_command(std::string("'") + EG_CLI + "' " + args); }
+
+CliResult run_command(const std::string& command) {
   TempDir tmp;
   const std::string out = tmp.file("stdout"), err = tmp.file("stderr");
-  const std::string cmd = std::string("'") + EG_CLI + "' " + args + " >'" + out + "' 2>'" + err + "' </dev/null";
+  const std::string cmd = command + " >'" + out + "' 2>'" + err + "' </dev/null";
   const int status = std::system(cmd.c_str());
   CliResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

@@ -47,6 +47,8 @@ struct CliResult {
 };
 // Runs build/edgegroups with the given argument string (shell syntax).
 CliResult run_cli(const std::string& args);
+// Runs a shell command line, capturing its exit code, stdout and stderr.
+CliResult run_command(const std::string& command);
 
 // Path of a file in ../shared/data, or "" when the shared data is not there.
 std::string shared_data(const std::string& name);

@@ -1,0 +1,185 @@
+#include "mpi/distributed_extract.h"
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <memory>
+#include <thread>
+
+#include "accel/brick_order.h"
+#include "accel/pipeline.h"
+#include "engine/brick_ranges.h"
+#include "io/atomic_file.h"
+#include "io/mesh_formats.h"
+#include "mpi/agreement.h"
+#include "mpi/mesh_output.h"
+#include "mpi/partition.h"
+#include "mpi/rank_part.h"
+
+namespace eg::mpi {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// Ranks on this node (they share its cores).
+int ranks_on_node(MPI_Comm comm) {
+  MPI_Comm node;
+  MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
+  int size = 1;
+  MPI_Comm_size(node, &size);
+  MPI_Comm_free(&node);
+  return size;
+}
+
+// The brick ranges: stored with the volume, or computed with every rank taking a share
+// of the brick rows, then allgathered.
+BrickRanges job_ranges(MPI_Comm comm, int rank, int size, const VolumeSource& source, std::int64_t brick,
+                       RankReport& me) {
+  const BrickGrid grid(source.info().dims, brick);
+  if (std::optional<BrickRanges> stored = source.stored_ranges(brick)) {
+    if (stored->counts != grid.counts() || stored->min.size() != std::size_t(grid.size()))
+      throw Error(ErrorCode::InvalidInput, "the volume's stored brick ranges do not match its dimensions");
+    return *stored;
+  }
+  const std::int64_t rows = grid.counts()[1] * grid.counts()[2], row_bricks = grid.counts()[0];
+  auto first_row = [&](int r) { return rows * r / size; };
+  BrickRanges ranges;
+  const std::uint64_t before = source.file_bytes_read();
+  agree(comm, [&] { ranges = compute_brick_ranges(source, brick, first_row(rank), first_row(rank + 1)); });
+  me.range_bytes_read = double(source.file_bytes_read() - before);
+  std::vector<int> counts(static_cast<std::size_t>(size)), offsets(static_cast<std::size_t>(size));
+  for (int r = 0; r < size; ++r) {
+    counts[std::size_t(r)] = int((first_row(r + 1) - first_row(r)) * row_bricks);
+    offsets[std::size_t(r)] = int(first_row(r) * row_bricks);
+  }
+  for (std::vector<double>* v : {&ranges.min, &ranges.max})
+    MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, v->data(), counts.data(), offsets.data(), MPI_DOUBLE, comm);
+  return ranges;
+}
+
+}  // namespace
+
+DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) {
+  const auto start = Clock::now();
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  RankReport me;
+  DistributedReport report;
+
+  // Check the job and open the volume; rank 0 reserves the output.
+  ExtractOptions options = job.options;
+  options.progress = nullptr;
+  if (options.threads == 0)
+    options.threads = std::max(1, int(std::thread::hardware_concurrency()) / ranks_on_node(comm));
+  me.threads = options.threads;
+  OutputReservation output;
+  std::unique_ptr<VolumeSource> source;
+  BrickOptions bricks;
+  agree(comm, [&] {
+    if (options.cell != Cell::Cube)
+      throw Error(ErrorCode::Unsupported, "edgegroups-mpi supports cube cells only (not Kuhn or BCC tetrahedra)");
+    if (options.repair)
+      throw Error(ErrorCode::Unsupported,
+                  "the repair pass is not distributed (it needs the whole welded mesh): use --no-repair, or --plain");
+    io::mesh_format_of(job.output);
+    if (rank == 0) {
+      output.reserve(job.output);
+      for (const std::string& f : job.rank0_files) io::AtomicFile probe(f);
+    }
+    ReadOptions read = job.read;
+    read.cache_bytes = BrickOptions::tile_cache_bytes(job.memory_limit);
+    source = open_volume_source(job.input, read);
+    bricks = BrickOptions::for_source(*source, job.memory_limit);
+    if (job.brick) bricks.brick = *job.brick;
+    const BrickGrid checked(source->info().dims, bricks.brick);  // a bad brick size fails here, on every rank
+    (void)checked;
+  });
+  output.share(comm, rank);
+  const bool ply = io::mesh_format_of(job.output) == io::MeshFormat::Ply;
+
+  // The partition, the same on every rank.
+  auto t = Clock::now();
+  const BrickGrid grid(source->info().dims, bricks.brick);
+  report.stored_ranges = source->stored_ranges(bricks.brick).has_value();
+  const BrickRanges ranges = job_ranges(comm, rank, size, *source, bricks.brick, me);
+  const BrickPartition partition(grid, ordered_active_bricks(grid, ranges, options.isovalue), size);
+  const std::vector<std::uint32_t> mine = partition.bricks_of(rank);
+  me.bricks = double(mine.size());
+  me.estimated_cost = partition.cost_of(rank);
+  me.ranges_seconds = seconds_since(t);
+
+  // This rank's run, welded among itself.
+  t = Clock::now();
+  Mesh local;
+  Buffer<std::uint64_t> vertex_edges;
+  agree(comm, [&] {
+    BrickStats stats;
+    const std::unique_ptr<MeshSink> sink = mesh_memory_sink(local);
+    extract_brick_run(*source, options, bricks, BrickRun{&mine, &vertex_edges}, *sink, &stats);
+    me.bytes_read = double(stats.bytes_read);
+    me.file_bytes_read = double(stats.file_bytes_read);
+  });
+  me.extract_seconds = seconds_since(t);
+
+  // Owners, offsets, seam ids from the neighbours.
+  t = Clock::now();
+  std::unique_ptr<RankWeld> weld;
+  agree(comm, [&] { weld = std::make_unique<RankWeld>(partition, rank, vertex_edges); });
+  std::uint64_t counts[2] = {weld->own_vertices(), local.triangle_count()}, firsts[2] = {0, 0}, totals[2] = {0, 0};
+  MPI_Exscan(counts, firsts, 2, MPI_UINT64_T, MPI_SUM, comm);
+  if (rank == 0) firsts[0] = firsts[1] = 0;  // MPI_Exscan leaves rank 0's undefined
+  MPI_Allreduce(counts, totals, 2, MPI_UINT64_T, MPI_SUM, comm);
+  agree(comm, [&] { weld->exchange(comm, firsts[0]); });
+  RankPart part;
+  agree(comm, [&] {
+    part = rank_part(local, *weld, firsts[0], firsts[1], totals[0], totals[1]);
+    local = Mesh{};
+    vertex_edges = {};
+  });
+  me.weld_seconds = seconds_since(t);
+
+  // One file.
+  t = Clock::now();
+  if (ply) {
+    agree(comm, [&] { write_ply_collective(comm, output.temporary(), part); });
+    agree(comm, [&] {
+      if (rank == 0) output.commit();
+    });
+  } else {
+    std::vector<RankPart> parts = gather_parts(comm, std::move(part));
+    agree(comm, [&] {
+      if (rank == 0) write_gathered(parts, job.output, job.write);
+    });
+  }
+  me.write_seconds = seconds_since(t);
+
+  const SeamTraffic& seam = weld->traffic();
+  me.vertices = double(counts[0]);
+  me.triangles = double(counts[1]);
+  me.neighbours = seam.neighbours;
+  me.seam_pairs_sent = double(seam.pairs_sent);
+  me.seam_pairs_received = double(seam.pairs_received);
+  me.seam_bytes_sent = double(seam.bytes_sent);
+  me.seam_bytes_received = double(seam.bytes_received);
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  me.max_rss_bytes = double(usage.ru_maxrss) * 1024.0;
+  me.seconds = seconds_since(start);
+  report.ranks.resize(rank == 0 ? std::size_t(size) : 0);
+  static_assert(sizeof(RankReport) % sizeof(double) == 0, "RankReport is gathered as doubles");
+  const int fields = int(sizeof(RankReport) / sizeof(double));
+  MPI_Gather(&me, fields, MPI_DOUBLE, report.ranks.data(), fields, MPI_DOUBLE, 0, comm);
+  report.vertices = totals[0];
+  report.triangles = totals[1];
+  report.brick = bricks.brick;
+  report.bricks = std::size_t(grid.size());
+  report.active_bricks = partition.order().size();
+  report.seconds = seconds_since(start);
+  return report;
+}
+
+}  // namespace eg::mpi

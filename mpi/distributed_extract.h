@@ -1,0 +1,65 @@
+// eg::mpi::extract_distributed: `edgegroups extract --memory-limit ...` over the ranks of
+// an MPI communicator, giving the same file byte for byte.
+//
+//   every rank: open the volume, brick ranges (stored, or computed a share of rows each,
+//   then allgathered), the active bricks in the global order (accel/brick_order.h) cut
+//   into balanced contiguous runs (mpi/partition.h)
+//   ─► each rank extracts and welds its run with the out-of-core pipeline (accel/),
+//   reading only its bricks and their halos
+//   ─► seam vertex ids from their owners, neighbours only (mpi/rank_weld.h)
+//   ─► one output file: PLY with MPI-IO at MPI_Exscan offsets, other formats gathered
+//   to rank 0 (mpi/mesh_output.h)
+//
+// Plain and quality modes without the repair pass; the repair pass needs the whole
+// welded mesh and is refused (Error(Unsupported)). A failure on any rank becomes the
+// same eg::Error on every rank and leaves no output (mpi/agreement.h).
+#pragma once
+
+#include <mpi.h>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "edgegroups/edgegroups.h"
+#include "mpi/rank_weld.h"
+
+namespace eg::mpi {
+
+struct DistributedJob {
+  std::string input{}, output{};
+  ReadOptions read{};
+  ExtractOptions options{};  // threads 0: the cores of a node shared by its ranks
+  MeshWriteOptions write{};
+  std::size_t memory_limit = 0;       // per rank, as eg::BrickOptions::for_source takes it
+  std::optional<std::int64_t> brick;  // cells per brick (default: for_source's choice)
+  // Files rank 0 writes after the job (e.g. the --stats JSON): checked to be writable
+  // before the work starts, as the output is.
+  std::vector<std::string> rank0_files{};
+};
+
+// What one rank did (plain numbers, so that rank 0 gathers them as they are).
+struct RankReport {
+  double bricks = 0, estimated_cost = 0;
+  double vertices = 0, triangles = 0;  // owned vertices, triangles of its bricks
+  double bytes_read = 0, file_bytes_read = 0, range_bytes_read = 0;
+  double neighbours = 0, seam_pairs_sent = 0, seam_pairs_received = 0, seam_bytes_sent = 0, seam_bytes_received = 0;
+  double ranges_seconds = 0, extract_seconds = 0, weld_seconds = 0, write_seconds = 0, seconds = 0;
+  double max_rss_bytes = 0;
+  double threads = 0;
+};
+
+struct DistributedReport {
+  std::uint64_t vertices = 0, triangles = 0;
+  std::int64_t brick = 0;
+  std::size_t bricks = 0, active_bricks = 0;
+  bool stored_ranges = false;  // the source had them (no pass to compute them)
+  double seconds = 0.0;        // wall time on rank 0, from opening the volume to the renamed file
+  std::vector<RankReport> ranks{};  // on rank 0 only: one per rank
+};
+
+// Collective over comm. Throws eg::Error on every rank when any rank fails.
+DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job);
+
+}  // namespace eg::mpi

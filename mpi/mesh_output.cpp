@@ -1,0 +1,194 @@
+#include "mpi/mesh_output.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <new>
+
+#include "io/atomic_file.h"
+#include "io/mesh_formats.h"
+#include "mpi/agreement.h"
+
+namespace eg::mpi {
+namespace {
+
+// Messages and MPI-IO calls move at most this much at once (counts are ints).
+constexpr std::size_t kChunkBytes = std::size_t(1) << 28;
+
+std::string mpi_error_text(int err) {
+  char text[MPI_MAX_ERROR_STRING];
+  int length = 0;
+  MPI_Error_string(err, text, &length);
+  return std::string(text, std::size_t(length));
+}
+
+// Which fields every record has: what the single-process sink fixes from the first
+// piece with vertices (normals) and the first with triangles (face groups).
+io::RecordLayout job_layout(MPI_Comm comm, const RankPart& part) {
+  int mine[2] = {part.vertex_count() > 0 && !part.normals.empty(), part.triangle_count() > 0 && !part.face_groups.empty()};
+  int any[2] = {0, 0};
+  MPI_Allreduce(mine, any, 2, MPI_INT, MPI_LOR, comm);
+  return {any[0] != 0, any[1] != 0};
+}
+
+std::string formatted(const std::function<void(const io::WriteBytes&)>& write) {
+  std::string bytes;
+  write([&](const char* data, std::size_t size) { bytes.append(data, size); });
+  return bytes;
+}
+
+template <class T>
+void send_array(MPI_Comm comm, const Buffer<T>& a, int tag) {
+  const std::uint64_t n = a.size();
+  MPI_Send(&n, 1, MPI_UINT64_T, 0, tag, comm);
+  const char* p = reinterpret_cast<const char*>(a.data());
+  for (std::size_t done = 0, bytes = n * sizeof(T); done < bytes;) {
+    const std::size_t k = std::min(kChunkBytes, bytes - done);
+    MPI_Send(p + done, int(k), MPI_BYTE, 0, tag, comm);
+    done += k;
+  }
+}
+
+template <class T>
+void recv_array(MPI_Comm comm, Buffer<T>& a, int from, int tag) {
+  std::uint64_t n = 0;
+  MPI_Recv(&n, 1, MPI_UINT64_T, from, tag, comm, MPI_STATUS_IGNORE);
+  a.resize(std::size_t(n));
+  char* p = reinterpret_cast<char*>(a.data());
+  for (std::size_t done = 0, bytes = n * sizeof(T); done < bytes;) {
+    const std::size_t k = std::min(kChunkBytes, bytes - done);
+    MPI_Recv(p + done, int(k), MPI_BYTE, from, tag, comm, MPI_STATUS_IGNORE);
+    done += k;
+  }
+}
+
+}  // namespace
+
+OutputReservation::~OutputReservation() {
+  if (owner_) ::unlink(temporary_.c_str());
+}
+
+void OutputReservation::reserve(const std::string& target) {
+  target_ = target;
+  { io::AtomicFile probe(target); }  // the directory exists and is writable, the target is no directory
+  const std::size_t slash = target.rfind('/');
+  const std::string dir = slash == std::string::npos ? "." : target.substr(0, slash);
+  const std::string base = slash == std::string::npos ? target : target.substr(slash + 1);
+  temporary_ = (dir.empty() ? "" : dir) + "/." + base + ".tmp-mpi-" + std::to_string(::getpid());
+  const int fd = ::open(temporary_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  if (fd < 0) throw Error(ErrorCode::IoError, "cannot write " + target + ": " + std::strerror(errno));
+  ::close(fd);
+  owner_ = true;
+}
+
+void OutputReservation::share(MPI_Comm comm, int rank) {
+  std::uint64_t length = temporary_.size();
+  MPI_Bcast(&length, 1, MPI_UINT64_T, 0, comm);
+  temporary_.resize(length);
+  MPI_Bcast(temporary_.data(), int(length), MPI_CHAR, 0, comm);
+}
+
+void OutputReservation::commit() {
+  if (!owner_) return;
+  if (std::rename(temporary_.c_str(), target_.c_str()) != 0)
+    throw Error(ErrorCode::IoError, "cannot write " + target_ + ": " + std::strerror(errno));
+  owner_ = false;
+}
+
+void write_ply_collective(MPI_Comm comm, const std::string& temporary, const RankPart& part) {
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  const io::RecordLayout layout = job_layout(comm, part);
+  const MeshPiece piece = part.piece();
+  const std::string header = io::ply_header(part.total_vertices, part.total_triangles, layout);
+  const std::string vertices = formatted([&](const io::WriteBytes& w) { io::write_ply_vertices(w, piece, layout); });
+  const std::string faces = formatted([&](const io::WriteBytes& w) { io::write_ply_faces(w, piece, layout); });
+  // Where each rank's bytes go: its vertex records after the header and the earlier
+  // ranks' vertex records, its face records after all vertex records and the earlier
+  // ranks' face records.
+  std::uint64_t mine[2] = {vertices.size(), faces.size()}, before[2] = {0, 0}, total[2] = {0, 0};
+  MPI_Exscan(mine, before, 2, MPI_UINT64_T, MPI_SUM, comm);
+  if (rank == 0) before[0] = before[1] = 0;  // MPI_Exscan leaves rank 0's undefined
+  MPI_Allreduce(mine, total, 2, MPI_UINT64_T, MPI_SUM, comm);
+  struct Chunk {
+    MPI_Offset at;
+    const char* data;
+    std::size_t size;
+  };
+  std::vector<Chunk> chunks;
+  auto add = [&](MPI_Offset at, const std::string& bytes) {
+    for (std::size_t done = 0; done < bytes.size(); done += kChunkBytes)
+      chunks.push_back({at + MPI_Offset(done), bytes.data() + done, std::min(kChunkBytes, bytes.size() - done)});
+  };
+  if (rank == 0) add(0, header);
+  add(MPI_Offset(header.size() + before[0]), vertices);
+  add(MPI_Offset(header.size() + total[0] + before[1]), faces);
+  std::uint64_t rounds = chunks.size(), most = 0;
+  MPI_Allreduce(&rounds, &most, 1, MPI_UINT64_T, MPI_MAX, comm);
+
+  std::string failure;
+  auto check = [&](int err, const char* what) {
+    if (err != MPI_SUCCESS && failure.empty()) failure = std::string(what) + ": " + mpi_error_text(err);
+  };
+  MPI_File file;
+  const int opened = MPI_File_open(comm, temporary.c_str(), MPI_MODE_WRONLY, MPI_INFO_NULL, &file);
+  // Opening is collective and fails on every rank or none (the same file for all).
+  if (opened != MPI_SUCCESS) throw Error(ErrorCode::IoError, "cannot write " + temporary + ": " + mpi_error_text(opened));
+  for (std::uint64_t i = 0; i < most; ++i) {
+    MPI_Status status;
+    if (i < chunks.size())
+      check(MPI_File_write_at_all(file, chunks[i].at, chunks[i].data, int(chunks[i].size), MPI_BYTE, &status), "write");
+    else
+      check(MPI_File_write_at_all(file, 0, nullptr, 0, MPI_BYTE, &status), "write");
+  }
+  check(MPI_File_sync(file), "sync");
+  check(MPI_File_close(&file), "close");
+  if (!failure.empty()) throw Error(ErrorCode::IoError, "cannot write " + temporary + ": " + failure);
+}
+
+std::vector<RankPart> gather_parts(MPI_Comm comm, RankPart part) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  constexpr int kTag = 17002;
+  std::vector<RankPart> parts;
+  if (rank != 0) {
+    const std::uint64_t firsts[2] = {part.first_vertex, part.first_triangle};
+    MPI_Send(firsts, 2, MPI_UINT64_T, 0, kTag, comm);
+    send_array(comm, part.positions, kTag);
+    send_array(comm, part.normals, kTag);
+    send_array(comm, part.triangles, kTag);
+    send_array(comm, part.face_groups, kTag);
+    return parts;
+  }
+  try {
+    parts.resize(std::size_t(size));
+    parts[0] = std::move(part);
+    for (int r = 1; r < size; ++r) {
+      RankPart& p = parts[std::size_t(r)];
+      std::uint64_t firsts[2] = {0, 0};
+      MPI_Recv(firsts, 2, MPI_UINT64_T, r, kTag, comm, MPI_STATUS_IGNORE);
+      p.first_vertex = firsts[0], p.first_triangle = firsts[1];
+      recv_array(comm, p.positions, r, kTag);
+      recv_array(comm, p.normals, r, kTag);
+      recv_array(comm, p.triangles, r, kTag);
+      recv_array(comm, p.face_groups, r, kTag);
+    }
+  } catch (const std::bad_alloc&) {
+    abort_job(comm, "out of memory gathering the mesh on rank 0");
+  }
+  return parts;
+}
+
+void write_gathered(const std::vector<RankPart>& parts, const std::string& path, const MeshWriteOptions& options) {
+  const std::unique_ptr<MeshSink> sink = mesh_file_sink(path, options);
+  for (const RankPart& p : parts) sink->append(p.piece());
+  sink->finish();
+}
+
+}  // namespace eg::mpi

@@ -1,0 +1,56 @@
+// Writing the job's mesh. Binary PLY is written collectively with MPI-IO: every rank
+// formats its part (mpi/rank_part.h) with the single-process writer's record formatters
+// (io/mesh_formats.h) and writes it at its offset (MPI_Exscan of the parts' bytes),
+// rank 0 the header too, so the file is byte-identical to the single-process one. Other
+// formats (.drc, .obj, .stl) are gathered to rank 0 and written there by the
+// single-process sink (rank 0 then holds the whole mesh). Either way the bytes go to a
+// temporary file beside the target that rank 0 renames over it once every rank is done,
+// and removes otherwise.
+#pragma once
+
+#include <mpi.h>
+
+#include <string>
+
+#include "edgegroups/edgegroups.h"
+#include "mpi/rank_part.h"
+
+namespace eg::mpi {
+
+// The target's temporary file, reserved by rank 0 (the other ranks only know its name):
+// removed on destruction unless commit() renamed it over the target.
+class OutputReservation {
+ public:
+  OutputReservation() = default;
+  ~OutputReservation();
+  OutputReservation(const OutputReservation&) = delete;
+  OutputReservation& operator=(const OutputReservation&) = delete;
+
+  // Rank 0: checks that `target` can be written (as io::AtomicFile does, with its
+  // messages) and creates the empty temporary file. Throws Error(IoError).
+  void reserve(const std::string& target);
+  // Collective: every rank learns the temporary file's name.
+  void share(MPI_Comm comm, int rank);
+  // Rank 0: renames the temporary file over the target. Throws Error(IoError).
+  void commit();
+
+  const std::string& temporary() const { return temporary_; }
+
+ private:
+  std::string target_, temporary_;
+  bool owner_ = false;  // this rank created the file
+};
+
+// Collective: writes every rank's part into the (reserved, empty) file `temporary` as
+// one binary PLY. Throws Error(IoError) on the ranks whose writes failed, after every
+// rank has made the same MPI-IO calls.
+void write_ply_collective(MPI_Comm comm, const std::string& temporary, const RankPart& part);
+
+// Collective: the parts of every rank, received by rank 0 in rank order (empty on the
+// other ranks). A failure mid-transfer ends the job (abort_job, mpi/agreement.h).
+std::vector<RankPart> gather_parts(MPI_Comm comm, RankPart part);
+
+// Rank 0: the gathered parts through the single-process file sink into `path`.
+void write_gathered(const std::vector<RankPart>& parts, const std::string& path, const MeshWriteOptions& options);
+
+}  // namespace eg::mpi

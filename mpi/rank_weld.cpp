@@ -1,0 +1,103 @@
+#include "mpi/rank_weld.h"
+
+#include <algorithm>
+#include <string>
+
+#include "engine/grid_keys.h"
+
+namespace eg::mpi {
+namespace {
+
+constexpr int kSeamTag = 17001;
+
+}  // namespace
+
+RankWeld::RankWeld(const BrickPartition& partition, int rank, const Buffer<std::uint64_t>& vertex_edges)
+    : partition_(partition), rank_(rank), own_(vertex_edges.size(), 1), global_(vertex_edges.size(), 0), neighbours_(partition.neighbours(rank)),
+      send_(neighbours_.size()) {
+  const BrickGrid& grid = partition.grid();
+  for (std::size_t v = 0; v < vertex_edges.size(); ++v) {
+    std::int64_t bricks[4];
+    const int n = grid.edge_bricks(decode_edge(vertex_edges[v], grid.dims()), bricks);
+    if (n == 1) {  // inside a brick: no other rank can have it
+      ++own_count_;
+      continue;
+    }
+    std::int64_t first = -1;
+    int ranks[4];
+    for (int i = 0; i < n; ++i) {
+      const std::int64_t p = partition.position(bricks[i]);
+      ranks[i] = p < 0 ? -1 : partition.rank_at(p);
+      if (p >= 0 && (first < 0 || p < first)) first = p;
+    }
+    const int owner = partition.rank_at(first);  // a brick of this rank holds it, so first >= 0
+    if (owner != rank) {
+      own_[v] = 0;
+      foreign_.push_back({vertex_edges[v], v});
+      continue;
+    }
+    ++own_count_;
+    for (int i = 0; i < n; ++i) {
+      if (ranks[i] < 0 || ranks[i] == rank) continue;
+      const auto it = std::lower_bound(neighbours_.begin(), neighbours_.end(), ranks[i]);
+      std::vector<Shared>& list = send_[std::size_t(it - neighbours_.begin())];
+      if (list.empty() || list.back().local != v) list.push_back({vertex_edges[v], v});
+    }
+  }
+  traffic_.neighbours = int(neighbours_.size());
+}
+
+void RankWeld::exchange(MPI_Comm comm, std::uint64_t first_vertex) {
+  std::uint64_t next = first_vertex;
+  for (std::size_t v = 0; v < global_.size(); ++v)
+    if (own_[v]) global_[v] = next++;
+
+  // Later neighbours get (edge, id) pairs of the vertices this rank owns, sorted by edge.
+  std::vector<std::vector<std::uint64_t>> out(neighbours_.size());
+  std::vector<MPI_Request> requests;
+  for (std::size_t i = 0; i < neighbours_.size(); ++i) {
+    if (neighbours_[i] < rank_) continue;
+    std::vector<Shared>& list = send_[i];
+    std::sort(list.begin(), list.end(), [](const Shared& a, const Shared& b) { return a.key < b.key; });
+    out[i].reserve(2 * list.size());
+    for (const Shared& s : list) out[i].insert(out[i].end(), {s.key, global_[s.local]});
+    requests.emplace_back();
+    MPI_Isend(out[i].data(), int(out[i].size()), MPI_UINT64_T, neighbours_[i], kSeamTag, comm, &requests.back());
+    traffic_.pairs_sent += list.size();
+    traffic_.bytes_sent += 8 * out[i].size();
+  }
+  // Earlier neighbours send theirs; this rank's foreign vertices are found among them.
+  std::vector<std::uint64_t> pairs;  // all received, merged: (edge, id), sorted by edge
+  for (int q : neighbours_) {
+    if (q > rank_) continue;
+    MPI_Status status;
+    MPI_Probe(q, kSeamTag, comm, &status);
+    int count = 0;
+    MPI_Get_count(&status, MPI_UINT64_T, &count);
+    const std::size_t at = pairs.size();
+    pairs.resize(at + std::size_t(count));
+    MPI_Recv(pairs.data() + at, count, MPI_UINT64_T, q, kSeamTag, comm, MPI_STATUS_IGNORE);
+    traffic_.pairs_received += std::uint64_t(count) / 2;
+    traffic_.bytes_received += 8 * std::uint64_t(count);
+  }
+  MPI_Waitall(int(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+
+  std::vector<std::pair<std::uint64_t, std::uint64_t>> ids(pairs.size() / 2);
+  for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = {pairs[2 * i], pairs[2 * i + 1]};
+  std::sort(ids.begin(), ids.end());
+  std::size_t missing = 0;
+  for (const Shared& f : foreign_) {
+    const auto it = std::lower_bound(ids.begin(), ids.end(), std::make_pair(f.key, std::uint64_t(0)));
+    if (it == ids.end() || it->first != f.key) {
+      ++missing;
+      continue;
+    }
+    global_[f.local] = it->second;
+  }
+  if (missing > 0)
+    throw Error(ErrorCode::Unsupported,
+                std::to_string(missing) + " vertices on rank " + std::to_string(rank_) +
+                    "'s seams have no owner on an earlier rank (NaN samples next to a rank seam are not supported)");
+}
+
+}  // namespace eg::mpi

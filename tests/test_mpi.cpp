@@ -1,0 +1,240 @@
+// edgegroups-mpi (mpi/, tools/mpi/): under mpirun with 1, 2 and 3 ranks the file is
+// byte-identical to `edgegroups extract --memory-limit ...` with the same flags, on open
+// and closed surfaces, in plain and quality (--no-repair) modes, for every format; a
+// failure on any rank gives every rank a non-zero exit, one message and no file. And the
+// partition itself: contiguous, balanced, with symmetric neighbours.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <algorithm>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "accel/brick_order.h"
+#include "engine/brick_ranges.h"
+#include "mpi/partition.h"
+#include "support/test_support.h"
+
+namespace eg {
+namespace {
+
+using test::TempDir;
+
+test::CliResult run_mpi(int ranks, const std::string& args) {
+  return test::run_command(std::string("'") + EG_MPIEXEC + "' --allow-run-as-root --oversubscribe -np " +
+                           std::to_string(ranks) + " '" + EG_MPI_CLI + "' " + args);
+}
+
+std::string write_raw(const TempDir& tmp, const std::string& name, const std::vector<float>& field) {
+  const std::string path = tmp.file(name);
+  test::write_file(path, std::string(reinterpret_cast<const char*>(field.data()), field.size() * sizeof(float)));
+  return path;
+}
+
+// A closed surface (a torus inside the box) and an open one (a wavy field cut by every
+// face), with partial bricks at the far faces.
+struct Volumes {
+  TempDir tmp;
+  std::string closed, open;
+  Volumes() {
+    const Dims dc{50, 43, 37}, dopen{45, 38, 29};
+    closed = write_raw(tmp, "torus_50x43x37_float32.raw", test::torus_field(dc, {24.5, 21.0, 18.2}, 14.0, 6.5));
+    open = write_raw(tmp, "wavy_45x38x29_float32.raw", test::wavy_field(dopen));
+  }
+};
+
+const Volumes& volumes() {
+  static const Volumes v;
+  return v;
+}
+
+// `edgegroups extract` out of core with `flags`, then edgegroups-mpi with the same flags
+// on `ranks` ranks: the same bytes.
+void expect_same_file(const std::string& input, const std::string& flags, int ranks, const std::string& ext = "ply") {
+  TempDir tmp;
+  const std::string ref = tmp.file("ref." + ext), out = tmp.file("mpi." + ext);
+  const std::string common = "extract '" + input + "' -q --memory-limit 64M " + flags;
+  const auto r = test::run_cli(common + " -o '" + ref + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto m = run_mpi(ranks, common + " -o '" + out + "'");
+  ASSERT_EQ(m.exit_code, 0) << m.err;
+  const std::string a = test::read_file(ref), b = test::read_file(out);
+  ASSERT_GT(a.size(), 400u);
+  EXPECT_TRUE(a == b) << "files differ: " << a.size() << " vs " << b.size() << " bytes (" << flags << ", " << ranks
+                      << " ranks)";
+  EXPECT_EQ(test::list_dir(tmp.path()).size(), 2u);  // no temporary left behind
+}
+
+TEST(Mpi, ClosedSurfaceSameBytesForOneTwoThreeRanks) {
+  for (int ranks : {1, 2, 3})
+    for (const char* mode : {"--plain", "--no-repair"}) {
+      SCOPED_TRACE(std::string(mode) + " " + std::to_string(ranks));
+      expect_same_file(volumes().closed, std::string("--iso 0 --brick 8 ") + mode, ranks);
+    }
+}
+
+TEST(Mpi, OpenSurfaceSameBytesForOneTwoThreeRanks) {
+  for (int ranks : {1, 2, 3})
+    for (const char* mode : {"--plain", "--no-repair"}) {
+      SCOPED_TRACE(std::string(mode) + " " + std::to_string(ranks));
+      expect_same_file(volumes().open, std::string("--iso 0.1 --brick 8 ") + mode, ranks);
+    }
+}
+
+TEST(Mpi, NormalsAndFaceGroupsSameBytes) {
+  for (int ranks : {2, 3}) {
+    expect_same_file(volumes().closed, "--iso 0 --brick 8 --no-repair --normals --face-groups", ranks);
+    expect_same_file(volumes().open, "--iso 0.1 --brick 16 --plain --normals", ranks);
+  }
+}
+
+TEST(Mpi, EveryFormatSameBytes) {
+  for (const char* ext : {"drc", "obj", "stl"}) {
+    SCOPED_TRACE(ext);
+    expect_same_file(volumes().closed, "--iso 0 --brick 8 --plain", 3, ext);
+  }
+}
+
+TEST(Mpi, BrickedVdbWithStoredRangesSameBytes) {
+  TempDir tmp;
+  const std::string vdb = tmp.file("torus.vdb");
+  const auto b = test::run_cli("brick '" + volumes().closed + "' -o '" + vdb + "' --brick 32 -q");
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  for (int ranks : {2, 3}) expect_same_file(vdb, "--iso 0 --no-repair", ranks);
+}
+
+TEST(Mpi, WeldedAndWatertightWithSeamTraffic) {
+  TempDir tmp;
+  const std::string out = tmp.file("m.ply"), stats = tmp.file("s.json");
+  const auto m = run_mpi(3, "extract '" + volumes().closed + "' -q --iso 0 --brick 8 --plain -o '" + out +
+                                "' --stats '" + stats + "'");
+  ASSERT_EQ(m.exit_code, 0) << m.err;
+  const QualityReport q = measure_quality(read_mesh(out));
+  EXPECT_EQ(q.boundary_edges, 0u);
+  EXPECT_EQ(q.nonmanifold_edges, 0u);
+  EXPECT_EQ(q.duplicate_vertices, 0u);
+  EXPECT_EQ(q.euler_characteristic, 0);  // a torus
+  const auto j = nlohmann::json::parse(test::read_file(stats));
+  ASSERT_EQ(j["mpi"]["ranks"].get<int>(), 3);
+  double triangles = 0, vertices = 0, sent = 0, received = 0;
+  for (const auto& r : j["mpi"]["per_rank"]) {
+    triangles += r["triangles"].get<double>();
+    vertices += r["vertices"].get<double>();
+    sent += r["seam_pairs_sent"].get<double>();
+    received += r["seam_pairs_received"].get<double>();
+    EXPECT_GT(r["bricks"].get<double>(), 0);
+  }
+  EXPECT_EQ(triangles, j["triangles"].get<double>());
+  EXPECT_EQ(vertices, j["vertices"].get<double>());
+  EXPECT_EQ(std::size_t(j["triangles"].get<double>()), q.triangles);
+  EXPECT_GT(sent, 0);
+  EXPECT_EQ(sent, received);  // every seam vertex a rank needs arrives, and no other
+  EXPECT_GT(j["mpi"]["seam_bytes"].get<double>(), 0);
+}
+
+// Failures: a non-zero exit code on every rank (mpirun passes it on; 2 for usage and
+// input errors unless `any_code`), exactly one message, no output file and no temporary.
+void expect_clean_failure(const test::CliResult& r, const TempDir& out_dir, const std::string& needle,
+                          bool any_code = false) {
+  if (any_code) EXPECT_NE(r.exit_code, 0) << r.err;
+  else EXPECT_EQ(r.exit_code, 2) << r.err;
+  std::size_t lines = 0;
+  for (std::size_t at = r.err.find("edgegroups-mpi:"); at != std::string::npos; at = r.err.find("edgegroups-mpi:", at + 1))
+    ++lines;
+  EXPECT_EQ(lines, 1u) << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+  EXPECT_TRUE(test::list_dir(out_dir.path()).empty());
+}
+
+TEST(Mpi, DefaultModeWithRepairIsRefused) {
+  TempDir out;
+  const auto r = run_mpi(2, "extract '" + volumes().closed + "' -q --iso 0 --brick 8 -o '" + out.file("m.ply") + "'");
+  expect_clean_failure(r, out, "repair pass is not distributed");
+}
+
+TEST(Mpi, MissingInputAndBadOutputFailOnce) {
+  TempDir out;
+  expect_clean_failure(run_mpi(3, "extract '" + out.file("none_8x8x8_uint8.raw") + "' -q --iso 1 --plain -o '" +
+                                      out.file("m.ply") + "'"),
+                       out, "none_8x8x8_uint8.raw");
+  expect_clean_failure(run_mpi(2, "extract '" + volumes().closed + "' -q --iso 0 --plain -o '" + out.file("no/m.ply") + "'"),
+                       out, "no/m.ply");
+  expect_clean_failure(run_mpi(2, "extract '" + volumes().closed + "' -q --iso 0 --plain -o '" + out.file("m.xyz") + "'"),
+                       out, "m.xyz");
+}
+
+// A .vdb with damaged bytes in one of its tile grids (six 64^3 tiles; the damage hits a
+// tile only the middle rank reads): that rank fails, yet every rank stops, with one
+// message, the failing rank's.
+TEST(Mpi, ADamagedBrickOnOneRankStopsEveryRank) {
+  TempDir tmp, out;
+  const Dims dims{150, 70, 40};
+  const std::string raw = write_raw(tmp, "torus_150x70x40_float32.raw", test::torus_field(dims, {74.5, 34.5, 19.5}, 50, 9));
+  const std::string vdb = tmp.file("torus.vdb");
+  ASSERT_EQ(test::run_cli("brick '" + raw + "' -o '" + vdb + "' --brick 32 --compression zip -q").exit_code, 0);
+  expect_same_file(vdb, "--iso 0 --plain", 3);  // intact, it works
+  std::string bytes = test::read_file(vdb);
+  for (std::size_t i = 13 * bytes.size() / 20; i < 14 * bytes.size() / 20; i += 7) bytes[i] = char(bytes[i] ^ 0x5a);
+  test::write_file(vdb, bytes);
+  const auto r = run_mpi(3, "extract '" + vdb + "' -q --iso 0 --plain -o '" + out.file("m.ply") + "'");
+  // (Which error the damage makes is OpenVDB's: a decompression error, or a size read
+  // from damaged bytes too large to allocate.)
+  expect_clean_failure(r, out, "edgegroups-mpi: rank 1: ", true);
+}
+
+TEST(MpiPartition, RunsAreContiguousAndBalanced) {
+  const std::vector<double> costs = {5, 1, 1, 1, 1, 1, 9, 1, 1, 1, 1, 1};
+  for (int ranks = 1; ranks <= 14; ++ranks) {
+    const std::vector<std::size_t> b = mpi::balanced_runs(costs, ranks);
+    ASSERT_EQ(b.size(), std::size_t(ranks) + 1);
+    EXPECT_EQ(b.front(), 0u);
+    EXPECT_EQ(b.back(), costs.size());
+    for (int r = 0; r < ranks; ++r) {
+      ASSERT_LE(b[std::size_t(r)], b[std::size_t(r) + 1]);
+      double sum = 0;
+      for (std::size_t i = b[std::size_t(r)]; i < b[std::size_t(r) + 1]; ++i) sum += costs[i];
+      // Midpoint rule: a run exceeds its share by less than one item (the largest, 9).
+      EXPECT_LE(sum, 24.0 / ranks + 9.0) << ranks << " ranks, run " << r;
+    }
+  }
+  EXPECT_EQ(mpi::balanced_runs({1, 1, 1, 1}, 2), (std::vector<std::size_t>{0, 2, 4}));
+}
+
+TEST(MpiPartition, NeighboursAreSymmetricAndCoverEverySharedEdge) {
+  const Dims dims{45, 38, 29};
+  const std::vector<float> field = test::wavy_field(dims);
+  const auto source = view_source(test::view_of(field, dims));
+  const BrickGrid grid(dims, 8);
+  const std::vector<std::uint32_t> order = ordered_active_bricks(grid, compute_brick_ranges(*source, 8), 0.1);
+  for (int ranks : {2, 3, 5}) {
+    const mpi::BrickPartition p(grid, order, ranks);
+    std::size_t total = 0;
+    for (int r = 0; r < ranks; ++r) {
+      total += p.bricks_of(r).size();
+      for (std::uint32_t b : p.bricks_of(r)) EXPECT_EQ(p.rank_at(p.position(b)), r);
+      for (int q : p.neighbours(r)) {
+        const std::vector<int> back = p.neighbours(q);
+        EXPECT_TRUE(std::find(back.begin(), back.end(), r) != back.end()) << r << " -> " << q;
+      }
+    }
+    EXPECT_EQ(total, order.size());
+    // Every grid edge shared by bricks of two ranks joins neighbours.
+    for (std::int64_t key = 0; key < 3 * dims[0] * dims[1] * dims[2]; key += 7) {
+      const GridEdge e = decode_edge(std::uint64_t(key), dims);
+      if (e.p[e.axis] + 1 >= dims[e.axis]) continue;
+      std::int64_t bricks[4];
+      const int n = grid.edge_bricks(e, bricks);
+      for (int i = 0; i < n; ++i)
+        for (int k = 0; k < n; ++k) {
+          const std::int64_t a = p.position(bricks[i]), c = p.position(bricks[k]);
+          if (a < 0 || c < 0 || p.rank_at(a) == p.rank_at(c)) continue;
+          const std::vector<int> nb = p.neighbours(p.rank_at(a));
+          EXPECT_TRUE(std::find(nb.begin(), nb.end(), p.rank_at(c)) != nb.end());
+        }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace eg

@@ -55,7 +55,19 @@ struct CutPolicy {
   // the midpoint projection cannot move: an edge cut at its middle (common on integer
   // data at an isovalue of k + 0.5) has its midpoint on the tangent plane already.
   double target = 0.5;
+  // Macet::Warp (engine/macet_warp.h): grid points nearer the surface than this many
+  // cells of the smallest spacing move away from it (`strength` of their deficit).
+  double warp_distance = 0.4;
 };
+
+// The samples of halo a box needs around its own so that its edges' vertices are the
+// whole grid's (one declaration for the kernel's boxes and the bricks of accel/): the
+// central-difference neighbours of each edge's ends, read by the normals and by every
+// Macet (the warp's per-point move reads the same neighbours: its gradient and the cuts
+// of the point's other edges).
+inline int placement_halo(const CutPolicy& cut, bool normals) noexcept {
+  return normals || cut.macet != Macet::None ? 1 : 0;
+}
 
 // Macet as a projection (the paper's Section 4.2): the edge midpoint m projected onto
 // the tangent plane at the cut point c with unit normal n. Guard: a move longer than

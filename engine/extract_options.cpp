@@ -32,12 +32,13 @@ const char* macet_name(Macet macet) noexcept {
     case Macet::None: return "none";
     case Macet::Projection: return "projection";
     case Macet::Transform: return "transform";
+    case Macet::Warp: return "warp";
   }
   return "?";
 }
 
 std::optional<Macet> parse_macet(std::string_view name) noexcept {
-  for (Macet m : {Macet::None, Macet::Projection, Macet::Transform})
+  for (Macet m : {Macet::None, Macet::Projection, Macet::Transform, Macet::Warp})
     if (name == macet_name(m)) return m;
   return std::nullopt;
 }
@@ -112,6 +113,8 @@ ExtractionPlan plan_extraction(const ExtractOptions& o) {
   require(o.macet_max_move > 0 && std::isfinite(o.macet_max_move), C::InvalidArgument,
           "the Macet move limit must be a positive number of cells");
   require(o.macet_strength > 0 && o.macet_strength <= 1, C::InvalidArgument, "the Macet strength must be in (0, 1]");
+  require(o.macet_distance > 0 && o.macet_distance <= 1, C::InvalidArgument,
+          "the Macet warp distance must be in (0, 1] cells");
   require(parse_cell(cell_name(o.cell)).has_value(), C::InvalidArgument, "unknown cell");
   if (o.repair) {
     require(o.repair_threshold > 0 && o.repair_threshold <= 1, C::InvalidArgument,
@@ -133,6 +136,7 @@ ExtractionPlan plan_extraction(const ExtractOptions& o) {
   cut.macet = o.macet;
   cut.max_move = o.macet_max_move;
   cut.strength = o.macet_strength;
+  cut.warp_distance = o.macet_distance;
 
   MarchingCubesParams& mc = plan.cubes;
   mc.isovalue = o.isovalue;

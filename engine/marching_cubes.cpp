@@ -91,6 +91,7 @@ struct Scratch {
   Buffer<std::uint8_t> cases;
   Buffer<std::int32_t> edges;  // x of the active edges of one axis of a row
   Buffer<char> gradients;      // 3 rows x 3 components, in the placement precision (at most double)
+  Buffer<char> warp;           // Macet::Warp: 3 rows x WarpRow's 5 arrays, made on first use
   // One batch of edges to place (engine/vertex_placement.h), made on first use.
   std::unique_ptr<EdgeBatch<float>> float_batch;
   std::unique_ptr<EdgeBatch<double>> double_batch;
@@ -150,7 +151,7 @@ class Kernel {
         field_{static_cast<const T*>(v.data), v.dims, p.offset, p.grid, v.spacing, v.origin},
         box_lo_(p.box_lo), vertex_edges_(p.vertex_edges), triangle_cells_(p.triangle_cells),
         iso_(p.isovalue), below_(p.isovalue), normals_(p.normals), face_groups_(p.face_groups), cut_(p.cut), rule_(p.cut),
-        spacing_(v.spacing), origin_(v.origin),
+        warp_(warp_constants<Real>(p.cut, v.spacing, p.isovalue)), spacing_(v.spacing), origin_(v.origin),
         moves_(p.cut.gain > 0 || p.cut.macet != Macet::None),
         table_(p.table ? *p.table : classic_case_table()),
         progress_(p.progress, 4.0 * double(Y_ * Z_)), stats_(p.stats), bad_cells_(p.bad_cells),
@@ -348,6 +349,18 @@ class Kernel {
     }
   }
 
+  // The warp (engine/macet_warp.h) of the samples [x0, x1] of the box row at global
+  // (gy, gz), from the row's gradients g, into out (indexed by box x).
+  void row_warp(std::int64_t gy, std::int64_t gz, std::int64_t x0, std::int64_t x1, Real* const (&g)[3],
+                const WarpRow<Real>& out) const {
+    const Dims& n = field_.grid;
+    const std::int64_t bx = box_lo_[0];
+    const bool on_face[4] = {gy == 0, gy + 1 == n[1], gz == 0, gz + 1 == n[2]};
+    warp_row(view_row(gy, gz) + bx, view_row(gy > 0 ? gy - 1 : gy, gz) + bx, view_row(gy + 1 < n[1] ? gy + 1 : gy, gz) + bx,
+             view_row(gy, gz > 0 ? gz - 1 : gz) + bx, view_row(gy, gz + 1 < n[2] ? gz + 1 : gz) + bx, bx, n[0], on_face, x0,
+             x1, g[0], g[1], g[2], warp_h_, warp_, out);
+  }
+
   // Pass 4: one vertex per active edge whose lower end is in row r: the edges from the
   // state bits, their samples and gradients from rows of the view, into the task's batch
   // (engine/vertex_placement.h), which is placed and written whenever it fills up and
@@ -366,6 +379,23 @@ class Kernel {
       if (n.has_y) row_gradients(gy + 1, gz, n.first, n.last, grad_row(1, 0), grad_row(1, 1), grad_row(1, 2));
       if (n.has_z) row_gradients(gy, gz + 1, n.first, n.last, grad_row(2, 0), grad_row(2, 1), grad_row(2, 2));
     }
+    // Under the warp each grid point's move is made once, here, for all its edges.
+    const bool warp = cut_.macet == Macet::Warp;
+    if (warp && scratch.warp.empty()) scratch.warp.resize(15 * scratch.stride * sizeof(double));
+    Real* warp_data = reinterpret_cast<Real*>(scratch.warp.data());
+    auto warp_rows = [&](int k) {
+      Real* w = warp_data + 5 * std::size_t(k) * scratch.stride;
+      return WarpRow<Real>{w, w + scratch.stride, {w + 2 * scratch.stride, w + 3 * scratch.stride, w + 4 * scratch.stride}};
+    };
+    auto warp_at = [&](int k, std::int64_t x) {
+      const WarpRow<Real> w = warp_rows(k);
+      return WarpPoint<Real>{w.sigma[x], w.gradient_length[x], {w.move[0][x], w.move[1][x], w.move[2][x]}};
+    };
+    if (warp)
+      for (int k = 0; k < 3; ++k)
+        if (k == 0 || (k == 1 ? n.has_y : n.has_z))
+          row_warp(gy + (k == 1), gz + (k == 2), n.first, n.last, {grad_row(k, 0), grad_row(k, 1), grad_row(k, 2)},
+                   warp_rows(k));
     std::size_t id = vertex_base_[std::size_t(r)];
     const T* row0 = view_row(gy, gz) + box_lo_[0];
     EdgeBatch<Real>& b = scratch.batch<Real>();
@@ -403,6 +433,7 @@ class Kernel {
             b.g0[c][i] = grad_row(0, a)[x];
             b.g1[c][i] = grad_row(k1, a)[x + step];
           }
+        if (warp) b.set_warp(i, warp_at(0, x), warp_at(k1, x + step), axis);
         if (projection) {
           const std::int64_t p[3] = {box_lo_[0] + x, gy, gz};
           b.set_frame(i, edge_frame<Real>(spacing_, field_.grid, p, axis), axis);
@@ -678,9 +709,11 @@ class Kernel {
   const bool face_groups_;
   const CutPolicy cut_;
   const PlacementRule<Real> rule_;
+  const WarpConstants<Real> warp_;
   // Cut points only (no gradients, gain or Macet): vertices are written directly.
   const bool linear_ = !normals_ && cut_.gain == 0 && cut_.macet == Macet::None;
   const Vec3 spacing_, origin_;
+  const Real warp_h_[3] = {Real(spacing_[0]), Real(spacing_[1]), Real(spacing_[2])};  // the warp's spacing
   const bool moves_;  // the cut policy can move vertices off the plain cut point
   StatsTally tally_;
   const CaseTable& table_;
@@ -719,10 +752,10 @@ MarchingCubesParams resolve_box(const VolumeView& volume, const MarchingCubesPar
     p.box_hi = {volume.dims[0] - 1, volume.dims[1] - 1, volume.dims[2] - 1};
     return p;
   }
-  const bool stencil = p.normals || p.cut.macet != Macet::None;
+  const std::int64_t halo = placement_halo(p.cut, p.normals);
   for (int a = 0; a < 3; ++a) {
-    const std::int64_t need_lo = stencil ? std::max<std::int64_t>(0, p.box_lo[a] - 1) : p.box_lo[a];
-    const std::int64_t need_hi = stencil ? std::min(p.grid[a] - 1, p.box_hi[a] + 1) : p.box_hi[a];
+    const std::int64_t need_lo = std::max<std::int64_t>(0, p.box_lo[a] - halo);
+    const std::int64_t need_hi = std::min(p.grid[a] - 1, p.box_hi[a] + halo);
     if (p.box_lo[a] < 0 || p.box_hi[a] >= p.grid[a] || p.box_lo[a] > p.box_hi[a])
       throw Error(ErrorCode::InvalidArgument, "the brick's box lies outside its grid");
     if (need_lo < p.offset[a] || need_hi >= p.offset[a] + volume.dims[a])

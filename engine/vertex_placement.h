@@ -23,7 +23,9 @@
 //   Vec3 spacing() const;
 //   Vec3 origin() const;
 // A vertex reads its edge's two samples and, for normals and Macet, their
-// central-difference neighbours: a brick needs a halo of one sample.
+// central-difference neighbours: a brick needs a halo of one sample (placement_halo,
+// engine/cut_policy.h). Under Macet::Warp each end also carries its grid point's warp
+// (engine/macet_warp.h), computed once per point from the same neighbours.
 #pragma once
 
 #include <algorithm>
@@ -36,6 +38,7 @@
 #include "edgegroups/edgegroups.h"
 #include "engine/cut_policy.h"
 #include "engine/macet_transform.h"
+#include "engine/macet_warp.h"
 
 namespace eg {
 
@@ -178,6 +181,10 @@ struct EdgeBatch {
   Real g0[3][kSize], g1[3][kSize];  // gradients at the lower and the upper end
   Real h[3][kSize];                 // spacing
   Real lo[3][kSize], hi[3][kSize];  // the cells around the edge (Macet's projection only)
+  // The ends' warp (Macet::Warp only, engine/macet_warp.h): deficit, gradient length, move.
+  Real sigma0[kSize], sigma1[kSize];
+  Real length0[kSize], length1[kSize];
+  Real move0[3][kSize], move1[3][kSize];
   // Outputs.
   Real offset[3][kSize];  // the vertex from the lower end
   Real normal[3][kSize];  // unit, along -grad f
@@ -185,6 +192,16 @@ struct EdgeBatch {
   // 0 or 1, as wide as Real (so the loops that set them vectorize with the rest).
   using Flag = std::conditional_t<sizeof(Real) == 4, std::int32_t, std::int64_t>;
   Flag flat[kSize], shortened[kSize];
+
+  // Edge i's ends' warp, from grid axes to the edge's frame.
+  void set_warp(std::size_t i, const WarpPoint<Real>& w0, const WarpPoint<Real>& w1, int axis) {
+    sigma0[i] = w0.sigma, sigma1[i] = w1.sigma;
+    length0[i] = w0.gradient_length, length1[i] = w1.gradient_length;
+    for (int c = 0; c < 3; ++c) {
+      const int a = (axis + c) % 3;
+      move0[c][i] = w0.move[a], move1[c][i] = w1.move[a];
+    }
+  }
 
   // Edge i's spacing and cells, from the grid's, for an edge from p along axis.
   void set_frame(std::size_t i, const EdgeFrame<Real>& f, int axis) {
@@ -203,9 +220,9 @@ inline Real clamp_value(Real v, Real lo, Real hi) {
   return above > hi ? hi : above;
 }
 
-// Step 2 of the header for a batch of edges: the cut point, displaced by the gain, and
-// Macet's projection of the policy's target point onto the tangent plane there (the
-// caller handles Macet::Transform). Each step is a loop over the batch without
+// Step 2 of the header for a batch of edges: the cut point (of the warped edge under
+// Macet::Warp), displaced by the gain, and Macet's projection of the policy's target
+// point onto the tangent plane there (the caller handles Macet::Transform). Each step is a loop over the batch without
 // branches, so it vectorizes; a batch of one gives the same bits. The caller guarantees
 // that exactly one of f0, f1 is below iso on every edge.
 template <class Real>
@@ -225,12 +242,21 @@ void place_edges(EdgeBatch<Real>& b, Real iso, const PlacementRule<Real>& rule, 
     tp[i] = clamp_value(t, margin, upper);
   }
   Real t[EdgeBatch<Real>::kSize];
+  const bool warp = rule.cut.macet == Macet::Warp;
+  if (warp) {
+    const Real* __restrict s0 = b.sigma0;
+    const Real* __restrict s1 = b.sigma1;
+    const Real* __restrict l0 = b.length0;
+    const Real* __restrict l1 = b.length1;
+    _Pragma("omp simd")
+    for (std::size_t i = 0; i < n; ++i) t[i] = warp_cut(f0[i], f1[i], iso, ha[i], s0[i], s1[i], l0[i], l1[i], tp[i]);
+  } else {
+    for (std::size_t i = 0; i < n; ++i) t[i] = tp[i];
+  }
   if (rule.cut.gain > 0) {
     const double e = rule.gain_exponent;
     _Pragma("omp simd")
-    for (std::size_t i = 0; i < n; ++i) t[i] = Real(clamp_cut(fast_gain(e, double(tp[i]))));
-  } else {
-    for (std::size_t i = 0; i < n; ++i) t[i] = tp[i];
+    for (std::size_t i = 0; i < n; ++i) t[i] = Real(clamp_cut(fast_gain(e, double(t[i]))));
   }
   Real* __restrict oa = b.offset[0];
   Real* __restrict ob = b.offset[1];
@@ -243,10 +269,24 @@ void place_edges(EdgeBatch<Real>& b, Real iso, const PlacementRule<Real>& rule, 
     ob[i] = 0, oc[i] = 0;
     flat[i] = 0, shortened[i] = 0;
   }
+  if (warp) {  // a' + t (b' - a') with a' = move0, b' = h e_a + move1, from the lower end
+    const Real* __restrict m0a = b.move0[0];
+    const Real* __restrict m0b = b.move0[1];
+    const Real* __restrict m0c = b.move0[2];
+    const Real* __restrict m1a = b.move1[0];
+    const Real* __restrict m1b = b.move1[1];
+    const Real* __restrict m1c = b.move1[2];
+    _Pragma("omp simd")
+    for (std::size_t i = 0; i < n; ++i) {
+      oa[i] = m0a[i] + t[i] * ((ha[i] + m1a[i]) - m0a[i]);
+      ob[i] = m0b[i] + t[i] * (m1b[i] - m0b[i]);
+      oc[i] = m0c[i] + t[i] * (m1c[i] - m0c[i]);
+    }
+  }
   Real* __restrict na = b.normal[0];
   Real* __restrict nb = b.normal[1];
   Real* __restrict nc = b.normal[2];
-  if (!want_normal && rule.cut.macet == Macet::None) {
+  if (!want_normal && (rule.cut.macet == Macet::None || warp)) {
     for (std::size_t i = 0; i < n; ++i) na[i] = 0, nb[i] = 0, nc[i] = 0;
     return;
   }
@@ -353,6 +393,27 @@ EdgeSamples<Real> field_samples(const Field& f, const std::int64_t p[3], int axi
   return s;
 }
 
+// The warp of grid point c with gradient g (engine/macet_warp.h), from a Field: its axis
+// neighbours (c itself where the grid ends, as the kernel's rows do).
+template <class Real, class Field>
+WarpPoint<Real> field_warp(const Field& f, const std::int64_t c[3], const Real (&g)[3], const WarpConstants<Real>& k) {
+  const Dims n = f.dims();
+  const Vec3 spacing = f.spacing();
+  const Real inf = std::numeric_limits<Real>::infinity();
+  Real nb[6], h[3], lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    std::int64_t m[3] = {c[0], c[1], c[2]}, u[3] = {c[0], c[1], c[2]};
+    if (c[a] > 0) --m[a];
+    if (c[a] + 1 < n[a]) ++u[a];
+    nb[2 * a] = Real(f.value(m[0], m[1], m[2]));
+    nb[2 * a + 1] = Real(f.value(u[0], u[1], u[2]));
+    h[a] = Real(spacing[a]);
+    lo[a] = c[a] == 0 ? Real(0) : -inf;
+    hi[a] = c[a] + 1 == n[a] ? Real(0) : inf;
+  }
+  return warp_point(Real(f.value(c[0], c[1], c[2])), nb, g, h, lo, hi, k);
+}
+
 struct PlacedVertex {
   double position[3];
   double normal[3];  // unit; filled when asked for (or when the policy needed it)
@@ -374,6 +435,12 @@ PlacedVertex place_vertex(const Field& f, const std::int64_t p[3], int axis, dou
     b.g0[c][0] = s.g0[a], b.g1[c][0] = s.g1[a];
   }
   b.set_frame(0, frame, axis);
+  if (rule.cut.macet == Macet::Warp) {
+    const WarpConstants<Real> k = warp_constants<Real>(rule.cut, spacing, iso);
+    std::int64_t q[3] = {p[0], p[1], p[2]};
+    ++q[axis];
+    b.set_warp(0, field_warp(f, p, s.g0, k), field_warp(f, q, s.g1, k), axis);
+  }
   place_edges(b, Real(iso), rule, want_normal);
   PlacedVertex out;
   for (int c = 0; c < 3; ++c) {

@@ -66,6 +66,7 @@ nlohmann::json extract_report_json(const ExtractReport& r) {
                      {"macet", macet_name(o.macet)},
                      {"macet_max_move", o.macet_max_move},
                      {"macet_strength", o.macet_strength},
+                     {"macet_distance", o.macet_distance},
                      {"vertices_moved", s.vertices_moved},
                      {"moves_shortened", s.moves_shortened},
                      {"flat_gradients", s.flat_gradients},

@@ -49,7 +49,9 @@ const Policy kPolicies[] = {{"linear", 0.0, Macet::None},
                             {"projection", 0.0, Macet::Projection},
                             {"projection_displace", 0.3, Macet::Projection},
                             {"transform", 0.0, Macet::Transform},
-                            {"transform_displace", 0.3, Macet::Transform}};
+                            {"transform_displace", 0.3, Macet::Transform},
+                            {"warp", 0.0, Macet::Warp},
+                            {"warp_displace", 0.3, Macet::Warp}};
 
 class EveryPolicyAndTable : public ::testing::TestWithParam<std::tuple<Policy, Table>> {
  protected:

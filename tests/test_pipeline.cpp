@@ -92,7 +92,8 @@ const Policy kPolicies[] = {{"linear", 0.0, Macet::None, 1.0},
                             {"displace", 0.3, Macet::None, 1.0},
                             {"projection", 0.0, Macet::Projection, 1.0},
                             {"quality", 0.3, Macet::Projection, 0.5},
-                            {"transform", 0.3, Macet::Transform, 0.5}};
+                            {"transform", 0.3, Macet::Transform, 0.5},
+                            {"warp", 0.3, Macet::Warp, 0.5}};
 
 ExtractOptions options_for(Table table, const Policy& p, double iso) {
   ExtractOptions o = ExtractOptions::plain(iso);
@@ -167,17 +168,19 @@ TEST(Pipeline, AnyBrickSizeWeldsAClosedSurface) {
   const std::vector<float> field = test::torus_field(dims, {16.5, 14.7, 13.2}, 9.0, 4.0);
   const VolumeView view = view_of(field, dims);
   const auto source = view_source(view);
-  ExtractOptions o = options_for(Table::Dynamic, kPolicies[3], 0.0);
-  const Mesh in_core = extract(view, o);
-  for (std::int64_t brick : {1, 2, 5, 8, 33, 64}) {
-    SCOPED_TRACE("brick " + std::to_string(brick));
-    const Mesh bricked = extract_bricked(*source, o, BrickOptions{brick, 0});
-    expect_same_mesh_up_to_order(in_core, bricked);
-    const QualityReport q = measure_quality(bricked);
-    EXPECT_EQ(q.boundary_edges, 0u);
-    EXPECT_EQ(q.nonmanifold_edges, 0u);
-    EXPECT_EQ(q.duplicate_vertices, 0u);
-    EXPECT_EQ(q.euler_characteristic, 0);
+  for (const Policy& p : {kPolicies[3], kPolicies[5]}) {  // the quality mode's projection, the warp
+    const ExtractOptions o = options_for(Table::Dynamic, p, 0.0);
+    const Mesh in_core = extract(view, o);
+    for (std::int64_t brick : {1, 2, 5, 8, 33, 64}) {
+      SCOPED_TRACE(std::string(p.name) + " brick " + std::to_string(brick));
+      const Mesh bricked = extract_bricked(*source, o, BrickOptions{brick, 0});
+      expect_same_mesh_up_to_order(in_core, bricked);
+      const QualityReport q = measure_quality(bricked);
+      EXPECT_EQ(q.boundary_edges, 0u);
+      EXPECT_EQ(q.nonmanifold_edges, 0u);
+      EXPECT_EQ(q.duplicate_vertices, 0u);
+      EXPECT_EQ(q.euler_characteristic, 0);
+    }
   }
 }
 

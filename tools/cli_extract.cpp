@@ -29,6 +29,7 @@ struct ExtractArgs {
   std::string macet = macet_name(kDefaults.macet);
   double macet_max_move = kDefaults.macet_max_move;
   double macet_strength = kDefaults.macet_strength;
+  double macet_distance = kDefaults.macet_distance;
   bool plain = false;
   std::string cell = cell_name(kDefaults.cell);
   bool repair = kDefaults.repair;
@@ -50,6 +51,7 @@ ExtractOptions extract_options(const ExtractArgs& a, const CLI::App& cmd) {
   if (given("--repair")) o.repair = a.repair;  // either spelling
   o.macet_max_move = a.macet_max_move;
   o.macet_strength = a.macet_strength;
+  o.macet_distance = a.macet_distance;
   o.repair_threshold = a.repair_threshold;
   o.repair_passes = a.repair_passes;
   o.threads = a.threads;
@@ -117,8 +119,11 @@ void add_extract_command(CLI::App& app) {
                   "Move vertices: none; projection (edge midpoint projected onto the tangent plane at\n"
                   "the cut point, the paper's Section 4.2); transform (our reconstruction of the original\n"
                   "Macet edge transformations: gradient push and tangential turn of each active edge,\n"
-                  "then a cut on the trilinear interpolant; engine/macet_transform.h)")
-      ->check(CLI::IsMember({"none", "projection", "transform"}))
+                  "then a cut on the trilinear interpolant; engine/macet_transform.h); warp (our\n"
+                  "reconstruction of Macet as the paper describes it: grid points near the surface\n"
+                  "move away from it, each once for all its edges, then each edge is cut;\n"
+                  "engine/macet_warp.h; with --plain it reproduces the paper's Table 2 Macet columns)")
+      ->check(CLI::IsMember({"none", "projection", "transform", "warp"}))
       ->capture_default_str();
   cmd->add_option("--macet-max-move", args->macet_max_move,
                   "Macet guard: a projection (or transform push) longer than this many cells is shortened to it")
@@ -126,7 +131,13 @@ void add_extract_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--macet-strength", args->macet_strength,
                   "Fraction of the projection's move that is made (1 = the paper's full projection);\n"
-                  "for transform, the strength of both transformations")
+                  "for transform, the strength of both transformations; for warp, the fraction of\n"
+                  "its distance deficit a grid point moves")
+      ->check(CLI::Range(0.001, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--macet-distance", args->macet_distance,
+                  "Warp: grid points nearer the surface than this many cells (of the smallest spacing)\n"
+                  "are moved away from it")
       ->check(CLI::Range(0.001, 1.0))
       ->capture_default_str();
   cmd->add_option("--cell", args->cell,

@@ -210,6 +210,11 @@ enum class Macet {
   // reduced, and the moved segment cut on the trilinear interpolant. macet_strength scales
   // both moves; macet_max_move limits the push.
   Transform,
+  // Our reconstruction of Macet as the paper describes it, a warp of the grid
+  // (engine/macet_warp.h): each grid point nearer the surface than macet_distance cells
+  // moves away from it along its gradient, macet_strength of the way, once for all its
+  // edges, and each edge is cut on its moved ends. Same topology as plain MC.
+  Warp,
 };
 
 // The cells the volume is cut into. Cube: Marching Cubes with `table`.
@@ -228,7 +233,7 @@ enum class Cell { Cube, Kuhn, Bcc };
 // (parse_* returns nullopt for an unknown name).
 const char* table_name(Table table) noexcept;  // "classic", "edgegroup", "dynamic"
 std::optional<Table> parse_table(std::string_view name) noexcept;
-const char* macet_name(Macet macet) noexcept;  // "none", "projection", "transform"
+const char* macet_name(Macet macet) noexcept;  // "none", "projection", "transform", "warp"
 std::optional<Macet> parse_macet(std::string_view name) noexcept;
 const char* cell_name(Cell cell) noexcept;     // "cube", "kuhn", "bcc"
 std::optional<Cell> parse_cell(std::string_view name) noexcept;
@@ -271,6 +276,7 @@ struct ExtractOptions {
   Macet macet = Macet::Projection;
   double macet_max_move = 0.5;  // projection guard: the longest move, in cells
   double macet_strength = 0.5;  // fraction of the projection's move made, in (0, 1] (1: the paper's)
+  double macet_distance = 0.4;  // Macet::Warp: the trigger distance, in (0, 1] cells of the smallest spacing
   Cell cell = Cell::Cube;
   // The repair pass (engine/repair.h): every vertex next to a triangle with radius ratio
   // below repair_threshold moves to whichever of a few per-edge candidate positions

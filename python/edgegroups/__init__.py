@@ -91,15 +91,15 @@ class Mesh:
             len(self.vertices), len(self.faces), "".join(", " + name for name in extras))
 
 
-def _options(mode, cell, table, displace, macet, macet_strength, macet_max_move, repair, repair_threshold,
-             repair_passes, normals, face_groups, threads):
+def _options(mode, cell, table, displace, macet, macet_strength, macet_max_move, macet_distance, repair,
+             repair_threshold, repair_passes, normals, face_groups, threads):
     # displace=True is the paper's gain (as `--displace` without a value), False none.
     if displace is True:
         displace = 0.3
     elif displace is False:
         displace = 0.0
     return dict(mode=mode, cell=cell, table=table, displace=displace, macet=macet, macet_strength=macet_strength,
-                macet_max_move=macet_max_move, repair=repair, repair_threshold=repair_threshold,
+                macet_max_move=macet_max_move, macet_distance=macet_distance, repair=repair, repair_threshold=repair_threshold,
                 repair_passes=repair_passes, normals=normals, face_groups=face_groups, threads=threads)
 
 
@@ -129,8 +129,8 @@ def _warn(messages):
 
 
 def extract(volume, iso, *, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), mode="quality", cell="cube",
-            table=None, displace=None, macet=None, macet_strength=None, macet_max_move=None, repair=None,
-            repair_threshold=None, repair_passes=None, normals=False, face_groups=False, threads=0,
+            table=None, displace=None, macet=None, macet_strength=None, macet_max_move=None, macet_distance=None,
+            repair=None, repair_threshold=None, repair_passes=None, normals=False, face_groups=False, threads=0,
             progress=None):
     """Extracts the isosurface of a volume in memory and measures it.
 
@@ -148,8 +148,8 @@ def extract(volume, iso, *, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), mod
         cell: "cube" (Marching Cubes), "kuhn" or "bcc" (Marching Tetrahedra).
         table: "classic", "edgegroup" or "dynamic".
         displace: Perlin gain on the cut parameters in [0, 1) (True: 0.3, False: 0).
-        macet: "none", "projection" or "transform"; macet_strength in (0, 1],
-            macet_max_move in cells.
+        macet: "none", "projection", "transform" or "warp"; macet_strength in (0, 1],
+            macet_max_move in cells, macet_distance (the warp's trigger) in (0, 1] cells.
         repair: the repair pass on or off; repair_threshold in (0, 1]; repair_passes >= 1.
         normals: also compute per-vertex normals.
         face_groups: keep each triangle's edge group in Mesh.face_groups (the report
@@ -165,7 +165,7 @@ def extract(volume, iso, *, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), mod
         A Mesh with vertices, faces, normals (or None), face_groups (or None) and stats.
         A warning is issued when the isovalue is outside the data (the mesh is empty).
     """
-    options = _options(mode, cell, table, displace, macet, macet_strength, macet_max_move, repair,
+    options = _options(mode, cell, table, displace, macet, macet_strength, macet_max_move, macet_distance, repair,
                        repair_threshold, repair_passes, normals, face_groups, threads)
     if not isinstance(volume, np.ndarray):
         raise TypeError("volume must be a NumPy array, got " + type(volume).__name__)
@@ -178,8 +178,8 @@ def extract(volume, iso, *, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), mod
 
 def extract_file(input, output, iso, *, memory_limit=None, brick=None, dims=None, dtype=None, spacing=None,
                  origin=None, draco_bits=16, mode="quality", cell="cube", table=None, displace=None, macet=None,
-                 macet_strength=None, macet_max_move=None, repair=None, repair_threshold=None, repair_passes=None,
-                 normals=False, face_groups=False, threads=0, progress=None):
+                 macet_strength=None, macet_max_move=None, macet_distance=None, repair=None, repair_threshold=None,
+                 repair_passes=None, normals=False, face_groups=False, threads=0, progress=None):
     """Extracts from a volume file into a mesh file, as ``edgegroups extract INPUT -o OUTPUT``.
 
     The input is any volume file read_volume reads, or a .vdb (from brick, or another
@@ -195,7 +195,7 @@ def extract_file(input, output, iso, *, memory_limit=None, brick=None, dims=None
         The report, the same dict as ``edgegroups extract --stats`` writes (with a
         "bricks" entry out of core).
     """
-    options = _options(mode, cell, table, displace, macet, macet_strength, macet_max_move, repair,
+    options = _options(mode, cell, table, displace, macet, macet_strength, macet_max_move, macet_distance, repair,
                        repair_threshold, repair_passes, normals, face_groups, threads)
     if memory_limit is not None and not isinstance(memory_limit, (int, str)):
         raise TypeError("memory_limit must be a size in bytes or a text like '512M'")

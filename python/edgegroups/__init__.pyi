@@ -15,7 +15,7 @@ _VoxelDType = Union[str, npt.DTypeLike]
 _Mode = Literal["quality", "plain"]
 _CellName = Literal["cube", "kuhn", "bcc"]
 _TableName = Literal["classic", "edgegroup", "dynamic"]
-_MacetName = Literal["none", "projection", "transform"]
+_MacetName = Literal["none", "projection", "transform", "warp"]
 
 class Cancelled(Exception): ...
 class InvalidInputError(ValueError): ...
@@ -50,6 +50,7 @@ def extract(
     macet: Optional[_MacetName] = None,
     macet_strength: Optional[float] = None,
     macet_max_move: Optional[float] = None,
+    macet_distance: Optional[float] = None,
     repair: Optional[bool] = None,
     repair_threshold: Optional[float] = None,
     repair_passes: Optional[int] = None,
@@ -77,6 +78,7 @@ def extract_file(
     macet: Optional[_MacetName] = None,
     macet_strength: Optional[float] = None,
     macet_max_move: Optional[float] = None,
+    macet_distance: Optional[float] = None,
     repair: Optional[bool] = None,
     repair_threshold: Optional[float] = None,
     repair_passes: Optional[int] = None,

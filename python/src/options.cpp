@@ -42,10 +42,11 @@ eg::ExtractOptions extract_options(double iso, const py::dict& kw) {
     throw py::value_error("unknown mode '" + mode + "' (use quality or plain)");
   eg::ExtractOptions o = mode == "plain" ? eg::ExtractOptions::plain(iso, cell) : eg::ExtractOptions::quality(iso, cell);
   o.table = named(kw, "table", eg::parse_table, "classic, edgegroup or dynamic", o.table);
-  o.macet = named(kw, "macet", eg::parse_macet, "none, projection or transform", o.macet);
+  o.macet = named(kw, "macet", eg::parse_macet, "none, projection, transform or warp", o.macet);
   o.displace = get<double>(kw, "displace", "a number").value_or(o.displace);
   o.macet_strength = get<double>(kw, "macet_strength", "a number").value_or(o.macet_strength);
   o.macet_max_move = get<double>(kw, "macet_max_move", "a number").value_or(o.macet_max_move);
+  o.macet_distance = get<double>(kw, "macet_distance", "a number").value_or(o.macet_distance);
   o.repair = get<bool>(kw, "repair", "True or False").value_or(o.repair);
   o.repair_threshold = get<double>(kw, "repair_threshold", "a number").value_or(o.repair_threshold);
   o.repair_passes = get<int>(kw, "repair_passes", "an integer").value_or(o.repair_passes);

@@ -12,7 +12,7 @@ namespace egpy {
 namespace py = pybind11;
 
 // Keys: mode ("quality" | "plain"), cell, table, displace, macet, macet_strength,
-// macet_max_move, repair, repair_threshold, repair_passes, normals, face_groups, threads.
+// macet_max_move, macet_distance, repair, repair_threshold, repair_passes, normals, face_groups, threads.
 // Unknown names throw ValueError; the values are checked by the library.
 eg::ExtractOptions extract_options(double iso, const py::dict& kwargs);
 

@@ -23,6 +23,7 @@ def without_timing(stats):
     (["--plain", "--table", "edgegroup", "--displace"], {"mode": "plain", "table": "edgegroup", "displace": True}),
     (["--no-repair", "--macet", "transform", "--macet-strength", "0.7"],
      {"repair": False, "macet": "transform", "macet_strength": 0.7}),
+    (["--plain", "--macet", "warp", "--macet-distance", "0.35"], {"mode": "plain", "macet": "warp", "macet_distance": 0.35}),
     (["--cell", "kuhn"], {"cell": "kuhn"}),
 ])
 def test_same_mesh_and_stats_as_the_cli(tmp_path, silicium, flags, kwargs):
@@ -98,7 +99,7 @@ def test_isovalue_outside_the_data_warns():
 @pytest.mark.parametrize("kwargs,error,message", [
     ({"mode": "fast"}, ValueError, "unknown mode 'fast' (use quality or plain)"),
     ({"table": "bourke"}, ValueError, "unknown table 'bourke' (use classic, edgegroup or dynamic)"),
-    ({"macet": "full"}, ValueError, "unknown macet 'full' (use none, projection or transform)"),
+    ({"macet": "full"}, ValueError, "unknown macet 'full' (use none, projection, transform or warp)"),
     ({"cell": "tet"}, ValueError, "unknown cell 'tet' (use cube, kuhn or bcc)"),
     ({"displace": 1.5}, ValueError, "the displacement gain must be in [0, 1)"),
     ({"macet_strength": 0.0}, ValueError, "the Macet strength must be in (0, 1]"),

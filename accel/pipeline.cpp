@@ -94,7 +94,7 @@ class Pipeline {
     if (run.bricks && options.repair)
       throw Error(ErrorCode::Unsupported, "the repair pass needs the whole welded mesh, not a run of its bricks");
     base_.face_groups = options.face_groups || measure;  // the report counts edge groups
-    halo_ = (base_.normals || base_.cut.macet != Macet::None) ? 1 : 0;
+    halo_ = placement_halo(base_.cut, base_.normals);  // the stencil, declared once (engine/cut_policy.h)
     const std::size_t budget = brick_budget(bricks.brick, halo_, info_.type);
     in_flight_ = std::size_t(2 * plan_.threads + 2);
     if (bricks.memory_limit > 0) {

@@ -26,6 +26,7 @@ struct ExtractArgs {
   std::string macet;
   double macet_max_move = 0.0;
   double macet_strength = 0.0;
+  double macet_distance = 0.0;
   bool plain = false;
   std::string cell;
   bool repair = false;

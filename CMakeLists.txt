@@ -5,6 +5,9 @@ project(edgegroups VERSION 0.1.0 LANGUAGES CXX)
 option(EG_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EG_BUILD_BENCH "Build the benchmarks (bench/)" ON)
 option(EG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# The libFuzzer build (`make fuzz`, tests/fuzz/): clang only; the library and the fuzz
+# harnesses instrumented for libFuzzer, ASan and UBSan; no tests, benchmarks or CLI.
+option(EG_FUZZ "Build the libFuzzer harnesses of tests/fuzz (needs clang)" OFF)
 set(EG_BUILD_PYTHON AUTO CACHE STRING "Build the Python module (python/): AUTO when Python 3 and pybind11 are found, ON, OFF")
 set_property(CACHE EG_BUILD_PYTHON PROPERTY STRINGS AUTO ON OFF)
 set(EG_BUILD_MPI AUTO CACHE STRING "Build edgegroups-mpi (mpi/, tools/mpi/): AUTO when MPI is found, ON, OFF")
@@ -24,6 +27,17 @@ if(EG_SANITIZE)
   # check reports as a downcast to an invalid vptr; the runtime cannot suppress a report
   # whose object has no valid vptr, and GCC has no ignore-list.
   add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize=vptr)
+endif()
+
+if(EG_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "EG_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # vptr off as for EG_SANITIZE (oneTBB's flow graph). -Wno-pass-failed: at -O1 with the
+  # sanitizers clang cannot vectorize the kernels' `omp simd` loops and says so for each.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize=vptr -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g -Wno-pass-failed)
   add_link_options(-fsanitize=address,undefined -fno-sanitize=vptr)
 endif()
 
@@ -50,7 +64,7 @@ eg_add_layer(NAME edgegroups_engine DIR engine
   PUBLIC_LINKS TBB::tbb)
 eg_add_layer(NAME edgegroups_io DIR io ALLOWS engine
   PUBLIC_LINKS edgegroups_engine
-  PRIVATE_LINKS ZLIB::ZLIB draco::draco OpenVDB::openvdb $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+  PRIVATE_LINKS ZLIB::ZLIB draco::draco OpenVDB::openvdb Blosc::blosc $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 eg_add_layer(NAME edgegroups_accel DIR accel ALLOWS engine io
   PUBLIC_LINKS edgegroups_io edgegroups_engine)
 target_compile_definitions(edgegroups_accel PRIVATE EG_VERSION="${PROJECT_VERSION}")
@@ -63,6 +77,11 @@ target_link_libraries(edgegroups INTERFACE edgegroups_accel edgegroups_io edgegr
 add_library(edgegroups_internal INTERFACE)
 target_include_directories(edgegroups_internal INTERFACE ${PROJECT_SOURCE_DIR})
 target_link_libraries(edgegroups_internal INTERFACE edgegroups TBB::tbb ZLIB::ZLIB OpenVDB::openvdb)
+
+if(EG_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 
 # ---- the CLI: tools/ on top of every layer -------------------------------------------
 # The extract flags and the report text, shared by edgegroups and edgegroups-mpi.

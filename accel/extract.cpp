@@ -6,6 +6,7 @@
 #include "engine/extract_options.h"
 #include "engine/marching_cubes.h"
 #include "engine/marching_tetrahedra.h"
+#include "engine/orientation.h"
 #include "engine/repair.h"
 #include "engine/sample_field.h"
 
@@ -16,7 +17,8 @@ Mesh extract(const VolumeView& volume, const ExtractOptions& options, ExtractSta
   ExtractionPlan plan = plan_extraction(options);
   ExtractStats guards;
   tbb::task_arena arena(plan.threads);
-  Mesh mesh = arena.execute([&] {
+  // The mesh in the volume's axis-aligned frame, origin + index * spacing.
+  auto in_frame = [&] {
     if (plan.cell != Cell::Cube) {  // Marching Tetrahedra (engine/marching_tetrahedra.h)
       plan.tets.progress = options.progress;
       plan.tets.stats = &guards;
@@ -39,6 +41,11 @@ Mesh extract(const VolumeView& volume, const ExtractOptions& options, ExtractSta
                                 *params.table, params.isovalue, params.cut, *view_sample_field(volume),
                                 plan.repair_params);
     compact_unreferenced(m);
+    return m;
+  };
+  Mesh mesh = arena.execute([&] {
+    Mesh m = in_frame();
+    Orientation(volume.origin, volume.direction, /*reverse=*/false).apply(m);  // to world space (engine/orientation.h)
     return m;
   });
   if (stats) *stats = guards;

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "edgegroups/edgegroups.h"
+#include "engine/extract_options.h"
 #include "io/atomic_file.h"
 #include "io/mesh_formats.h"
 #include "io/volume_header.h"
@@ -24,7 +25,16 @@ void warn_if_outside(ExtractReport& report, double iso, const std::array<double,
   report.warnings.push_back(s.str());
 }
 
+[[noreturn]] void isovalue_required() {
+  throw Error(ErrorCode::InvalidArgument, "--iso is required (only an OpenVDB level set defaults to 0)");
+}
+
+void warn_if_threads_clamped(ExtractReport& report, int threads) {
+  if (const auto w = threads_warning(threads)) report.warnings.push_back(*w);
+}
+
 ExtractReport extract_in_core(const FileExtraction& job) {
+  if (job.level_set_isovalue) isovalue_required();  // a level set comes from a .vdb, out of core
   const auto read_start = std::chrono::steady_clock::now();
   const Volume volume = read_volume(job.input, job.read);
   const double read_seconds = seconds_since(read_start);
@@ -41,16 +51,22 @@ ExtractReport extract_out_of_core(const FileExtraction& job) {
   ReadOptions read = job.read;
   read.cache_bytes = BrickOptions::tile_cache_bytes(job.memory_limit);
   const std::unique_ptr<VolumeSource> source = open_volume_source(job.input, read);
+  ExtractOptions options = job.options;
+  if (job.level_set_isovalue) {
+    if (!source->info().level_set) isovalue_required();
+    options.isovalue = 0.0;
+  }
   BrickOptions bricks = BrickOptions::for_source(*source, job.memory_limit);
   if (job.brick) bricks.brick = *job.brick;
   ExtractReport report;
   const auto start = std::chrono::steady_clock::now();
   {
     const std::unique_ptr<MeshSink> sink = mesh_file_sink(job.output, job.write);
-    extract_bricked(*source, job.options, bricks, *sink, nullptr, &report);
+    extract_bricked(*source, options, bricks, *sink, nullptr, &report);
   }
   report.timing.seconds = seconds_since(start);
   report.bricks->memory_limit = job.memory_limit;
+  warn_if_threads_clamped(report, options.threads);
   if (report.quality.triangles == 0) {
     // An empty mesh: say whether the isovalue missed the data (the ranges are known).
     const std::optional<BrickRanges> ranges = source->stored_ranges(bricks.brick);
@@ -58,7 +74,7 @@ ExtractReport extract_out_of_core(const FileExtraction& job) {
       std::array<double, 2> range{INFINITY, -INFINITY};
       for (std::size_t i = 0; i < ranges->min.size(); ++i)
         if (ranges->min[i] == ranges->min[i]) range = {std::min(range[0], ranges->min[i]), std::max(range[1], ranges->max[i])};
-      warn_if_outside(report, job.options.isovalue, range);
+      warn_if_outside(report, options.isovalue, range);
     }
   }
   return report;
@@ -76,6 +92,7 @@ Mesh extract_measured(const VolumeView& view, const ExtractOptions& job_options,
   report = measure_extraction(mesh, view, options, stats);  // after the clock on purpose
   report.options.face_groups = job_options.face_groups;
   report.timing = {seconds, 0.0, 0.0};
+  warn_if_threads_clamped(report, options.threads);
   warn_if_outside(report, options.isovalue, value_range(view));
   if (!job_options.face_groups) mesh.face_groups = {};
   return mesh;

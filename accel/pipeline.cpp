@@ -29,6 +29,7 @@
 #include "engine/extract_options.h"
 #include "engine/isovalue_error.h"
 #include "engine/marching_cubes.h"
+#include "engine/orientation.h"
 #include "engine/progress.h"
 #include "engine/quality_tally.h"
 #include "engine/repair.h"
@@ -292,7 +293,10 @@ class Pipeline {
 
 void extract_brick_run(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,
                        const BrickRun& run, MeshSink& sink, BrickStats* stats, ExtractReport* report) {
-  Pipeline pipeline(source, options, bricks, run, sink, report != nullptr);
+  // orientation: the pieces go to world space, outward for a level set (engine/orientation.h)
+  const VolumeInfo& info = source.info();
+  const auto oriented = oriented_sink(sink, Orientation(info.origin, info.direction, info.level_set));
+  Pipeline pipeline(source, options, bricks, run, *oriented, report != nullptr);
   tbb::task_arena arena(pipeline.threads());
   arena.execute([&] { pipeline.run(stats, report); });
 }

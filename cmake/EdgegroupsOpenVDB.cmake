@@ -11,3 +11,9 @@ list(APPEND CMAKE_MODULE_PATH ${EG_OPENVDB_MODULE_DIR})
 set(_eg_saved_build_shared_libs ${BUILD_SHARED_LIBS})
 find_package(OpenVDB REQUIRED)
 set(BUILD_SHARED_LIBS ${_eg_saved_build_shared_libs})
+# Blosc, which OpenVDB uses: the .vdb check decompresses the chunks OpenVDB would throw
+# on half way through building a tree (io/vdb_validate.cpp). FindOpenVDB defines
+# Blosc::blosc when its OpenVDB was built with Blosc (Debian's is); else its FindBlosc does.
+if(NOT TARGET Blosc::blosc)
+  find_package(Blosc REQUIRED)
+endif()

@@ -3,6 +3,7 @@
 #include "engine/isovalue_error.h"
 
 #include "engine/mesh_check.h"
+#include "engine/orientation.h"
 #include "engine/sample_field.h"
 #include "engine/voxel_dispatch.h"
 
@@ -111,14 +112,29 @@ struct Accumulator {
   }
 };
 
-template <class Samples>
+// Index-space coordinates of a position in the kernels' axis-aligned frame,
+// (p - origin) / spacing. A mesh in world space of an oriented volume maps back with
+// WorldToIndex (engine/orientation.h) instead.
+class FrameToIndex {
+ public:
+  template <class Samples>
+  explicit FrameToIndex(const Samples& field) : origin_(field.origin()), spacing_(field.spacing()) {}
+  Vec3 operator()(const float* p) const {
+    Vec3 u;
+    for (int a = 0; a < 3; ++a) u[a] = (double(p[a]) - origin_[a]) / spacing_[a];
+    return u;
+  }
+
+ private:
+  Vec3 origin_, spacing_;
+};
+
+template <class Samples, class ToIndex>
 Accumulator accumulate(const float* positions, const std::uint32_t* triangles, std::size_t count,
-                       const Samples& field, double iso, int k) {
+                       const Samples& field, const ToIndex& to_index, double iso, int k) {
   double box[3];
   for (int a = 0; a < 3; ++a) box[a] = double(field.grid()[a] - 1);
   const double inv_k = 1.0 / k;
-  const Vec3& origin = field.origin();
-  const Vec3& spacing = field.spacing();
 
   return tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, count, 4096), Accumulator{},
@@ -129,9 +145,9 @@ Accumulator accumulate(const float* positions, const std::uint32_t* triangles, s
           double c[3][3];
           for (int v = 0; v < 3; ++v) {
             const std::size_t id = triangles[3 * t + v];
-            const float* p = positions + 3 * id;
+            const Vec3 index = to_index(positions + 3 * id);
             for (int a = 0; a < 3; ++a) {
-              const double u = (double(p[a]) - origin[a]) / spacing[a];
+              const double u = index[a];
               // Written so that NaN counts as outside.
               if (!(u >= -kOutsideTolerance && u <= box[a] + kOutsideTolerance)) acc.outside = std::min(acc.outside, id);
               c[v][a] = u;
@@ -192,12 +208,17 @@ IsovalueErrorReport result_of(const Accumulator& acc, const float* positions, in
   return result;
 }
 
+// world: the positions are in world space (the whole mesh of extract(), moved by the
+// view's direction); else in the axis-aligned frame (a brick's piece before it is moved).
 IsovalueErrorReport measure(const float* positions, const std::uint32_t* triangles, std::size_t count,
-                            const SampleBox& box, double iso, int k) {
+                            const SampleBox& box, double iso, int k, bool world) {
   check_arguments(iso, k);
   box.view.validate();
   const Accumulator acc = with_voxel_type(box.view.type, [&](auto tag) {
-    return accumulate(positions, triangles, count, BoxSamples<voxel_of<decltype(tag)>>(box), iso, k);
+    const BoxSamples<voxel_of<decltype(tag)>> samples(box);
+    if (world && box.view.direction != kIdentity)
+      return accumulate(positions, triangles, count, samples, WorldToIndex(box.view), iso, k);
+    return accumulate(positions, triangles, count, samples, FrameToIndex(samples), iso, k);
   });
   return result_of(acc, positions, k);
 }
@@ -208,18 +229,19 @@ IsovalueErrorReport isovalue_error(const Mesh& mesh, const VolumeView& volume, d
   volume.validate();
   check_mesh(mesh, "isovalue_error");
   return measure(mesh.positions.data(), mesh.triangles.data(), mesh.triangle_count(),
-                 SampleBox{volume, {0, 0, 0}, volume.dims}, iso, k);
+                 SampleBox{volume, {0, 0, 0}, volume.dims}, iso, k, /*world=*/true);
 }
 
 IsovalueErrorReport isovalue_error(const float* positions, const std::uint32_t* triangles, std::size_t count,
                                    const SampleBox& box, double iso, int k) {
-  return measure(positions, triangles, count, box, iso, k);
+  return measure(positions, triangles, count, box, iso, k, /*world=*/false);
 }
 
 IsovalueErrorReport isovalue_error(const float* positions, const std::uint32_t* triangles, std::size_t count,
                                    const SampleField& field, double iso, int k) {
   check_arguments(iso, k);
-  return result_of(accumulate(positions, triangles, count, FieldSamples(field), iso, k), positions, k);
+  const FieldSamples samples(field);
+  return result_of(accumulate(positions, triangles, count, samples, FrameToIndex(samples), iso, k), positions, k);
 }
 
 void merge_isovalue_error(IsovalueErrorReport& into, const IsovalueErrorReport& part) {

@@ -2,7 +2,7 @@
 //
 // Every triangle is sampled on the barycentric lattice (i/k, j/k, 1 - i/k - j/k),
 // 0 <= i + j <= k, vertices included: (k+1)(k+2)/2 points, 15 for k = 4. Each sample's
-// world position p is mapped back to index space, (p - origin) / spacing, and the
+// world position p is mapped back to index space, D^-1 (p - origin) / spacing, and the
 // trilinear interpolant f of the volume is evaluated there. The result is the min and the
 // max of f - iso over all samples, in the volume's value units.
 //
@@ -42,7 +42,9 @@ struct SampleBox {
 };
 
 // The same for triangles [0, count) of `triangles` (ids into `positions`) of one brick of
-// an out-of-core run: the box must hold the cells the triangles' samples lie in (a brick
+// an out-of-core run, positions in the kernels' axis-aligned frame (origin + index *
+// spacing, before a direction matrix moves them; the whole-mesh overload above takes
+// world positions): the box must hold the cells the triangles' samples lie in (a brick
 // with its halo does: vertices stay in the cells around their edges). Results of
 // several bricks combine with merge_isovalue_error.
 IsovalueErrorReport isovalue_error(const float* positions, const std::uint32_t* triangles, std::size_t count,

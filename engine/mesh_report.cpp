@@ -27,7 +27,7 @@ ExtractReport measure_extraction(const Mesh& mesh, const VolumeView& volume, con
                                  const ExtractStats& stats) {
   check_mesh(mesh, "measure_extraction");
   ExtractReport r;
-  r.input = VolumeInfo{volume.dims, volume.type, volume.spacing, volume.origin};
+  r.input = VolumeInfo{volume.dims, volume.type, volume.spacing, volume.origin, volume.direction};
   r.options = options;
   r.options.progress = nullptr;
   r.stats = stats;

@@ -1,20 +1,29 @@
 // Draco (.drc): Google's compressed mesh format, through the Draco library.
 //
-// Writing: positions quantized to MeshWriteOptions::draco_bits, normals to 10 bits
+// Writing: positions quantized to MeshWriteOptions::draco_bits, but to no more bits than
+// the mesh's float coordinates resolve (position_bits: at most 25 whatever the mesh;
+// Draco's encoder takes memory and time growing as 2^bits, 2 GB and 23 s at 30 bits for
+// any mesh, while bits past float precision change nothing), normals to 10 bits
 // (octahedral), face groups as a generic per-face uint8 attribute named "edge_group" in
 // its metadata. Edgebreaker connectivity coding: on the paper's meshes it is about half
 // the size of sequential coding at the same bits (bench/results/draco.md), and vertex
 // and triangle order carry no meaning for a welded isosurface. It renumbers vertices and
 // triangles; the geometry is the same up to quantization.
 //
-// Reading: any Draco mesh or point cloud with positions; vertices are the position
+// Reading: any Draco triangle mesh with positions; vertices are the position
 // attribute's values (so points that differ only in another attribute, e.g. the two
-// sides of a face-group seam, stay one vertex).
+// sides of a face-group seam, stay one vertex). Point clouds are refused: they hold no
+// triangles, and Draco's point-cloud decoders size their buffers by counts in the file
+// without checking them against its data (a 44-byte file found by fuzzing made Draco
+// 1.5.5 allocate 1.1 GB); its mesh decoders check theirs.
 #include <draco/compression/decode.h>
 #include <draco/compression/encode.h>
 #include <draco/mesh/mesh.h>
 #include <draco/metadata/geometry_metadata.h>
 
+#include <algorithm>
+#include <cfloat>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <memory>
@@ -74,10 +83,10 @@ const draco::PointAttribute* group_attribute(const draco::PointCloud& pc) {
   return att && att->num_components() == 1 ? att : nullptr;
 }
 
-Mesh from_draco(const std::string& path, const draco::PointCloud& pc, const draco::Mesh* faces) {
-  const draco::PointAttribute* position = pc.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+Mesh from_draco(const std::string& path, const draco::Mesh& dm) {
+  const draco::PointAttribute* position = dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
   if (!position || position->num_components() != 3) throw_invalid(path, "Draco file has no 3D positions");
-  const draco::PointAttribute* normal = pc.GetNamedAttribute(draco::GeometryAttribute::NORMAL);
+  const draco::PointAttribute* normal = dm.GetNamedAttribute(draco::GeometryAttribute::NORMAL);
   if (normal && normal->num_components() != 3) normal = nullptr;
   const std::size_t vertices = position->size();
   if (vertices > UINT32_MAX) throw Error(ErrorCode::Unsupported, path + ": more than 2^32 - 1 vertices");
@@ -90,19 +99,18 @@ Mesh from_draco(const std::string& path, const draco::PointCloud& pc, const drac
   if (normal) {
     // A vertex's normal is that of any of its points (a file we wrote has one each).
     mesh.normals.assign(3 * vertices, 0.0f);
-    for (draco::PointIndex p(0); p < pc.num_points(); ++p)
+    for (draco::PointIndex p(0); p < dm.num_points(); ++p)
       normal->ConvertValue<float, 3>(normal->mapped_index(p), &mesh.normals[3 * position->mapped_index(p).value()]);
   }
-  if (!faces) return mesh;
 
-  const std::size_t triangles = faces->num_faces();
+  const std::size_t triangles = dm.num_faces();
   mesh.triangles.resize(3 * triangles);
-  for (draco::FaceIndex f(0); f < faces->num_faces(); ++f)
-    for (int k = 0; k < 3; ++k) mesh.triangles[3 * f.value() + k] = position->mapped_index(faces->face(f)[k]).value();
-  if (const draco::PointAttribute* groups = group_attribute(pc)) {
+  for (draco::FaceIndex f(0); f < dm.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) mesh.triangles[3 * f.value() + k] = position->mapped_index(dm.face(f)[k]).value();
+  if (const draco::PointAttribute* groups = group_attribute(dm)) {
     mesh.face_groups.resize(triangles);
-    for (draco::FaceIndex f(0); f < faces->num_faces(); ++f)
-      groups->ConvertValue<std::uint8_t, 1>(groups->mapped_index(faces->face(f)[0]), &mesh.face_groups[f.value()]);
+    for (draco::FaceIndex f(0); f < dm.num_faces(); ++f)
+      groups->ConvertValue<std::uint8_t, 1>(groups->mapped_index(dm.face(f)[0]), &mesh.face_groups[f.value()]);
   }
   return mesh;
 }
@@ -115,15 +123,56 @@ void check_draco_options(const MeshWriteOptions& options, const std::string& pat
                                                 std::to_string(options.draco_bits));
 }
 
+namespace {
+
+// The quantization bits for positions: `requested`, capped where the quantization step
+// gets below half a float step of the largest coordinate (more bits change nothing).
+int position_bits(const Mesh& mesh, int requested) {
+  const std::size_t n = mesh.vertex_count();
+  if (n == 0) return requested;
+  float lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) lo[a] = hi[a] = mesh.positions[a];
+  double largest = 0;  // the largest coordinate's magnitude
+  for (std::size_t v = 0; v < n; ++v)
+    for (int a = 0; a < 3; ++a) {
+      const float x = mesh.positions[3 * v + a];
+      lo[a] = std::min(lo[a], x);
+      hi[a] = std::max(hi[a], x);
+      largest = std::max(largest, double(std::fabs(x)));
+    }
+  double extent = 0;
+  for (int a = 0; a < 3; ++a) extent = std::max(extent, double(hi[a]) - double(lo[a]));
+  if (!(extent > 0) || !std::isfinite(extent) || !std::isfinite(largest)) return 1;  // one point, or all at one position
+  // Float spacing at the largest coordinate; one bit more than the steps of that size
+  // across the extent puts every quantized value within half a float step.
+  const double ulp = std::ldexp(1.0, std::ilogb(std::max(largest, double(FLT_MIN))) - 23);
+  const int lossless = int(std::ceil(std::log2(extent / ulp))) + 1;
+  return std::max(1, std::min(requested, lossless));
+}
+
+}  // namespace
+
 void write_drc(AtomicFile& file, const Mesh& mesh, const MeshWriteOptions& options) {
   check_draco_options(options, file.path());
   const std::unique_ptr<draco::Mesh> dm = to_draco(mesh);
-  draco::Encoder encoder;
-  encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, options.draco_bits);
-  encoder.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, kNormalBits);
-  encoder.SetEncodingMethod(draco::MESH_EDGEBREAKER_ENCODING);
+  // Without triangles Edgebreaker has nothing to code, and quantizing no points crashes
+  // Draco: sequential coding, quantized only when there are points.
+  const bool has_triangles = mesh.triangle_count() > 0;
+  const auto encode = [&](draco::MeshEncoderMethod method, draco::EncoderBuffer& buffer) {
+    draco::Encoder encoder;
+    if (mesh.vertex_count() > 0) {
+      encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, position_bits(mesh, options.draco_bits));
+      encoder.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, kNormalBits);
+    }
+    encoder.SetEncodingMethod(method);
+    return encoder.EncodeMeshToBuffer(*dm, &buffer);
+  };
   draco::EncoderBuffer buffer;
-  const draco::Status status = encoder.EncodeMeshToBuffer(*dm, &buffer);
+  draco::Status status = encode(has_triangles ? draco::MESH_EDGEBREAKER_ENCODING : draco::MESH_SEQUENTIAL_ENCODING, buffer);
+  if (!status.ok() && has_triangles) {  // e.g. "All triangles are degenerate": Edgebreaker drops those
+    buffer.Clear();
+    status = encode(draco::MESH_SEQUENTIAL_ENCODING, buffer);
+  }
   if (!status.ok())
     throw Error(ErrorCode::Internal, "cannot write " + file.path() + ": Draco encoder: " + status.error_msg_string());
   file.write(buffer.data(), buffer.size());
@@ -138,13 +187,9 @@ Mesh read_drc(const std::string& path, std::string_view bytes) {
   if (type.value() == draco::TRIANGULAR_MESH) {
     auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
     if (!decoded.ok()) throw_invalid(path, "corrupt Draco mesh (" + decoded.status().error_msg_string() + ")");
-    return from_draco(path, *decoded.value(), decoded.value().get());
+    return from_draco(path, *decoded.value());
   }
-  if (type.value() == draco::POINT_CLOUD) {
-    auto decoded = decoder.DecodePointCloudFromBuffer(&buffer);
-    if (!decoded.ok()) throw_invalid(path, "corrupt Draco point cloud (" + decoded.status().error_msg_string() + ")");
-    return from_draco(path, *decoded.value(), nullptr);
-  }
+  if (type.value() == draco::POINT_CLOUD) throw_invalid(path, "a Draco point cloud, not a triangle mesh (not read)");
   throw_invalid(path, "unknown Draco geometry type");
 }
 

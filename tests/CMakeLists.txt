@@ -40,3 +40,6 @@ if(EG_HAVE_MPI)
     EG_MPIEXEC="${MPIEXEC_EXECUTABLE}")
   add_dependencies(test_mpi edgegroups_mpi_cli)
 endif()
+
+# The fuzz corpora replayed once each (tests/fuzz/CMakeLists.txt).
+add_subdirectory(fuzz)

@@ -8,18 +8,21 @@
 #include "tools/cli.h"
 #include "tools/cli_byte_size.h"
 #include "tools/cli_extract_args.h"
+#include "tools/cli_paths.h"
 #include "tools/cli_report.h"
 
 namespace eg::cli {
 namespace {
 
 void run_extract(const ExtractArgs& a, const CLI::App& cmd) {
+  check_distinct_files({{"the input", a.input, false}, {"-o", a.output, true}, {"--stats", a.stats, true}});
   if (!a.stats.empty()) { io::AtomicFile probe(a.stats); }  // fail now, not after the extraction
   FileExtraction job;
   job.input = a.input;
   job.output = a.output;
   job.read = read_options(a.volume);
   job.options = extract_options(a, cmd);
+  job.level_set_isovalue = cmd.count("--iso") == 0;  // a level set's 0, else --iso is needed
   job.options.progress = progress_bar(progress_enabled(a.quiet), "extracting");
   job.write.draco_bits = a.draco_bits;
   job.out_of_core = cmd.count("--memory-limit") > 0 || cmd.count("--brick") > 0;

@@ -27,7 +27,8 @@ ExtractArgs::ExtractArgs()
 void add_extract_flags(CLI::App* cmd, ExtractArgs& args) {
   cmd->add_option("input", args.input, "Volume file to read")->required();
   cmd->add_option("-o,--output", args.output, "Mesh file to write (.ply, .obj, .stl or .drc)")->required();
-  cmd->add_option("--iso", args.iso, "Isovalue: samples below it are inside (Bourke's rule)")->required();
+  cmd->add_option("--iso", args.iso_text,
+                  "Isovalue: samples below it are inside (Bourke's rule); 0 by default for an OpenVDB level set");
   add_volume_options(cmd, args.volume);
   cmd->add_option("--threads", args.threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--normals", args.normals, "Write per-vertex normals from central-difference gradients");
@@ -107,7 +108,8 @@ void add_extract_flags(CLI::App* cmd, ExtractArgs& args) {
 
 ExtractOptions extract_options(const ExtractArgs& a, const CLI::App& cmd) {
   const Cell cell = *parse_cell(a.cell);  // the names are checked by CLI11
-  ExtractOptions o = a.plain ? ExtractOptions::plain(a.iso, cell) : ExtractOptions::quality(a.iso, cell);
+  const double iso = cmd.count("--iso") ? finite_isovalue("--iso", a.iso_text) : 0.0;
+  ExtractOptions o = a.plain ? ExtractOptions::plain(iso, cell) : ExtractOptions::quality(iso, cell);
   auto given = [&](const char* flag) { return cmd.count(flag) > 0; };
   if (given("--table")) o.table = *parse_table(a.table);
   if (given("--displace")) o.displace = a.displace;

@@ -15,7 +15,7 @@ namespace eg::cli {
 
 struct ExtractArgs {
   std::string input, output, stats;
-  double iso = 0.0;
+  std::string iso_text;  // --iso, checked by finite_isovalue (tools/cli_volume_args.h)
   VolumeArgs volume;  // --dims, --type, --spacing, --origin (tools/cli_volume_args.h)
   int threads = 0;
   bool normals = false;
@@ -44,7 +44,8 @@ struct ExtractArgs {
 // must outlive the parse).
 void add_extract_flags(CLI::App* cmd, ExtractArgs& args);
 
-// The mode's options (quality, or --plain), with every flag given explicitly on top. No
+// The mode's options (quality, or --plain), with every flag given explicitly on top; the
+// isovalue is --iso's (a finite number, else Error(InvalidArgument)), 0 when not given. No
 // progress callback: the caller decides how to show progress.
 ExtractOptions extract_options(const ExtractArgs& args, const CLI::App& cmd);
 

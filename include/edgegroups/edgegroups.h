@@ -7,18 +7,25 @@
 //   eg::QualityReport r = eg::measure_quality(m);
 //
 // Error mechanism (the whole API): functions throw eg::Error, a std::runtime_error
-// carrying an eg::ErrorCode. Nothing else is thrown on bad input; std::bad_alloc can
-// still escape when memory runs out.
+// carrying an eg::ErrorCode. Nothing else is thrown on bad input. Running out of memory
+// while reading a file (read_volume, open_volume_source, read_mesh) is reported as
+// Error(InvalidInput) naming the file; elsewhere std::bad_alloc can still escape.
 //
 // Conventions
 // - Volumes are x-fastest: voxel (x, y, z) is data[(z * Y + y) * X + x].
-// - World position of sample (i, j, k) = origin + (i, j, k) * spacing (component-wise).
+// - World position of sample (i, j, k) = origin + direction * ((i, j, k) * spacing), the
+//   product with spacing component-wise and `direction` a 3x3 matrix whose column a is
+//   the unit direction of index axis a (identity by default: origin + (i, j, k) * spacing).
 // - Case rule (Bourke): a sample is "below" when value < isovalue; a value equal to the
 //   isovalue counts as above. A grid edge is active when exactly one end is below.
 // - Cut points are clamped to t in [2^-10, 1 - 2^-10] along their edge so that no vertex
 //   ever lands on a grid point: samples equal to the isovalue create neither holes nor
 //   coincident vertices.
 // - Cells with a NaN corner produce no triangles; edges with a NaN end get no vertex.
+// - Infinite samples are beyond every isovalue (+inf above, -inf below): an edge from a
+//   finite to an infinite end is cut at its finite end, one from -inf to +inf at its
+//   middle, and a normal whose gradient is not finite points along its edge. No written
+//   position or normal is ever NaN or infinite.
 // - Orientation: every triangle (v0, v1, v2) has its right-hand normal
 //   (v1 - v0) x (v2 - v0) pointing toward decreasing field values, i.e. along -grad f
 //   ("outward" for a bright object in a CT scan). Vertex normals follow the same
@@ -113,18 +120,31 @@ std::optional<VoxelType> parse_voxel_type(std::string_view name) noexcept;
 
 using Dims = std::array<std::int64_t, 3>;
 using Vec3 = std::array<double, 3>;
+// A 3x3 matrix, row-major: m[3 * row + column].
+using Mat3 = std::array<double, 9>;
+inline constexpr Mat3 kIdentity{1, 0, 0, 0, 1, 0, 0, 0, 1};
 
 // A non-owning view of a volume in caller memory (x fastest, native byte order).
+// Sample (i, j, k) is at origin + direction * ((i, j, k) * spacing): `direction`'s column
+// a is the unit direction of index axis a (a flipped axis has a negative entry, permuted
+// axes a permutation, an oblique scan a rotation). The kernels work in the axis-aligned
+// frame origin + (i, j, k) * spacing; extract() then maps positions with
+// p -> origin + direction * (p - origin), normals with direction's inverse transpose,
+// and reverses the triangles when det(direction) < 0, so the orientation rule holds in
+// world space too.
 struct VolumeView {
   const void* data = nullptr;
   Dims dims{0, 0, 0};
   VoxelType type = VoxelType::Float32;
   Vec3 spacing{1.0, 1.0, 1.0};
   Vec3 origin{0.0, 0.0, 0.0};
+  Mat3 direction = kIdentity;
 
   std::int64_t voxel_count() const noexcept { return dims[0] * dims[1] * dims[2]; }
   // Throws Error(InvalidArgument) on null data, non-positive dims, non-finite or
-  // non-positive spacing, or a voxel count that overflows.
+  // non-positive spacing, a non-finite origin, a direction that is not finite and
+  // invertible, a voxel count that overflows, or world positions that would not be
+  // finite.
   void validate() const;
 };
 
@@ -135,8 +155,9 @@ struct Volume {
   VoxelType type = VoxelType::Float32;
   Vec3 spacing{1.0, 1.0, 1.0};
   Vec3 origin{0.0, 0.0, 0.0};
+  Mat3 direction = kIdentity;  // as in VolumeView
 
-  VolumeView view() const noexcept { return {bytes.data(), dims, type, spacing, origin}; }
+  VolumeView view() const noexcept { return {bytes.data(), dims, type, spacing, origin, direction}; }
 };
 
 // Overrides and hints for reading a volume file. Raw files need dims and type, either
@@ -145,14 +166,26 @@ struct ReadOptions {
   std::optional<Dims> dims{};
   std::optional<VoxelType> type{};
   std::optional<Vec3> spacing{};  // overrides the file's spacing
-  std::optional<Vec3> origin{};   // overrides the file's origin
+  std::optional<Vec3> origin{};   // overrides the file's origin (the direction stays)
+  // .vdb files: the grid to read, by name (empty: the file's only scalar grid; several
+  // are an Error(InvalidInput) that names them).
+  std::string grid{};
+  // A NRRD "data file" or MetaImage ElementDataFile is read only inside the header's
+  // directory (relative names without ".." leaving it); an absolute name or one that
+  // leaves it throws Error(InvalidInput) unless this is set.
+  bool allow_external_data = false;
   // Out-of-core sources of .vdb files (open_volume_source): bytes of decoded tiles kept
   // in memory between box reads (0: 256 MiB). Tiles past it are read again when needed.
   std::size_t cache_bytes = 0;
 };
 
 // Reads .raw, .raw.gz, .nrrd, .nhdr, .mhd, .mha. Throws Error (InvalidInput,
-// Unsupported, IoError) naming the problem.
+// Unsupported, IoError) naming the problem. NRRD "space directions" and "space origin"
+// give direction, spacing (the vectors' lengths) and origin in the file's own space (as
+// teem reads them: no conversion between LPS and RAS); MetaImage's TransformMatrix (its
+// first three numbers the direction of index axis x, as ITK reads it), Offset and
+// ElementSpacing give them likewise (AnatomicalOrientation is a label, ignored as ITK
+// and VTK do).
 Volume read_volume(const std::string& path, const ReadOptions& options = {});
 
 // The range of finite values; {NaN, NaN} if there is none.
@@ -180,11 +213,15 @@ struct MeshWriteOptions {
 // quantized to options.draco_bits, 1..30, else Error(InvalidArgument); vertices and
 // triangles renumbered by its Edgebreaker coding). The format follows the extension.
 // Writers go through a temporary file in the target directory and rename it, so a
-// failed write leaves no file behind.
+// failed write leaves no file behind (an O_TMPFILE one where the file system has it:
+// nothing is left even when the process is killed). A target that is a directory,
+// device, FIFO or socket throws Error(IoError); a symlink is replaced by the file.
 void write_mesh(const std::string& path, const Mesh& mesh, const MeshWriteOptions& options);
 void write_mesh(const std::string& path, const Mesh& mesh);
 // Reads PLY (ascii or binary), OBJ, STL (ascii or binary) and Draco. STL has no shared
-// vertices: its corners are welded by exact position.
+// vertices: its corners are welded by exact position. Strict: counts that disagree with
+// the data, indices out of range, faces of fewer than 3 vertices, statements that are
+// not OBJ, trailing bytes after a binary body throw Error(InvalidInput).
 Mesh read_mesh(const std::string& path);
 
 // ---------------------------------------------------------------------------------------
@@ -267,7 +304,7 @@ struct ExtractStats {
 // Marching Cubes (Bourke's table, linear cut points, no repair), the fastest.
 struct ExtractOptions {
   double isovalue = 0.0;
-  int threads = 0;         // 0: all hardware threads; more than 256 are taken as 256
+  int threads = 0;         // 0: all hardware threads; more than those (or 256) are taken as that many
   bool normals = false;    // per-vertex normals from central-difference gradients
   Table table = Table::Dynamic;
   bool face_groups = false;  // fill Mesh::face_groups
@@ -309,6 +346,11 @@ struct VolumeInfo {
   VoxelType type = VoxelType::Float32;
   Vec3 spacing{1.0, 1.0, 1.0};
   Vec3 origin{0.0, 0.0, 0.0};
+  Mat3 direction = kIdentity;  // as in VolumeView
+  // An OpenVDB level set (grid class "level set": a signed distance, negative inside).
+  // extract_bricked then faces the triangles and normals outward, toward increasing
+  // values, as OpenVDB's own tools do; the CLI's default isovalue is 0.
+  bool level_set = false;
 };
 
 // The [min, max] of the non-NaN samples of every brick (NaN, NaN when a brick has none;
@@ -341,7 +383,8 @@ class VolumeSource {
   virtual std::size_t cache_bytes() const { return 0; }
 };
 
-// Opens .vdb (OpenVDB; any scalar grid, metadata from `edgegroups brick` when present),
+// Opens .vdb (OpenVDB: the file's scalar grid or options.grid, every size checked before
+// OpenVDB reads it; metadata from `edgegroups brick` when present; io/vdb_volume.h),
 // .raw (needs dims and type, from options or the file name), and .nrrd/.nhdr/.mhd/.mha
 // with an uncompressed payload, reading boxes straight from the file. Compressed inputs
 // throw Error(Unsupported) naming `edgegroups brick` as the way to convert them.
@@ -527,6 +570,10 @@ struct FileExtraction {
   bool out_of_core = false;
   std::size_t memory_limit = 0;
   std::optional<std::int64_t> brick;  // cells per brick (default: for_source's choice)
+  // No isovalue was given: options.isovalue is ignored and the input must be an OpenVDB
+  // level set (VolumeInfo::level_set), extracted at 0; any other input throws
+  // Error(InvalidArgument) "--iso is required ...".
+  bool level_set_isovalue = false;
 };
 
 // Reads, extracts, writes and measures. Throws Error as the parts do; the output is

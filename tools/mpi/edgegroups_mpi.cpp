@@ -71,6 +71,7 @@ std::string report_json(const mpi::DistributedReport& r) {
 }
 
 int run_extract(const ExtractArgs& a, const CLI::App& cmd, int rank) {
+  if (cmd.count("--iso") == 0) throw Error(ErrorCode::InvalidArgument, "--iso is required");
   mpi::DistributedJob job;
   job.input = a.input;
   job.output = a.output;

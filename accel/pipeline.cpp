@@ -5,7 +5,8 @@
 //        └──────────────────────── one brick done ◄─────────────────────────────┘
 //
 // The limiter keeps the bricks and mesh pieces in flight under the memory limit; the
-// sequencer restores brick order so the welded output is the same for any thread count.
+// sequencer restores the global brick order (accel/brick_order.h) so the welded output
+// is the same for any thread count.
 #include <tbb/flow_graph.h>
 #include <tbb/info.h>
 #include <tbb/task_arena.h>
@@ -17,9 +18,10 @@
 #include <mutex>
 #include <string>
 
+#include "accel/brick_order.h"
+#include "accel/pipeline.h"
 #include "accel/repair_window.h"
 #include "accel/source_field.h"
-#include "accel/span_index.h"
 #include "accel/stitcher.h"
 #include "edgegroups/edgegroups.h"
 #include "engine/brick_grid.h"
@@ -73,9 +75,9 @@ std::string megabytes(std::size_t bytes) { return std::to_string((bytes + (1u <<
 
 class Pipeline {
  public:
-  Pipeline(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks, MeshSink& sink,
-           bool measure)
-      : source_(source), info_(source.info()), options_(options), grid_(info_.dims, bricks.brick),
+  Pipeline(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks, const BrickRun& run,
+           MeshSink& sink, bool measure)
+      : source_(source), run_(run), info_(source.info()), options_(options), grid_(info_.dims, bricks.brick),
         plan_(plan_extraction(options)), base_(plan_.cubes), measure_(measure),
         quality_(edge_group_count(options.cell)), sink_(sink) {
     if (options.repair) {  // the pass as the bricks go (accel/repair_window.h)
@@ -87,11 +89,13 @@ class Pipeline {
     }
     stitcher_ = std::make_unique<Stitcher>(grid_, options.repair ? static_cast<MeshSink&>(*window_) : sink,
                                            options.face_groups || options.repair,
-                                           measure && !options.repair ? &topology_ : nullptr);
+                                           measure && !options.repair ? &topology_ : nullptr, brick_order());
     if (options.cell != Cell::Cube)
       throw Error(ErrorCode::Unsupported, "bricked extraction supports cube cells only (not Kuhn or BCC tetrahedra)");
+    if (run.bricks && options.repair)
+      throw Error(ErrorCode::Unsupported, "the repair pass needs the whole welded mesh, not a run of its bricks");
     base_.face_groups = options.face_groups || measure;  // the report counts edge groups
-    halo_ = (base_.normals || base_.cut.macet != Macet::None) ? 1 : 0;
+    halo_ = placement_halo(base_.cut, base_.normals);  // the stencil, declared once (engine/cut_policy.h)
     const std::size_t budget = brick_budget(bricks.brick, halo_, info_.type);
     in_flight_ = std::size_t(2 * plan_.threads + 2);
     if (bricks.memory_limit > 0) {
@@ -105,15 +109,21 @@ class Pipeline {
 
   int threads() const { return plan_.threads; }
 
+  // The streaming repair pass needs whole slabs of bricks one after another.
+  BrickOrder brick_order() const { return options_.repair ? BrickOrder::Slabs : BrickOrder::Morton; }
+
   void run(BrickStats* stats, ExtractReport* report) {
     const auto start = std::chrono::steady_clock::now();
     const std::uint64_t file_bytes_before = source_.file_bytes_read();
-    std::optional<BrickRanges> ranges = source_.stored_ranges(grid_.brick());
-    if (!ranges) ranges = compute_brick_ranges(source_, grid_.brick());
-    if (ranges->counts != grid_.counts() || ranges->min.size() != std::size_t(grid_.size()))
-      throw Error(ErrorCode::InvalidInput, "the volume's stored brick ranges do not match its dimensions");
-    const bool has_cells = info_.dims[0] > 1 && info_.dims[1] > 1 && info_.dims[2] > 1;
-    if (has_cells) active_ = SpanIndex(value_spans(*ranges)).active(options_.isovalue);
+    if (run_.bricks) {
+      active_ = *run_.bricks;
+    } else {
+      std::optional<BrickRanges> ranges = source_.stored_ranges(grid_.brick());
+      if (!ranges) ranges = compute_brick_ranges(source_, grid_.brick());
+      if (ranges->counts != grid_.counts() || ranges->min.size() != std::size_t(grid_.size()))
+        throw Error(ErrorCode::InvalidInput, "the volume's stored brick ranges do not match its dimensions");
+      active_ = ordered_active_bricks(grid_, *ranges, options_.isovalue, brick_order());
+    }
     ProgressReporter progress(options_.progress, double(active_.size()));
     progress_ = &progress;
     run_graph();
@@ -230,7 +240,7 @@ class Pipeline {
         stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, &window_->vertex_edges());
         window_->end_brick(piece.triangle_cells, piece.bad_cells);
       } else {
-        stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges);
+        stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, run_.vertex_edges);
       }
       bytes_read_ += piece.bytes_read;
       tally_.merge_guards(piece.stats);
@@ -252,6 +262,7 @@ class Pipeline {
   }
 
   const VolumeSource& source_;
+  const BrickRun run_;
   const VolumeInfo info_;
   const ExtractOptions& options_;
   const BrickGrid grid_;
@@ -280,14 +291,19 @@ class Pipeline {
 
 }  // namespace
 
-void extract_bricked(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,
-                     MeshSink& sink, BrickStats* stats, ExtractReport* report) {
+void extract_brick_run(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,
+                       const BrickRun& run, MeshSink& sink, BrickStats* stats, ExtractReport* report) {
   // orientation: the pieces go to world space, outward for a level set (engine/orientation.h)
   const VolumeInfo& info = source.info();
   const auto oriented = oriented_sink(sink, Orientation(info.origin, info.direction, info.level_set));
-  Pipeline pipeline(source, options, bricks, *oriented, report != nullptr);
+  Pipeline pipeline(source, options, bricks, run, *oriented, report != nullptr);
   tbb::task_arena arena(pipeline.threads());
   arena.execute([&] { pipeline.run(stats, report); });
+}
+
+void extract_bricked(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,
+                     MeshSink& sink, BrickStats* stats, ExtractReport* report) {
+  extract_brick_run(source, options, bricks, BrickRun{}, sink, stats, report);
 }
 
 Mesh extract_bricked(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,

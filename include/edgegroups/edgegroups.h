@@ -247,6 +247,11 @@ enum class Macet {
   // reduced, and the moved segment cut on the trilinear interpolant. macet_strength scales
   // both moves; macet_max_move limits the push.
   Transform,
+  // Our reconstruction of Macet as the paper describes it, a warp of the grid
+  // (engine/macet_warp.h): each grid point nearer the surface than macet_distance cells
+  // moves away from it along its gradient, macet_strength of the way, once for all its
+  // edges, and each edge is cut on its moved ends. Same topology as plain MC.
+  Warp,
 };
 
 // The cells the volume is cut into. Cube: Marching Cubes with `table`.
@@ -265,7 +270,7 @@ enum class Cell { Cube, Kuhn, Bcc };
 // (parse_* returns nullopt for an unknown name).
 const char* table_name(Table table) noexcept;  // "classic", "edgegroup", "dynamic"
 std::optional<Table> parse_table(std::string_view name) noexcept;
-const char* macet_name(Macet macet) noexcept;  // "none", "projection", "transform"
+const char* macet_name(Macet macet) noexcept;  // "none", "projection", "transform", "warp"
 std::optional<Macet> parse_macet(std::string_view name) noexcept;
 const char* cell_name(Cell cell) noexcept;     // "cube", "kuhn", "bcc"
 std::optional<Cell> parse_cell(std::string_view name) noexcept;
@@ -308,6 +313,7 @@ struct ExtractOptions {
   Macet macet = Macet::Projection;
   double macet_max_move = 0.5;  // projection guard: the longest move, in cells
   double macet_strength = 0.5;  // fraction of the projection's move made, in (0, 1] (1: the paper's)
+  double macet_distance = 0.4;  // Macet::Warp: the trigger distance, in (0, 1] cells of the smallest spacing
   Cell cell = Cell::Cube;
   // The repair pass (engine/repair.h): every vertex next to a triangle with radius ratio
   // below repair_threshold moves to whichever of a few per-edge candidate positions
@@ -457,9 +463,10 @@ struct ExtractReport;  // below, with the quality measures
 // Marching Cubes brick by brick: only bricks active at the isovalue are read (from the
 // stored ranges, or a first pass over the source that computes them), extracted in
 // parallel with the same kernels and options as extract(), and welded into one mesh
-// delivered to `sink` in brick order. The result equals extract() on the whole volume
-// up to vertex and triangle order, and is the same for any thread count. Cell must be
-// Cube. Progress and cancellation as for extract(). With options.repair the welded mesh
+// delivered to `sink` brick after brick, in the Morton (Z-order) order of the brick
+// coordinates, so any contiguous run of bricks is a compact block. The result equals
+// extract() on the whole volume up to vertex and triangle order, and is the same for
+// any thread count. Cell must be Cube. Progress and cancellation as for extract(). With options.repair the welded mesh
 // is held whole for the repair pass (which needs the triangles on both sides of every
 // seam) and delivered as one piece: memory_limit then bounds the bricks in flight, not
 // the mesh. `report`, when given, is filled as the pieces stream, as

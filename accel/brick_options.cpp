@@ -5,9 +5,12 @@
 
 namespace eg {
 
-std::size_t BrickOptions::tile_cache_bytes(std::size_t memory_limit) noexcept { return memory_limit / 2; }
+std::size_t BrickOptions::tile_cache_bytes(std::size_t memory_limit, int sources) noexcept {
+  return memory_limit / 2 / std::size_t(sources > 1 ? sources : 1);
+}
 
-BrickOptions BrickOptions::for_source(const VolumeSource& source, std::size_t memory_limit) {
+BrickOptions BrickOptions::for_source(const VolumeSource& source, std::size_t memory_limit,
+                                      const VolumeSource* values) {
   BrickOptions o;
   // The brick size the file's ranges were stored for (edgegroups brick): no pass over the
   // volume to compute them.
@@ -16,8 +19,9 @@ BrickOptions BrickOptions::for_source(const VolumeSource& source, std::size_t me
       o.brick = b;
       break;
     }
-  const std::size_t cache = source.cache_bytes();
+  const std::size_t cache = source.cache_bytes() + (values ? values->cache_bytes() : 0);
   o.memory_limit = memory_limit == 0 ? 0 : (memory_limit > cache ? memory_limit - cache : 1);
+  o.values = values;
   return o;
 }
 

@@ -1,17 +1,38 @@
-// eg::extract_file: a volume file to a mesh file, measured, as `edgegroups extract`
-// runs it. In core: read, extract, measure, write. Out of core (a .vdb input, or asked
-// for): bricks stream through the pipeline to a file sink and are measured as they pass.
+// eg::extract_file(s): volume files to mesh files, measured, as `edgegroups extract`
+// runs it. In core: read (the volume once, and the values volume), then per isovalue
+// extract, measure, write. Out of core (a .vdb input, or asked for): per isovalue the
+// bricks stream through the pipeline to a file sink and are measured as they pass.
+// options.progress sees the whole run as one fraction (engine/staged_progress.h).
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
+#include <map>
+#include <memory>
 #include <sstream>
 
 #include "edgegroups/edgegroups.h"
+#include "engine/brick_ranges.h"
+#include "engine/extract_options.h"
+#include "engine/staged_progress.h"
 #include "io/atomic_file.h"
 #include "io/mesh_formats.h"
 #include "io/volume_header.h"
 
 namespace eg {
 namespace {
+
+// Stage weights of an in-core run, from Bonsai (256^3 uint8, gzip, default quality mode,
+// 2 threads): reading 0.35 s, extracting and measuring 0.55 s, writing a PLY 0.1 s.
+// The shares only shape the bar; any error shows as a change of pace between stages.
+constexpr double kReadWeight = 0.35, kExtractWeight = 0.55, kWriteWeight = 0.1;
+// Out of core, reading and extracting interleave in the pipeline (its own stages); the
+// ranges pass of a multi-isovalue run reads the volume once.
+constexpr double kRangesWeight = 0.3, kBrickedWeight = 1.0;
+// extract_measured: the extraction (with its repair pass) and the measurements after it.
+constexpr double kCellsWeight = 0.8, kMeasureWeight = 0.2;
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -24,70 +45,226 @@ void warn_if_outside(ExtractReport& report, double iso, const std::array<double,
   report.warnings.push_back(s.str());
 }
 
-ExtractReport extract_in_core(const FileExtraction& job) {
-  const auto read_start = std::chrono::steady_clock::now();
-  const Volume volume = read_volume(job.input, job.read);
-  const double read_seconds = seconds_since(read_start);
-  ExtractReport report;
-  const Mesh mesh = extract_measured(volume.view(), job.options, report);
-  const auto write_start = std::chrono::steady_clock::now();
-  write_mesh(job.output, mesh, job.write);
-  report.timing.read_seconds = read_seconds;
-  report.timing.write_seconds = seconds_since(write_start);
-  return report;
+std::string dims_text(const Dims& d) {
+  return std::to_string(d[0]) + " x " + std::to_string(d[1]) + " x " + std::to_string(d[2]);
 }
 
-ExtractReport extract_out_of_core(const FileExtraction& job) {
-  ReadOptions read = job.read;
-  read.cache_bytes = BrickOptions::tile_cache_bytes(job.memory_limit);
-  const std::unique_ptr<VolumeSource> source = open_volume_source(job.input, read);
-  BrickOptions bricks = BrickOptions::for_source(*source, job.memory_limit);
-  if (job.brick) bricks.brick = *job.brick;
-  ExtractReport report;
-  const auto start = std::chrono::steady_clock::now();
-  {
-    const std::unique_ptr<MeshSink> sink = mesh_file_sink(job.output, job.write);
-    extract_bricked(*source, job.options, bricks, *sink, nullptr, &report);
-  }
-  report.timing.seconds = seconds_since(start);
-  report.bricks->memory_limit = job.memory_limit;
-  if (report.quality.triangles == 0) {
-    // An empty mesh: say whether the isovalue missed the data (the ranges are known).
-    const std::optional<BrickRanges> ranges = source->stored_ranges(bricks.brick);
-    if (ranges && !ranges->min.empty()) {
-      std::array<double, 2> range{INFINITY, -INFINITY};
-      for (std::size_t i = 0; i < ranges->min.size(); ++i)
-        if (ranges->min[i] == ranges->min[i]) range = {std::min(range[0], ranges->min[i]), std::max(range[1], ranges->max[i])};
-      warn_if_outside(report, job.options.isovalue, range);
+// Refuses what the output format cannot carry, naming the formats that can.
+void check_output_carries(const FileExtraction& job) {
+  const MeshFormatInfo format = mesh_format_carries(job.output, job.write);
+  auto refuse = [&](const char* what, bool MeshFormatInfo::*field) {
+    std::string can;
+    for (const char* ext : {".ply", ".obj", ".stl", ".drc", ".glb"}) {
+      MeshWriteOptions plain = job.write;
+      plain.draco = false;
+      const std::string name = std::string("x") + ext;
+      if (mesh_format_carries(name, job.write).*field)
+        can += std::string(can.empty() ? "" : ", ") + ext;
+      else if (mesh_format_carries(name, plain).*field)
+        can += std::string(can.empty() ? "" : ", ") + ext + " without Draco";
     }
+    throw Error(ErrorCode::InvalidArgument, "cannot write " + job.output + ": " + format.name + " cannot carry " + what +
+                                                " (write " + can + ")");
+  };
+  if (job.options.normals && !format.normals) refuse("normals", &MeshFormatInfo::normals);
+  if (job.options.face_groups && !format.face_groups) refuse("face groups", &MeshFormatInfo::face_groups);
+  if (!job.values.empty() && !format.values) refuse("per-vertex values", &MeshFormatInfo::values);
+}
+
+// The job's isovalues and their output paths, checked.
+std::vector<std::pair<double, std::string>> outputs_of(const FileExtraction& job) {
+  const std::vector<double> isos = job.isovalues.empty() ? std::vector<double>{job.options.isovalue} : job.isovalues;
+  if (isos.size() > 1 && job.output.find("{iso}") == std::string::npos)
+    throw Error(ErrorCode::InvalidArgument, "several isovalues need \"{iso}\" in the output name (e.g. out_{iso}.ply), got " +
+                                                job.output);
+  std::vector<std::pair<double, std::string>> out;
+  std::map<std::string, double> seen;
+  for (double iso : isos) {
+    if (!std::isfinite(iso)) throw Error(ErrorCode::InvalidArgument, "the isovalue must be a finite number");
+    const std::string path = isovalue_path(job.output, iso);
+    if (!seen.emplace(path, iso).second)
+      throw Error(ErrorCode::InvalidArgument, "isovalue " + isovalue_path("{iso}", iso) + " is given twice");
+    out.emplace_back(iso, path);
   }
-  return report;
+  return out;
+}
+
+std::vector<ExtractReport> extract_in_core(const FileExtraction& job,
+                                           const std::vector<std::pair<double, std::string>>& outputs) {
+  std::vector<double> weights{kReadWeight, job.values.empty() ? 0.0 : kReadWeight};
+  for (std::size_t i = 0; i < outputs.size(); ++i) weights.insert(weights.end(), {kExtractWeight, kWriteWeight});
+  StagedProgress stages(job.options.progress, weights);
+
+  const auto read_start = std::chrono::steady_clock::now();
+  ReadOptions read = job.read;
+  read.progress = stages.stage(0);
+  const Volume volume = read_volume(job.input, read);
+  std::optional<Volume> values;
+  if (!job.values.empty()) {
+    read.progress = stages.stage(1);
+    values = read_volume(job.values, read);
+    values->spacing = volume.spacing;  // on the volume's grid
+    values->origin = volume.origin;
+  }
+  const double read_seconds = seconds_since(read_start);
+  const std::optional<VolumeView> values_view = values ? std::optional<VolumeView>(values->view()) : std::nullopt;
+
+  std::vector<ExtractReport> reports;
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    ExtractOptions options = job.options;
+    options.isovalue = outputs[i].first;
+    options.progress = stages.stage(2 + 2 * i);
+    ExtractReport report;
+    const Mesh mesh = extract_measured(volume.view(), options, report, values_view ? &*values_view : nullptr);
+    const auto write_start = std::chrono::steady_clock::now();
+    MeshWriteOptions write = job.write;
+    write.progress = stages.stage(3 + 2 * i);
+    write_mesh(outputs[i].second, mesh, write);
+    stages.finish(3 + 2 * i);
+    report.timing.read_seconds = read_seconds;
+    report.timing.write_seconds = seconds_since(write_start);
+    if (values) report.values_path = job.values;
+    reports.push_back(std::move(report));
+  }
+  return reports;
+}
+
+// A source whose brick ranges were computed once, for the isovalues of one run that
+// would otherwise each compute them with a pass over the whole volume.
+class RangesComputedOnce final : public VolumeSource {
+ public:
+  RangesComputedOnce(const VolumeSource& source, BrickRanges ranges) : source_(source), ranges_(std::move(ranges)) {}
+  const VolumeInfo& info() const override { return source_.info(); }
+  void read_box(const Dims& lo, const Dims& hi, Buffer<unsigned char>& out) const override {
+    source_.read_box(lo, hi, out);
+  }
+  std::optional<BrickRanges> stored_ranges(std::int64_t brick) const override {
+    return brick == ranges_.brick ? std::optional<BrickRanges>(ranges_) : source_.stored_ranges(brick);
+  }
+  std::uint64_t file_bytes_read() const override { return source_.file_bytes_read(); }
+  std::size_t cache_bytes() const override { return source_.cache_bytes(); }
+
+ private:
+  const VolumeSource& source_;
+  BrickRanges ranges_;
+};
+
+std::vector<ExtractReport> extract_out_of_core(const FileExtraction& job,
+                                               const std::vector<std::pair<double, std::string>>& outputs) {
+  ReadOptions read = job.read;
+  read.cache_bytes = BrickOptions::tile_cache_bytes(job.memory_limit, job.values.empty() ? 1 : 2);
+  const std::unique_ptr<VolumeSource> opened = open_volume_source(job.input, read);
+  const std::unique_ptr<VolumeSource> values = job.values.empty() ? nullptr : open_volume_source(job.values, read);
+  BrickOptions bricks = BrickOptions::for_source(*opened, job.memory_limit, values.get());
+  if (job.brick) bricks.brick = *job.brick;
+
+  // Several isovalues over a source without stored ranges: one ranges pass for all (a
+  // box's ranges are computed per run: they read only the box's bricks).
+  const bool share_ranges = outputs.size() > 1 && !opened->stored_ranges(bricks.brick) && !job.options.box;
+  std::vector<double> weights{share_ranges ? kRangesWeight : 0.0};
+  weights.insert(weights.end(), outputs.size(), kBrickedWeight);
+  StagedProgress stages(job.options.progress, weights);
+  std::unique_ptr<VolumeSource> shared;
+  if (share_ranges) {
+    tbb::task_arena arena(resolved_threads(job.options.threads));
+    BrickRanges ranges = arena.execute([&] { return compute_brick_ranges(*opened, bricks.brick, stages.stage(0)); });
+    shared = std::make_unique<RangesComputedOnce>(*opened, std::move(ranges));
+  }
+  const VolumeSource& source = shared ? *shared : *opened;
+
+  std::vector<ExtractReport> reports;
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    ExtractOptions options = job.options;
+    options.isovalue = outputs[i].first;
+    options.progress = stages.stage(1 + i);
+    ExtractReport report;
+    const auto start = std::chrono::steady_clock::now();
+    {
+      const std::unique_ptr<MeshSink> sink = mesh_file_sink(outputs[i].second, job.write);
+      extract_bricked(source, options, bricks, *sink, nullptr, &report);
+    }
+    stages.finish(1 + i);
+    report.timing.seconds = seconds_since(start);
+    report.bricks->memory_limit = job.memory_limit;
+    if (values) report.values_path = job.values;
+    if (report.quality.triangles == 0) {
+      // An empty mesh: say whether the isovalue missed the data (the ranges are known).
+      const std::optional<BrickRanges> ranges = source.stored_ranges(bricks.brick);
+      if (ranges && !ranges->min.empty()) {
+        std::array<double, 2> range{INFINITY, -INFINITY};
+        for (std::size_t b = 0; b < ranges->min.size(); ++b)
+          if (ranges->min[b] == ranges->min[b])
+            range = {std::min(range[0], ranges->min[b]), std::max(range[1], ranges->max[b])};
+        warn_if_outside(report, options.isovalue, range);
+      }
+    }
+    reports.push_back(std::move(report));
+  }
+  return reports;
 }
 
 }  // namespace
 
-Mesh extract_measured(const VolumeView& view, const ExtractOptions& job_options, ExtractReport& report) {
+std::string isovalue_path(const std::string& pattern, double iso) {
+  char text[64];
+  const auto end = std::to_chars(text, text + sizeof text, iso).ptr;  // shortest round trip
+  const std::string value(text, end);
+  std::string out;
+  for (std::size_t at = 0;;) {
+    const std::size_t next = pattern.find("{iso}", at);
+    out += pattern.substr(at, next - at);
+    if (next == std::string::npos) return out;
+    out += value;
+    at = next + 5;
+  }
+}
+
+Mesh extract_measured(const VolumeView& view, const ExtractOptions& job_options, ExtractReport& report,
+                      const VolumeView* values) {
+  if (values && values->dims != view.dims)
+    throw Error(ErrorCode::InvalidArgument,
+                "the values volume has " + dims_text(values->dims) + " samples, the volume " + dims_text(view.dims));
+  StagedProgress stages(job_options.progress, {kCellsWeight, kMeasureWeight});
   ExtractOptions options = job_options;
   options.face_groups = true;  // for the edge-group report; kept only when asked for
+  options.progress = stages.stage(0);
   ExtractStats stats;
   const auto start = std::chrono::steady_clock::now();
   Mesh mesh = extract(view, options, &stats);
   const double seconds = seconds_since(start);
   report = measure_extraction(mesh, view, options, stats);  // after the clock on purpose
   report.options.face_groups = job_options.face_groups;
+  report.options.progress = nullptr;
   report.timing = {seconds, 0.0, 0.0};
   warn_if_outside(report, options.isovalue, value_range(view));
   if (!job_options.face_groups) mesh.face_groups = {};
+  if (values) {
+    VolumeView on_grid = *values;
+    on_grid.spacing = view.spacing;
+    on_grid.origin = view.origin;
+    add_vertex_values(mesh, on_grid);
+    report.values_path = "";
+  }
+  stages.finish(1);
   return mesh;
 }
 
-ExtractReport extract_file(const FileExtraction& job) {
+std::vector<ExtractReport> extract_files(const FileExtraction& job) {
+  const std::vector<std::pair<double, std::string>> outputs = outputs_of(job);
   io::mesh_format_of(job.output);  // an unknown format fails now, not after the extraction
-  { io::AtomicFile probe(job.output); }  // so does an unwritable output
-  ExtractReport report = job.out_of_core || io::ends_with_nocase(job.input, ".vdb") ? extract_out_of_core(job)
-                                                                                     : extract_in_core(job);
-  report.input_path = job.input;
-  return report;
+  check_output_carries(job);
+  for (const auto& output : outputs) io::AtomicFile probe(output.second);  // so does an unwritable output
+  std::vector<ExtractReport> reports = job.out_of_core || io::ends_with_nocase(job.input, ".vdb")
+                                           ? extract_out_of_core(job, outputs)
+                                           : extract_in_core(job, outputs);
+  for (ExtractReport& report : reports) report.input_path = job.input;
+  return reports;
+}
+
+ExtractReport extract_file(const FileExtraction& job) {
+  if (job.isovalues.size() > 1)
+    throw Error(ErrorCode::InvalidArgument, "extract_file takes one isovalue; extract_files takes several");
+  return extract_files(job).front();
 }
 
 }  // namespace eg

@@ -11,6 +11,7 @@
 #include <tbb/task_arena.h>
 
 #include <atomic>
+#include <cmath>
 #include <chrono>
 #include <exception>
 #include <memory>
@@ -26,10 +27,14 @@
 #include "engine/extract_options.h"
 #include "engine/isovalue_error.h"
 #include "engine/marching_cubes.h"
+#include "engine/mesh_crop.h"
+#include "engine/region_field.h"
 #include "engine/progress.h"
 #include "engine/quality_tally.h"
 #include "engine/repair.h"
+#include "engine/staged_progress.h"
 #include "engine/topology.h"
+#include "engine/vertex_values.h"
 
 namespace eg {
 namespace {
@@ -54,12 +59,16 @@ struct Piece {
 };
 using PiecePtr = std::shared_ptr<Piece>;
 
-// Bytes one brick in flight may take: its samples with the halo, and a mesh piece
-// sized for a surface crossing the brick several times (about 8 B^2 triangles with
-// their vertices, keys and normals), plus the kernel's per-row bookkeeping.
-std::size_t brick_budget(std::int64_t brick, std::int64_t halo, VoxelType type) {
+// Bytes one brick in flight may take: its samples with the halo (and those of the values
+// volume, with its halo), and a mesh piece sized for a surface crossing the brick several
+// times (about 8 B^2 triangles with their vertices, keys and normals), plus the kernel's
+// per-row bookkeeping.
+std::size_t brick_budget(std::int64_t brick, std::int64_t halo, VoxelType type, const VolumeInfo* values,
+                         std::int64_t values_halo) {
   const double side = double(brick + 1 + 2 * halo);
-  const double samples = side * side * side * double(voxel_size(type));
+  const double values_side = double(brick + 1 + 2 * values_halo);
+  const double samples = side * side * side * double(voxel_size(type)) +
+                         (values ? values_side * values_side * values_side * double(voxel_size(values->type)) : 0.0);
   const double triangles = 8.0 * double(brick) * double(brick);
   const double mesh = triangles * (12.0 + 1.0) + 0.5 * triangles * (12.0 + 12.0 + 8.0);
   const double rows = side * side * 64.0;
@@ -68,11 +77,23 @@ std::size_t brick_budget(std::int64_t brick, std::int64_t halo, VoxelType type) 
 
 std::string megabytes(std::size_t bytes) { return std::to_string((bytes + (1u << 20) - 1) >> 20) + " MiB"; }
 
+// Stage weights of a run: the pass that computes brick ranges reads the whole volume (or
+// box) once, the bricks are read again and extracted, the repair pass visits only bad
+// neighbourhoods.
+constexpr double kRangesWeight = 0.3, kBricksWeight = 1.0, kRepairWeight = 0.1;
+
+// Halo samples a vertex's value needs around a brick: Macet moves vertices off their
+// edges by up to macet_max_move cells, into neighbouring cells.
+std::int64_t values_halo(const ExtractOptions& o) {
+  return o.macet == Macet::None ? 0 : std::int64_t(std::ceil(o.macet_max_move)) + 1;
+}
+
 class Pipeline {
  public:
   Pipeline(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks, MeshSink& sink,
            bool measure)
-      : source_(source), info_(source.info()), options_(options), grid_(info_.dims, bricks.brick),
+      : source_(source), info_(source.info()), options_(options), values_(bricks.values),
+        box_(plan_box(options, info_.dims)), grid_(info_.dims, bricks.brick, box_.lo, box_.hi),
         plan_(plan_extraction(options)), base_(plan_.cubes), measure_(measure),
         quality_(edge_group_count(options.cell)), whole_sink_(mesh_memory_sink(whole_)),
         stitcher_(grid_, options.repair ? *whole_sink_ : sink, options.face_groups || options.repair,
@@ -82,7 +103,12 @@ class Pipeline {
       throw Error(ErrorCode::Unsupported, "bricked extraction supports cube cells only (not Kuhn or BCC tetrahedra)");
     base_.face_groups = options.face_groups || measure;  // the report counts edge groups
     halo_ = (base_.normals || base_.cut.macet != Macet::None) ? 1 : 0;
-    const std::size_t budget = brick_budget(bricks.brick, halo_, info_.type);
+    if (values_ && values_->info().dims != info_.dims)
+      throw Error(ErrorCode::InvalidArgument, "the values volume has " + dims_text(values_->info().dims) +
+                                                  " samples, the volume " + dims_text(info_.dims));
+    values_halo_ = values_halo(options);
+    const std::size_t budget =
+        brick_budget(bricks.brick, halo_, info_.type, values_ ? &values_->info() : nullptr, values_halo_);
     in_flight_ = std::size_t(2 * plan_.threads + 2);
     if (bricks.memory_limit > 0) {
       if (bricks.memory_limit < budget)
@@ -99,19 +125,29 @@ class Pipeline {
     const auto start = std::chrono::steady_clock::now();
     const std::uint64_t file_bytes_before = source_.file_bytes_read();
     std::optional<BrickRanges> ranges = source_.stored_ranges(grid_.brick());
-    if (!ranges) ranges = compute_brick_ranges(source_, grid_.brick());
-    if (ranges->counts != grid_.counts() || ranges->min.size() != std::size_t(grid_.size()))
-      throw Error(ErrorCode::InvalidInput, "the volume's stored brick ranges do not match its dimensions");
+    StagedProgress stages(options_.progress,
+                          {ranges ? 0.0 : kRangesWeight, kBricksWeight, options_.repair ? kRepairWeight : 0.0});
+    if (ranges) {
+      const Dims& c = ranges->counts;
+      if (c != grid_.global_counts() || ranges->min.size() != std::size_t(c[0] * c[1] * c[2]) ||
+          ranges->max.size() != ranges->min.size())
+        throw Error(ErrorCode::InvalidInput, "the volume's stored brick ranges do not match its dimensions");
+      ranges = local_ranges(*ranges);
+    } else {
+      ranges = compute_brick_ranges(source_, grid_, stages.stage(0));
+    }
     const bool has_cells = info_.dims[0] > 1 && info_.dims[1] > 1 && info_.dims[2] > 1;
     if (has_cells) active_ = SpanIndex(value_spans(*ranges)).active(options_.isovalue);
-    ProgressReporter progress(options_.progress, double(active_.size()));
+    const ProgressCallback bricks_progress = stages.stage(1);
+    ProgressReporter progress(bricks_progress, double(active_.size()));
     progress_ = &progress;
     run_graph();
     progress.check();
     if (error_) std::rethrow_exception(error_);
+    progress.finish();
     if (options_.repair) repair_whole_mesh();
     sink_.finish();
-    progress.finish();
+    stages.finish(2);
     BrickStats done;
     done.bricks = std::size_t(grid_.size());
     done.active_bricks = active_.size();
@@ -123,6 +159,22 @@ class Pipeline {
   }
 
  private:
+  static std::string dims_text(const Dims& d) {
+    return std::to_string(d[0]) + " x " + std::to_string(d[1]) + " x " + std::to_string(d[2]);
+  }
+
+  // The whole grid's ranges for the bricks of grid_ (a box's bricks keep their place).
+  BrickRanges local_ranges(const BrickRanges& whole) const {
+    BrickRanges out;
+    out.brick = whole.brick;
+    out.counts = grid_.counts();
+    for (std::int64_t b = 0; b < grid_.size(); ++b) {
+      out.min.push_back(whole.min[std::size_t(grid_.global(b))]);
+      out.max.push_back(whole.max[std::size_t(grid_.global(b))]);
+    }
+    return out;
+  }
+
   void fill(ExtractReport& r, const BrickStats& done) const {
     r.input = info_;
     r.options = options_;
@@ -132,7 +184,8 @@ class Pipeline {
     topology_.fill(r.quality);
     r.edge_groups = quality_.edge_groups();
     r.isovalue_error = isovalue_error_;
-    r.bricks = ExtractReport::OutOfCore{done, grid_.brick(), 0, source_.cache_bytes()};
+    r.bricks = ExtractReport::OutOfCore{done, grid_.brick(), 0, source_.cache_bytes() + (values_ ? values_->cache_bytes() : 0)};
+    if (values_) r.values_path = std::string();
   }
 
   // The repair pass needs every triangle around a vertex, also across seams: it runs on
@@ -142,8 +195,22 @@ class Pipeline {
   void repair_whole_mesh() {
     whole_sink_->finish();
     const std::unique_ptr<SampleField> field = source_sample_field(source_);
-    tally_.repair = repair_mesh(whole_, vertex_edges_, triangle_cells_, *base_.table, base_.isovalue, base_.cut,
-                                *field, plan_.repair_params);
+    if (!options_.box) {
+      tally_.repair = repair_mesh(whole_, vertex_edges_, triangle_cells_, *base_.table, base_.isovalue, base_.cut,
+                                  *field, plan_.repair_params);
+    } else {  // on the extracted region as a grid of its own (engine/region_field.h), then cropped to the box
+      const RegionField region(*field, box_.lo, box_.hi);
+      region.to_region(vertex_edges_, triangle_cells_, info_.dims);
+      tally_.repair = repair_mesh(whole_, vertex_edges_, triangle_cells_, *base_.table, base_.isovalue, base_.cut,
+                                  region, plan_.repair_params);
+      if (box_.crop)
+        crop_to_cells(whole_, vertex_edges_, triangle_cells_, region.dims(), region.local(box_.crop_lo),
+                      region.local(box_.crop_hi));
+    }
+    if (values_) {  // at the repaired positions, tile by tile around the surface
+      whole_.values.resize(whole_.vertex_count());
+      vertex_values(whole_.positions.data(), whole_.vertex_count(), *source_sample_field(*values_), whole_.values.data());
+    }
     if (measure_) {
       const std::size_t n = whole_.triangle_count();
       const std::uint8_t* groups = whole_.face_groups.empty() ? nullptr : whole_.face_groups.data();
@@ -211,6 +278,19 @@ class Pipeline {
       params.vertex_edges = &piece->vertex_edges;
       if (options_.repair) params.triangle_cells = &piece->triangle_cells;
       piece->mesh = marching_cubes(view, params);
+      if (values_ && !options_.repair) {  // with the repair pass: once its moves are made
+        const BrickBox around = grid_.with_halo(box, values_halo_);
+        Buffer<unsigned char> values;
+        values_->read_box(around.lo, around.hi, values);
+        piece->bytes_read += values.size();
+        const VolumeView values_view{values.data(),
+                                     {around.hi[0] - around.lo[0] + 1, around.hi[1] - around.lo[1] + 1,
+                                      around.hi[2] - around.lo[2] + 1},
+                                     values_->info().type, info_.spacing, info_.origin};
+        Mesh& m = piece->mesh;
+        m.values.resize(m.vertex_count());
+        vertex_values(m.positions.data(), m.vertex_count(), SampleBox{values_view, around.lo, info_.dims}, m.values.data());
+      }
       if (measure_ && !options_.repair) {
         const Mesh& m = piece->mesh;
         piece->measures = measure_triangles(m.positions.data(), m.triangles.data(), m.triangle_count());
@@ -251,6 +331,8 @@ class Pipeline {
   const VolumeSource& source_;
   const VolumeInfo info_;
   const ExtractOptions& options_;
+  const VolumeSource* values_;  // sampled at every vertex, or null
+  const BoxPlan box_;           // the region of interest (the whole grid without one)
   const BrickGrid grid_;
   const ExtractionPlan plan_;
   MarchingCubesParams base_;
@@ -263,7 +345,7 @@ class Pipeline {
   Buffer<std::uint64_t> vertex_edges_, triangle_cells_;  // of whole_
   Stitcher stitcher_;
   MeshSink& sink_;
-  std::int64_t halo_ = 0;
+  std::int64_t halo_ = 0, values_halo_ = 0;
   std::size_t in_flight_ = 1;
   std::vector<std::uint32_t> active_;
   ProgressReporter* progress_ = nullptr;

@@ -8,10 +8,9 @@ namespace eg {
 
 std::uint32_t Stitcher::sharers(std::uint64_t key) const {
   const GridEdge e = decode_edge(key, grid_.dims());
-  const Dims& d = grid_.dims();
   std::uint32_t n = 1;
-  for (int a = 0; a < 3; ++a)
-    if (a != e.axis && e.p[a] % grid_.brick() == 0 && e.p[a] > 0 && e.p[a] < d[a] - 1) n *= 2;  // on a seam across a
+  for (int a = 0; a < 3; ++a)  // on a seam across a, inside the box the bricks cover
+    if (a != e.axis && e.p[a] % grid_.brick() == 0 && e.p[a] > grid_.lo()[a] && e.p[a] < grid_.hi()[a]) n *= 2;
   return n;
 }
 
@@ -24,6 +23,8 @@ void Stitcher::add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint6
   global_.resize(n);
   positions_.clear();
   normals_.clear();
+  values_.clear();
+  const bool with_values = !mesh.values.empty();
   const std::uint64_t first = next_id_;
   opened_.clear();
   closed_.clear();
@@ -54,6 +55,7 @@ void Stitcher::add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint6
     if (new_vertex_edges) new_vertex_edges->push_back(key);
     positions_.insert(positions_.end(), &mesh.positions[3 * v], &mesh.positions[3 * v] + 3);
     if (with_normals) normals_.insert(normals_.end(), &mesh.normals[3 * v], &mesh.normals[3 * v] + 3);
+    if (with_values) values_.push_back(mesh.values[v]);
   }
   triangles_out_.resize(mesh.triangles.size());
   for (std::size_t i = 0; i < mesh.triangles.size(); ++i) triangles_out_[i] = global_[mesh.triangles[i]];
@@ -62,6 +64,7 @@ void Stitcher::add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint6
   piece.vertex_count = std::size_t(next_id_ - first);
   piece.positions = positions_.data();
   piece.normals = with_normals ? normals_.data() : nullptr;
+  piece.values = with_values ? values_.data() : nullptr;
   piece.triangle_count = mesh.triangle_count();
   piece.triangles = triangles_out_.data();
   piece.face_groups = face_groups_ && !mesh.face_groups.empty() ? mesh.face_groups.data() : nullptr;

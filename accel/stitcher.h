@@ -24,7 +24,7 @@ class Stitcher {
   Stitcher(const BrickGrid& grid, MeshSink& sink, bool face_groups, TopologyTally* topology = nullptr)
       : grid_(grid), sink_(sink), face_groups_(face_groups), topology_(topology) {}
 
-  // Adds the mesh of one brick, whose vertex i lies on grid edge vertex_edges[i]
+  // Adds the mesh of one brick (with values when it has them), whose vertex i lies on grid edge vertex_edges[i]
   // (engine/grid_keys.h). Bricks must come in increasing brick order. Passes the brick's
   // new vertices and its triangles, in global ids, to the sink, and appends the new
   // vertices' edge keys to new_vertex_edges when given.
@@ -53,7 +53,7 @@ class Stitcher {
   std::int64_t last_brick_ = -1;
   // Scratch reused across bricks.
   Buffer<std::uint32_t> global_, triangles_out_;
-  Buffer<float> positions_, normals_;
+  Buffer<float> positions_, normals_, values_;
   std::vector<std::uint32_t> opened_, closed_;
 };
 

@@ -17,27 +17,48 @@ struct BrickBox {
 
 class BrickGrid {
  public:
-  BrickGrid(const Dims& dims, std::int64_t brick) : dims_(dims), brick_(brick) {
+  BrickGrid(const Dims& dims, std::int64_t brick) : BrickGrid(dims, brick, {0, 0, 0}, last_samples(dims)) {}
+  // Only the bricks meeting the sample box [lo, hi] (inclusive; a region of interest),
+  // their boxes clipped to it. They keep their places in the whole grid's lattice (so a
+  // whole-grid brick's stored range covers its clipped part) and are numbered among
+  // themselves, x fastest; global() gives a brick's index in the whole grid.
+  BrickGrid(const Dims& dims, std::int64_t brick, const Dims& lo, const Dims& hi) : dims_(dims), brick_(brick), lo_(lo), hi_(hi) {
     if (brick < 1) throw Error(ErrorCode::InvalidArgument, "the brick size must be at least one cell");
-    for (int a = 0; a < 3; ++a) counts_[a] = std::max<std::int64_t>(1, (dims[a] - 1 + brick - 1) / brick);
+    for (int a = 0; a < 3; ++a) {
+      global_counts_[a] = std::max<std::int64_t>(1, (dims[a] - 1 + brick - 1) / brick);
+      first_[a] = std::min(lo[a] / brick, global_counts_[a] - 1);
+      // The last brick holding a cell of the box (the box's last cell starts at hi - 1).
+      const std::int64_t last = hi[a] > lo[a] ? std::min((hi[a] - 1) / brick, global_counts_[a] - 1) : first_[a];
+      counts_[a] = last - first_[a] + 1;
+    }
   }
   const Dims& dims() const { return dims_; }
   std::int64_t brick() const { return brick_; }
   const Dims& counts() const { return counts_; }
+  const Dims& global_counts() const { return global_counts_; }
   std::int64_t size() const { return counts_[0] * counts_[1] * counts_[2]; }
+  // The sample box the bricks cover (the whole grid by default).
+  const Dims& lo() const { return lo_; }
+  const Dims& hi() const { return hi_; }
 
   Dims coords(std::int64_t index) const {
     return {index % counts_[0], (index / counts_[0]) % counts_[1], index / (counts_[0] * counts_[1])};
   }
   std::int64_t index(const Dims& c) const { return c[0] + counts_[0] * (c[1] + counts_[1] * c[2]); }
+  // The index in the whole grid of brick `index`.
+  std::int64_t global(std::int64_t index) const {
+    const Dims c = coords(index);
+    return (c[0] + first_[0]) + global_counts_[0] * ((c[1] + first_[1]) + global_counts_[1] * (c[2] + first_[2]));
+  }
 
-  // The samples of brick `index` (its cells and their corners).
+  // The samples of brick `index` (its cells and their corners), within the box.
   BrickBox box(std::int64_t index) const {
     const Dims c = coords(index);
     BrickBox b;
     for (int a = 0; a < 3; ++a) {
-      b.lo[a] = std::min(c[a] * brick_, std::max<std::int64_t>(0, dims_[a] - 1));
-      b.hi[a] = std::min((c[a] + 1) * brick_, dims_[a] - 1);
+      const std::int64_t g = c[a] + first_[a];
+      b.lo[a] = std::max(lo_[a], std::min(g * brick_, std::max<std::int64_t>(0, dims_[a] - 1)));
+      b.hi[a] = std::min({(g + 1) * brick_, dims_[a] - 1, hi_[a]});
     }
     return b;
   }
@@ -53,9 +74,12 @@ class BrickGrid {
   }
 
  private:
+  static Dims last_samples(const Dims& d) { return {d[0] - 1, d[1] - 1, d[2] - 1}; }
+
   Dims dims_;
   std::int64_t brick_;
-  Dims counts_{1, 1, 1};
+  Dims lo_, hi_;
+  Dims counts_{1, 1, 1}, global_counts_{1, 1, 1}, first_{0, 0, 0};
 };
 
 }  // namespace eg

@@ -35,10 +35,13 @@ Span span_of(const T* v, std::size_t n) {
 }  // namespace
 
 BrickRanges compute_brick_ranges(const VolumeSource& source, std::int64_t brick, const ProgressCallback& progress) {
+  return compute_brick_ranges(source, BrickGrid(source.info().dims, brick), progress);
+}
+
+BrickRanges compute_brick_ranges(const VolumeSource& source, const BrickGrid& grid, const ProgressCallback& progress) {
   const VolumeInfo& info = source.info();
-  const BrickGrid grid(info.dims, brick);
   BrickRanges out;
-  out.brick = brick;
+  out.brick = grid.brick();
   out.counts = grid.counts();
   out.min.assign(std::size_t(grid.size()), 0.0);
   out.max.assign(std::size_t(grid.size()), 0.0);
@@ -48,7 +51,7 @@ BrickRanges compute_brick_ranges(const VolumeSource& source, std::int64_t brick,
     if (reporter.cancelled()) return;
     const std::int64_t first = row * grid.counts()[0];
     BrickBox box = grid.box(first);
-    box.hi[0] = info.dims[0] - 1;  // the whole row of bricks in one read
+    box.hi[0] = grid.box(first + grid.counts()[0] - 1).hi[0];  // the whole row of bricks in one read
     Buffer<unsigned char> bytes;
     source.read_box(box.lo, box.hi, bytes);
     const Dims n{box.hi[0] - box.lo[0] + 1, box.hi[1] - box.lo[1] + 1, box.hi[2] - box.lo[2] + 1};
@@ -60,7 +63,7 @@ BrickRanges compute_brick_ranges(const VolumeSource& source, std::int64_t brick,
         Span s{std::nan(""), std::nan("")};
         for (std::int64_t z = 0; z < n[2]; ++z)
           for (std::int64_t y = 0; y < n[1]; ++y) {
-            const Span r = span_of(v + b.lo[0] + n[0] * (y + n[1] * z), std::size_t(b.hi[0] - b.lo[0] + 1));
+            const Span r = span_of(v + (b.lo[0] - box.lo[0]) + n[0] * (y + n[1] * z), std::size_t(b.hi[0] - b.lo[0] + 1));
             if (r.lo != r.lo) continue;
             if (s.lo != s.lo) s = r;
             s.lo = std::min(s.lo, r.lo), s.hi = std::max(s.hi, r.hi);

@@ -11,5 +11,8 @@ namespace eg {
 // Throws what source.read_box throws, and Error(Cancelled) when progress asks to stop.
 // Runs in the caller's oneTBB arena.
 BrickRanges compute_brick_ranges(const VolumeSource& source, std::int64_t brick, const ProgressCallback& progress = {});
+// The ranges of the bricks of `grid` (a region of interest's bricks, numbered as the grid
+// numbers them), reading only their samples.
+BrickRanges compute_brick_ranges(const VolumeSource& source, const BrickGrid& grid, const ProgressCallback& progress = {});
 
 }  // namespace eg

@@ -123,6 +123,7 @@ ExtractionPlan plan_extraction(const ExtractOptions& o) {
             "Macet is implemented for cube cells only (use ExtractOptions::quality(iso, cell), or no Macet with kuhn "
             "or bcc)");
     require(!o.repair, C::Unsupported, "the repair pass works on cube cells only (use --cell cube or no repair)");
+    require(!o.box, C::Unsupported, "a region of interest (box) works on cube cells only");
   }
 
   ExtractionPlan plan;
@@ -151,6 +152,29 @@ ExtractionPlan plan_extraction(const ExtractOptions& o) {
   plan.repair = o.repair;
   plan.repair_params.threshold = o.repair_threshold;
   plan.repair_params.passes = o.repair_passes;
+  return plan;
+}
+
+BoxPlan plan_box(const ExtractOptions& o, const Dims& dims) {
+  BoxPlan plan;
+  for (int a = 0; a < 3; ++a) plan.hi[a] = dims[a] - 1;
+  if (!o.box) return plan;
+  const IndexBox& b = *o.box;
+  static const char* const kAxis[3] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a) {
+    if (b.lo[a] < 0 || b.hi[a] > dims[a] || b.hi[a] - b.lo[a] < 2)
+      throw Error(ErrorCode::InvalidArgument,
+                  std::string("the box's ") + kAxis[a] + " range [" + std::to_string(b.lo[a]) + ", " +
+                      std::to_string(b.hi[a]) + ") must hold at least two samples of the volume's 0.." +
+                      std::to_string(dims[a]));
+    const std::int64_t margin = o.repair ? ExtractOptions::kBoxRepairMargin : 0;
+    plan.lo[a] = std::max<std::int64_t>(0, b.lo[a] - margin);
+    if (o.repair) plan.lo[a] -= plan.lo[a] % 2;  // even: the repair pass's colour classes (engine/region_field.h)
+    plan.hi[a] = std::min<std::int64_t>(dims[a] - 1, b.hi[a] - 1 + margin);
+    plan.crop_lo[a] = b.lo[a];
+    plan.crop_hi[a] = b.hi[a] - 2;  // the last cell whose far corner is the box's last sample
+    plan.crop = plan.crop || plan.lo[a] < b.lo[a] || plan.hi[a] > b.hi[a] - 1;
+  }
   return plan;
 }
 

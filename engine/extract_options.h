@@ -30,7 +30,21 @@ struct ExtractionPlan {
 
 // Throws Error(InvalidArgument) naming the first bad option (a non-finite isovalue, a
 // gain outside [0, 1), ...) and Error(Unsupported) for Macet or the repair pass on
-// tetrahedral cells.
+// tetrahedral cells, or a box on them.
 ExtractionPlan plan_extraction(const ExtractOptions& options);
+
+// What a region of interest (ExtractOptions::box) asks of a volume of `dims` samples:
+// the samples whose cells are extracted (the box, grown by kBoxRepairMargin cells with
+// the repair pass, clipped to the volume) and, when that is larger than the box, the
+// cells the mesh is cropped to afterwards (engine/mesh_crop.h). Without a box: the
+// whole volume, no crop. With the repair pass the range starts at even indices.
+struct BoxPlan {
+  Dims lo{0, 0, 0}, hi{0, 0, 0};  // inclusive sample range to extract
+  bool crop = false;
+  Dims crop_lo{0, 0, 0}, crop_hi{0, 0, 0};  // inclusive range of cells (their corner 0) to keep
+};
+// Throws Error(InvalidArgument) when the box is not inside the volume or holds fewer
+// than two samples along an axis.
+BoxPlan plan_box(const ExtractOptions& options, const Dims& dims);
 
 }  // namespace eg

@@ -4,6 +4,7 @@
 
 #include "engine/mesh_check.h"
 #include "engine/sample_field.h"
+#include "engine/trilinear.h"
 #include "engine/voxel_dispatch.h"
 
 #include <algorithm>
@@ -20,81 +21,12 @@ namespace eg {
 
 namespace {
 
+using trilinear_detail::BoxSamples;
+using trilinear_detail::FieldSamples;
+using trilinear_detail::trilinear;
+
 // Positions may leave the volume's box by this much (in voxels) through float rounding.
 constexpr double kOutsideTolerance = 1e-3;
-
-// The samples of a box of a larger grid, by global index (the Sampler of Trilinear).
-template <class T>
-class BoxSamples {
- public:
-  explicit BoxSamples(const SampleBox& b)
-      : data_(static_cast<const T*>(b.view.data)), local_(b.view.dims), offset_(b.offset), grid_(b.grid),
-        spacing_(b.view.spacing), origin_(b.view.origin) {}
-  double at(std::int64_t x, std::int64_t y, std::int64_t z) const {
-    // Within the box by construction (the home cell, the halo); a position rounded so far
-    // off its cell that it would need a sample past the box reads the box's nearest one.
-    x = std::clamp<std::int64_t>(x - offset_[0], 0, local_[0] - 1);
-    y = std::clamp<std::int64_t>(y - offset_[1], 0, local_[1] - 1);
-    z = std::clamp<std::int64_t>(z - offset_[2], 0, local_[2] - 1);
-    return static_cast<double>(data_[(z * local_[1] + y) * local_[0] + x]);
-  }
-  const Dims& grid() const { return grid_; }
-  const Vec3& spacing() const { return spacing_; }
-  const Vec3& origin() const { return origin_; }
-
- private:
-  const T* data_;
-  Dims local_, offset_, grid_;
-  Vec3 spacing_, origin_;
-};
-
-// The samples of a SampleField (a volume source read tile by tile, out of core).
-class FieldSamples {
- public:
-  explicit FieldSamples(const SampleField& f) : f_(f), grid_(f.dims()), spacing_(f.spacing()), origin_(f.origin()) {}
-  double at(std::int64_t x, std::int64_t y, std::int64_t z) const { return f_.value(x, y, z); }
-  const Dims& grid() const { return grid_; }
-  const Vec3& spacing() const { return spacing_; }
-  const Vec3& origin() const { return origin_; }
-
- private:
-  const SampleField& f_;
-  Dims grid_;
-  Vec3 spacing_, origin_;
-};
-
-// A sample this close to a face of its triangle's home cell (in cells) is interpolated in
-// the home cell. Rounding of float positions can put a sample on a cell face a hair
-// outside it; the home cell's samples are what a brick holds, so in core and out of
-// core then read the same corners and give the same numbers.
-constexpr double kHomeTolerance = 1.0 / 256.0;
-
-// Trilinear interpolation at a global index-space point that the caller has already
-// clamped to [0, grid - 1], in the cell that holds it (or the home cell, see above).
-template <class Samples>
-double trilinear(const Samples& s, const double u[3], const std::int64_t home[3]) {
-  const Dims& grid = s.grid();
-  std::int64_t i0[3], i1[3];
-  double f[3];
-  for (int a = 0; a < 3; ++a) {
-    // The cell whose low corner is floor(u), except on the last sample, which belongs to
-    // the last cell (with weight 1 on its high corner).
-    std::int64_t lo = static_cast<std::int64_t>(std::floor(u[a]));
-    if (u[a] >= double(home[a]) - kHomeTolerance && u[a] <= double(home[a] + 1) + kHomeTolerance) lo = home[a];
-    lo = std::max<std::int64_t>(0, std::min(lo, grid[a] - 2));
-    i0[a] = lo;
-    i1[a] = std::min(lo + 1, grid[a] - 1);  // a single sample: weight on i0 only
-    f[a] = i1[a] > i0[a] ? u[a] - double(lo) : 0.0;
-  }
-  // Skip the high corners that carry no weight, so a NaN there does not poison a sample
-  // lying exactly on a cell face (and a brick needs no sample past its far faces).
-  auto lerp = [](double a, double b, double t) { return t == 0.0 ? a : a + t * (b - a); };
-  auto row = [&](std::int64_t y, std::int64_t z) {
-    return lerp(s.at(i0[0], y, z), f[0] == 0.0 ? 0.0 : s.at(i1[0], y, z), f[0]);
-  };
-  auto plane = [&](std::int64_t z) { return lerp(row(i0[1], z), f[1] == 0.0 ? 0.0 : row(i1[1], z), f[1]); };
-  return lerp(plane(i0[2]), f[2] == 0.0 ? 0.0 : plane(i1[2]), f[2]);
-}
 
 struct Accumulator {
   double lo = std::numeric_limits<double>::infinity();

@@ -15,6 +15,7 @@ void check_mesh(const Mesh& mesh, const std::string& context) {
   if (!mesh.normals.empty() && mesh.normals.size() != mesh.positions.size()) bad("normals must be empty or one per vertex");
   if (!mesh.face_groups.empty() && mesh.face_groups.size() != mesh.triangle_count())
     bad("face groups must be empty or one per triangle");
+  if (!mesh.values.empty() && mesh.values.size() != mesh.vertex_count()) bad("values must be empty or one per vertex");
   if (mesh.vertex_count() > UINT32_MAX) bad("more than 2^32 - 1 vertices");
   const std::uint32_t max_index = tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, mesh.triangles.size(), 1 << 16), std::uint32_t{0},

@@ -8,7 +8,7 @@
 namespace eg {
 
 // Throws Error(InvalidArgument) "<context>: problem" when the buffers are not whole
-// triples, the normals or face groups do not match, or a triangle uses a vertex the
+// triples, the normals, values or face groups do not match, or a triangle uses a vertex the
 // mesh does not have.
 void check_mesh(const Mesh& mesh, const std::string& context);
 

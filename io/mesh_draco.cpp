@@ -1,24 +1,41 @@
 // Draco (.drc): Google's compressed mesh format, through the Draco library.
 //
 // Writing: positions quantized to MeshWriteOptions::draco_bits, normals to 10 bits
-// (octahedral), face groups as a generic per-face uint8 attribute named "edge_group" in
-// its metadata. Edgebreaker connectivity coding: on the paper's meshes it is about half
+// (octahedral), values as a lossless float generic attribute named "value" in its
+// metadata. Edgebreaker connectivity coding: on the paper's meshes it is about half
 // the size of sequential coding at the same bits (bench/results/draco.md), and vertex
 // and triangle order carry no meaning for a welded isosurface. It renumbers vertices and
 // triangles; the geometry is the same up to quantization.
 //
+// Face groups are per triangle, and a Draco attribute is per point: a per-face attribute
+// would split every vertex where groups meet, so every Draco reader (draco_decoder, a
+// glTF viewer) would see an unwelded mesh. They go into the geometry metadata instead
+// ("edge_group_zlib": one byte per face in the decoder's face order, zlib-compressed),
+// which other readers ignore. The decoder's face order is found with a probe: the same
+// connectivity encoded with each vertex's index as an extra attribute and decoded.
+// Edgebreaker's traversal depends on the connectivity only (an attribute with one value
+// per point has no seams), so the real encoding orders its faces the same way (the
+// tests check it).
+//
 // Reading: any Draco mesh or point cloud with positions; vertices are the position
 // attribute's values (so points that differ only in another attribute, e.g. the two
-// sides of a face-group seam, stay one vertex).
+// sides of a face-group seam in files written before the metadata, stay one vertex).
+#include "io/mesh_draco.h"
+
 #include <draco/compression/decode.h>
 #include <draco/compression/encode.h>
 #include <draco/mesh/mesh.h>
 #include <draco/metadata/geometry_metadata.h>
+#include <zlib.h>
 
+#include <algorithm>
+#include <array>
 #include <cstdint>
 #include <cstring>
 #include <memory>
 #include <string>
+#include <unordered_map>
+#include <vector>
 
 #include "edgegroups/edgegroups.h"
 #include "io/mesh_formats.h"
@@ -28,7 +45,9 @@ namespace eg::io {
 namespace {
 
 constexpr int kNormalBits = 10;
-constexpr const char* kGroupName = "edge_group";  // as the PLY face property
+constexpr const char* kGroupName = "edge_group";          // per-face attribute of older files, as PLY's
+constexpr const char* kGroupMetadata = "edge_group_zlib";  // geometry metadata entry
+constexpr const char* kValueName = "value";                // as the PLY vertex property
 
 // An attribute with one value per point (identity mapping), copied from `values`.
 template <class T>
@@ -40,45 +59,156 @@ std::unique_ptr<draco::PointAttribute> attribute(draco::GeometryAttribute::Type 
   return att;
 }
 
-std::unique_ptr<draco::Mesh> to_draco(const Mesh& mesh) {
-  auto out = std::make_unique<draco::Mesh>();
+std::unique_ptr<draco::AttributeMetadata> named(const char* name) {
+  auto metadata = std::make_unique<draco::AttributeMetadata>();
+  metadata->AddEntryString("name", name);
+  return metadata;
+}
+
+struct DracoMesh {
+  std::unique_ptr<draco::Mesh> mesh;
+  int position = -1, normal = -1, value = -1, probe = -1;  // attribute ids
+};
+
+// Positions, normals and values; with `probe`, each vertex's index as a uint32 attribute.
+DracoMesh to_draco(const Mesh& mesh, bool probe) {
+  DracoMesh out;
+  out.mesh = std::make_unique<draco::Mesh>();
+  draco::Mesh& dm = *out.mesh;
   const std::size_t vertices = mesh.vertex_count(), triangles = mesh.triangle_count();
-  out->set_num_points(static_cast<std::uint32_t>(vertices));
-  out->SetNumFaces(triangles);
+  dm.set_num_points(static_cast<std::uint32_t>(vertices));
+  dm.SetNumFaces(triangles);
   const std::uint32_t* t = mesh.triangles.data();
   for (std::size_t f = 0; f < triangles; ++f)
-    out->SetFace(draco::FaceIndex(static_cast<std::uint32_t>(f)),
-                 {draco::PointIndex(t[3 * f]), draco::PointIndex(t[3 * f + 1]), draco::PointIndex(t[3 * f + 2])});
-  out->AddAttribute(attribute(draco::GeometryAttribute::POSITION, draco::DT_FLOAT32, 3, mesh.positions.data(), vertices));
+    dm.SetFace(draco::FaceIndex(static_cast<std::uint32_t>(f)),
+               {draco::PointIndex(t[3 * f]), draco::PointIndex(t[3 * f + 1]), draco::PointIndex(t[3 * f + 2])});
   const RecordLayout layout = layout_of(mesh);
+  out.position =
+      dm.AddAttribute(attribute(draco::GeometryAttribute::POSITION, draco::DT_FLOAT32, 3, mesh.positions.data(), vertices));
   if (layout.normals)
-    out->AddAttribute(attribute(draco::GeometryAttribute::NORMAL, draco::DT_FLOAT32, 3, mesh.normals.data(), vertices));
-  if (layout.face_groups) {
-    // Per face: Draco splits the points on group borders, positions stay shared.
-    const int id = out->AddPerFaceAttribute(
-        attribute(draco::GeometryAttribute::GENERIC, draco::DT_UINT8, 1, mesh.face_groups.data(), triangles));
-    auto metadata = std::make_unique<draco::AttributeMetadata>();
-    metadata->AddEntryString("name", kGroupName);
-    out->AddAttributeMetadata(id, std::move(metadata));
+    out.normal =
+        dm.AddAttribute(attribute(draco::GeometryAttribute::NORMAL, draco::DT_FLOAT32, 3, mesh.normals.data(), vertices));
+  if (layout.values) {
+    out.value =
+        dm.AddAttribute(attribute(draco::GeometryAttribute::GENERIC, draco::DT_FLOAT32, 1, mesh.values.data(), vertices));
+    dm.AddAttributeMetadata(out.value, named(kValueName));
+  }
+  if (probe) {
+    std::vector<std::uint32_t> ids(vertices);
+    for (std::size_t v = 0; v < vertices; ++v) ids[v] = static_cast<std::uint32_t>(v);
+    out.probe = dm.AddAttribute(attribute(draco::GeometryAttribute::GENERIC, draco::DT_UINT32, 1, ids.data(), vertices));
   }
   return out;
 }
 
-// The face groups attribute of a decoded mesh, or null.
-const draco::PointAttribute* group_attribute(const draco::PointCloud& pc) {
-  const draco::GeometryMetadata* metadata = pc.GetMetadata();
-  if (!metadata) return nullptr;
-  const draco::AttributeMetadata* entry = metadata->GetAttributeMetadataByStringEntry("name", kGroupName);
-  if (!entry) return nullptr;
-  const draco::PointAttribute* att = pc.GetAttributeByUniqueId(entry->att_unique_id());
-  return att && att->num_components() == 1 ? att : nullptr;
+void encode(const draco::Mesh& dm, const MeshWriteOptions& options, const std::string& path, draco::EncoderBuffer& out,
+            std::size_t* points = nullptr, std::size_t* faces = nullptr) {
+  draco::Encoder encoder;
+  encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, options.draco_bits);
+  encoder.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, kNormalBits);
+  encoder.SetEncodingMethod(draco::MESH_EDGEBREAKER_ENCODING);
+  encoder.SetTrackEncodedProperties(true);
+  const draco::Status status = encoder.EncodeMeshToBuffer(dm, &out);
+  if (!status.ok())
+    throw Error(ErrorCode::Internal, "cannot write " + path + ": Draco encoder: " + status.error_msg_string());
+  if (points) *points = encoder.num_encoded_points();
+  if (faces) *faces = encoder.num_encoded_faces();
 }
 
-Mesh from_draco(const std::string& path, const draco::PointCloud& pc, const draco::Mesh* faces) {
-  const draco::PointAttribute* position = pc.GetNamedAttribute(draco::GeometryAttribute::POSITION);
-  if (!position || position->num_components() != 3) throw_invalid(path, "Draco file has no 3D positions");
-  const draco::PointAttribute* normal = pc.GetNamedAttribute(draco::GeometryAttribute::NORMAL);
-  if (normal && normal->num_components() != 3) normal = nullptr;
+// The face groups in the order a decoder returns the faces of encode(to_draco(mesh)).
+std::vector<std::uint8_t> groups_in_decoded_order(const Mesh& mesh, const MeshWriteOptions& options,
+                                                  const std::string& path) {
+  const DracoMesh probe = to_draco(mesh, true);
+  draco::EncoderBuffer encoded;
+  encode(*probe.mesh, options, path, encoded);
+  draco::DecoderBuffer buffer;
+  buffer.Init(encoded.data(), encoded.size());
+  auto decoded = draco::Decoder().DecodeMeshFromBuffer(&buffer);
+  if (!decoded.ok()) throw Error(ErrorCode::Internal, "cannot write " + path + ": Draco cannot decode its own probe");
+  const draco::Mesh& d = *decoded.value();
+  const draco::PointAttribute* ids = d.GetAttributeByUniqueId(probe.mesh->attribute(probe.probe)->unique_id());
+  if (!ids) throw Error(ErrorCode::Internal, "cannot write " + path + ": Draco probe lost its vertex ids");
+
+  // Original faces by their sorted corners; a face that occurs twice is used in order.
+  auto key = [](std::array<std::uint32_t, 3> c) {
+    std::sort(c.begin(), c.end());
+    return (std::uint64_t(c[0]) * 0x9E3779B97F4A7C15ull) ^ (std::uint64_t(c[1]) * 0xC2B2AE3D27D4EB4Full) ^ c[2];
+  };
+  const std::size_t triangles = mesh.triangle_count();
+  std::unordered_multimap<std::uint64_t, std::uint32_t> faces;
+  faces.reserve(triangles);
+  const std::uint32_t* t = mesh.triangles.data();
+  for (std::size_t f = 0; f < triangles; ++f) faces.emplace(key({t[3 * f], t[3 * f + 1], t[3 * f + 2]}), std::uint32_t(f));
+  std::vector<std::uint8_t> groups(d.num_faces());
+  for (draco::FaceIndex f(0); f < d.num_faces(); ++f) {
+    std::array<std::uint32_t, 3> c;
+    for (int k = 0; k < 3; ++k) ids->ConvertValue<std::uint32_t, 1>(ids->mapped_index(d.face(f)[k]), &c[k]);
+    const std::array<std::uint32_t, 3> sorted_c = [&] { auto s = c; std::sort(s.begin(), s.end()); return s; }();
+    auto [lo, hi] = faces.equal_range(key(c));
+    for (; lo != hi; ++lo) {
+      std::array<std::uint32_t, 3> o{t[3 * lo->second], t[3 * lo->second + 1], t[3 * lo->second + 2]};
+      std::sort(o.begin(), o.end());
+      if (o == sorted_c) break;
+    }
+    if (lo == hi) throw Error(ErrorCode::Internal, "cannot write " + path + ": Draco probe returned an unknown face");
+    groups[f.value()] = mesh.face_groups[lo->second];
+    faces.erase(lo);
+  }
+  return groups;
+}
+
+std::vector<std::uint8_t> deflate(const std::vector<std::uint8_t>& bytes) {
+  uLongf size = compressBound(uLong(bytes.size()));
+  std::vector<std::uint8_t> out(size);
+  if (compress2(out.data(), &size, bytes.data(), uLong(bytes.size()), Z_BEST_COMPRESSION) != Z_OK)
+    throw Error(ErrorCode::Internal, "zlib cannot compress the face groups");
+  out.resize(size);
+  return out;
+}
+
+// The attribute of `type` (and metadata name, for generic ones) or of `unique_id`, or null.
+const draco::PointAttribute* find_attribute(const draco::PointCloud& pc, draco::GeometryAttribute::Type type,
+                                            const char* name, int unique_id, int components) {
+  const draco::PointAttribute* att = nullptr;
+  if (unique_id >= 0) {
+    att = pc.GetAttributeByUniqueId(static_cast<std::uint32_t>(unique_id));
+  } else if (!name) {
+    att = pc.GetNamedAttribute(type);
+  } else if (const draco::GeometryMetadata* metadata = pc.GetMetadata()) {
+    if (const draco::AttributeMetadata* entry = metadata->GetAttributeMetadataByStringEntry("name", name))
+      att = pc.GetAttributeByUniqueId(entry->att_unique_id());
+  }
+  return att && att->num_components() == components ? att : nullptr;
+}
+
+// The face groups of a decoded mesh: the metadata of our files, or the per-face
+// attribute of older ones. Empty when there are none.
+Buffer<std::uint8_t> decoded_groups(const std::string& path, const draco::Mesh& m) {
+  Buffer<std::uint8_t> groups;
+  const draco::GeometryMetadata* metadata = m.GetMetadata();
+  std::vector<std::uint8_t> packed;
+  if (metadata && metadata->GetEntryBinary(kGroupMetadata, &packed)) {
+    groups.resize(m.num_faces());
+    uLongf size = uLongf(groups.size());
+    if (uncompress(groups.data(), &size, packed.data(), uLong(packed.size())) != Z_OK || size != groups.size())
+      throw_invalid(path, "corrupt face groups in the Draco metadata (not " + std::to_string(m.num_faces()) +
+                              " zlib-compressed bytes)");
+    return groups;
+  }
+  if (const draco::PointAttribute* att = find_attribute(m, draco::GeometryAttribute::GENERIC, kGroupName, -1, 1)) {
+    groups.resize(m.num_faces());
+    for (draco::FaceIndex f(0); f < m.num_faces(); ++f)
+      att->ConvertValue<std::uint8_t, 1>(att->mapped_index(m.face(f)[0]), &groups[f.value()]);
+  }
+  return groups;
+}
+
+Mesh from_draco(const std::string& path, const draco::PointCloud& pc, const draco::Mesh* faces, int position_id,
+                int normal_id, int value_id) {
+  const draco::PointAttribute* position = find_attribute(pc, draco::GeometryAttribute::POSITION, nullptr, position_id, 3);
+  if (!position) throw_invalid(path, "Draco data has no 3D positions");
+  const draco::PointAttribute* normal = find_attribute(pc, draco::GeometryAttribute::NORMAL, nullptr, normal_id, 3);
+  const draco::PointAttribute* value = find_attribute(pc, draco::GeometryAttribute::GENERIC, kValueName, value_id, 1);
   const std::size_t vertices = position->size();
   if (vertices > UINT32_MAX) throw Error(ErrorCode::Unsupported, path + ": more than 2^32 - 1 vertices");
 
@@ -87,11 +217,13 @@ Mesh from_draco(const std::string& path, const draco::PointCloud& pc, const drac
   for (std::size_t v = 0; v < vertices; ++v)
     if (!position->ConvertValue<float, 3>(draco::AttributeValueIndex(static_cast<std::uint32_t>(v)), &mesh.positions[3 * v]))
       throw_invalid(path, "Draco positions cannot be read as floats");
-  if (normal) {
-    // A vertex's normal is that of any of its points (a file we wrote has one each).
-    mesh.normals.assign(3 * vertices, 0.0f);
-    for (draco::PointIndex p(0); p < pc.num_points(); ++p)
-      normal->ConvertValue<float, 3>(normal->mapped_index(p), &mesh.normals[3 * position->mapped_index(p).value()]);
+  // A vertex's normal and value are those of any of its points (a file we wrote has one each).
+  if (normal) mesh.normals.assign(3 * vertices, 0.0f);
+  if (value) mesh.values.assign(vertices, 0.0f);
+  for (draco::PointIndex p(0); p < pc.num_points(); ++p) {
+    const std::uint32_t v = position->mapped_index(p).value();
+    if (normal) normal->ConvertValue<float, 3>(normal->mapped_index(p), &mesh.normals[3 * v]);
+    if (value) value->ConvertValue<float, 1>(value->mapped_index(p), &mesh.values[v]);
   }
   if (!faces) return mesh;
 
@@ -99,11 +231,7 @@ Mesh from_draco(const std::string& path, const draco::PointCloud& pc, const drac
   mesh.triangles.resize(3 * triangles);
   for (draco::FaceIndex f(0); f < faces->num_faces(); ++f)
     for (int k = 0; k < 3; ++k) mesh.triangles[3 * f.value() + k] = position->mapped_index(faces->face(f)[k]).value();
-  if (const draco::PointAttribute* groups = group_attribute(pc)) {
-    mesh.face_groups.resize(triangles);
-    for (draco::FaceIndex f(0); f < faces->num_faces(); ++f)
-      groups->ConvertValue<std::uint8_t, 1>(groups->mapped_index(faces->face(f)[0]), &mesh.face_groups[f.value()]);
-  }
+  mesh.face_groups = decoded_groups(path, *faces);
   return mesh;
 }
 
@@ -115,21 +243,30 @@ void check_draco_options(const MeshWriteOptions& options, const std::string& pat
                                                 std::to_string(options.draco_bits));
 }
 
-void write_drc(AtomicFile& file, const Mesh& mesh, const MeshWriteOptions& options) {
-  check_draco_options(options, file.path());
-  const std::unique_ptr<draco::Mesh> dm = to_draco(mesh);
-  draco::Encoder encoder;
-  encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, options.draco_bits);
-  encoder.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, kNormalBits);
-  encoder.SetEncodingMethod(draco::MESH_EDGEBREAKER_ENCODING);
+DracoBytes encode_draco(const Mesh& mesh, const MeshWriteOptions& options, bool face_groups, const std::string& path) {
+  check_draco_options(options, path);
+  DracoMesh dm = to_draco(mesh, false);
+  if (face_groups && layout_of(mesh).face_groups && mesh.triangle_count() > 0) {
+    if (!dm.mesh->metadata()) dm.mesh->AddMetadata(std::make_unique<draco::GeometryMetadata>());
+    dm.mesh->metadata()->AddEntryBinary(kGroupMetadata, deflate(groups_in_decoded_order(mesh, options, path)));
+  }
   draco::EncoderBuffer buffer;
-  const draco::Status status = encoder.EncodeMeshToBuffer(*dm, &buffer);
-  if (!status.ok())
-    throw Error(ErrorCode::Internal, "cannot write " + file.path() + ": Draco encoder: " + status.error_msg_string());
-  file.write(buffer.data(), buffer.size());
+  DracoBytes out;
+  encode(*dm.mesh, options, path, buffer, &out.points, &out.faces);
+  out.bytes.assign(buffer.data(), buffer.size());
+  auto id = [&](int att) { return att < 0 ? -1 : int(dm.mesh->attribute(att)->unique_id()); };
+  out.position_id = id(dm.position);
+  out.normal_id = id(dm.normal);
+  out.value_id = id(dm.value);
+  return out;
 }
 
-Mesh read_drc(const std::string& path, std::string_view bytes) {
+void write_drc(AtomicFile& file, const Mesh& mesh, const MeshWriteOptions& options) {
+  const DracoBytes encoded = encode_draco(mesh, options, true, file.path());
+  file.write(encoded.bytes.data(), encoded.bytes.size());
+}
+
+Mesh decode_draco(const std::string& path, std::string_view bytes, int position_id, int normal_id, int value_id) {
   draco::DecoderBuffer buffer;
   buffer.Init(bytes.data(), bytes.size());
   const auto type = draco::Decoder::GetEncodedGeometryType(&buffer);
@@ -138,14 +275,16 @@ Mesh read_drc(const std::string& path, std::string_view bytes) {
   if (type.value() == draco::TRIANGULAR_MESH) {
     auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
     if (!decoded.ok()) throw_invalid(path, "corrupt Draco mesh (" + decoded.status().error_msg_string() + ")");
-    return from_draco(path, *decoded.value(), decoded.value().get());
+    return from_draco(path, *decoded.value(), decoded.value().get(), position_id, normal_id, value_id);
   }
   if (type.value() == draco::POINT_CLOUD) {
     auto decoded = decoder.DecodePointCloudFromBuffer(&buffer);
     if (!decoded.ok()) throw_invalid(path, "corrupt Draco point cloud (" + decoded.status().error_msg_string() + ")");
-    return from_draco(path, *decoded.value(), nullptr);
+    return from_draco(path, *decoded.value(), nullptr, position_id, normal_id, value_id);
   }
   throw_invalid(path, "unknown Draco geometry type");
 }
+
+Mesh read_drc(const std::string& path, std::string_view bytes) { return decode_draco(path, bytes); }
 
 }  // namespace eg::io

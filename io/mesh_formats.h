@@ -7,15 +7,20 @@
 #include <cstdint>
 #include <cstring>
 #include <functional>
+#include <memory>
 #include <string>
 #include <string_view>
 
 #include "edgegroups/edgegroups.h"
 #include "io/atomic_file.h"
 
+namespace eg {
+class ProgressReporter;  // engine/progress.h
+}
+
 namespace eg::io {
 
-enum class MeshFormat { Ply, Obj, Stl, Drc };
+enum class MeshFormat { Ply, Obj, Stl, Drc, Glb };
 // The format of a mesh file name's extension (any case). Throws Error(InvalidArgument)
 // for a missing or unknown extension.
 MeshFormat mesh_format_of(const std::string& path);
@@ -64,6 +69,7 @@ inline char* put_le32(char* out, float f) {
 struct RecordLayout {
   bool normals = false;
   bool face_groups = false;
+  bool values = false;  // fixed by the first piece with vertices, as normals
 };
 RecordLayout layout_of(const Mesh& mesh);
 
@@ -89,6 +95,31 @@ void write_stl(AtomicFile& file, const Mesh& mesh);
 // Draco (io/mesh_draco.cpp). Throws Error(InvalidArgument) for draco_bits outside 1..30.
 void check_draco_options(const MeshWriteOptions& options, const std::string& path);
 void write_drc(AtomicFile& file, const Mesh& mesh, const MeshWriteOptions& options);
+// Binary glTF (io/mesh_gltf.cpp). Throws Error(InvalidArgument) for face groups with
+// options.draco, Error(Unsupported) past 4 GiB.
+void write_glb(AtomicFile& file, const Mesh& mesh, const MeshWriteOptions& options);
+// The .glb sink: plain buffers stream through scratch files, Draco collects the mesh.
+std::unique_ptr<MeshSink> glb_file_sink(const std::string& path, const MeshWriteOptions& options);
+
+// What write_mesh of a format carries (mesh_format_carries, io/mesh_io.cpp).
+MeshFormatInfo format_info(MeshFormat format, const MeshWriteOptions& options);
+
+// Progress of write_mesh: while one is alive, write_items on this thread counts the
+// items it writes toward `total` (the mesh's vertices and triangles).
+class WriteProgress {
+ public:
+  WriteProgress(const ProgressCallback& callback, double total);
+  ~WriteProgress();
+  WriteProgress(const WriteProgress&) = delete;
+  WriteProgress& operator=(const WriteProgress&) = delete;
+  // Throws Error(Cancelled) once the callback asked to stop.
+  void check() const;
+  void finish();
+
+ private:
+  std::unique_ptr<ProgressReporter> reporter_;
+  WriteProgress* previous_;
+};
 
 // ---- readers ------------------------------------------------------------------------------
 // Throw Error(InvalidInput) "PATH: problem" on malformed or truncated data.
@@ -96,6 +127,7 @@ Mesh read_ply(const std::string& path, std::string_view bytes);
 Mesh read_obj(const std::string& path, std::string_view bytes);
 Mesh read_stl(const std::string& path, std::string_view bytes);
 Mesh read_drc(const std::string& path, std::string_view bytes);
+Mesh read_glb(const std::string& path, std::string_view bytes);
 
 // The message prefix readers use: "PATH: ".
 [[noreturn]] void throw_invalid(const std::string& path, const std::string& problem);

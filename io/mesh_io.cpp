@@ -21,6 +21,7 @@
 #include "edgegroups/edgegroups.h"
 #include "io/mesh_formats.h"
 #include "engine/mesh_check.h"
+#include "engine/progress.h"
 
 namespace eg {
 
@@ -30,8 +31,34 @@ void throw_invalid(const std::string& path, const std::string& problem) {
   throw Error(ErrorCode::InvalidInput, path + ": " + problem);
 }
 
+namespace {
+thread_local WriteProgress* current_write_progress = nullptr;
+thread_local ProgressReporter* current_write_reporter = nullptr;
+}  // namespace
+
+WriteProgress::WriteProgress(const ProgressCallback& callback, double total)
+    : reporter_(callback ? std::make_unique<ProgressReporter>(callback, total) : nullptr),
+      previous_(current_write_progress) {
+  current_write_progress = this;
+  current_write_reporter = reporter_.get();
+}
+
+WriteProgress::~WriteProgress() {
+  current_write_progress = previous_;
+  current_write_reporter = previous_ ? previous_->reporter_.get() : nullptr;
+}
+
+void WriteProgress::check() const {
+  if (reporter_) reporter_->check();
+}
+
+void WriteProgress::finish() {
+  if (reporter_) reporter_->finish();
+}
+
 RecordLayout layout_of(const Mesh& mesh) {
-  return {!mesh.normals.empty(), !mesh.face_groups.empty() && mesh.face_groups.size() == mesh.triangle_count()};
+  return {!mesh.normals.empty(), !mesh.face_groups.empty() && mesh.face_groups.size() == mesh.triangle_count(),
+          !mesh.values.empty() && mesh.values.size() == mesh.vertex_count()};
 }
 
 void write_items(const WriteBytes& write, std::size_t count, std::size_t max_item_bytes, const FormatItems& format) {
@@ -40,6 +67,7 @@ void write_items(const WriteBytes& write, std::size_t count, std::size_t max_ite
   // a few in flight per thread stay cheap.
   constexpr std::size_t kBlockBytes = std::size_t{4} << 20;
   const std::size_t per_block = std::max<std::size_t>(1, kBlockBytes / max_item_bytes);
+  ProgressReporter* const progress = current_write_reporter;  // write_mesh's, if any
   struct Block {
     std::size_t begin = 0, end = 0, size = 0;
     Buffer<char> bytes;
@@ -52,7 +80,7 @@ void write_items(const WriteBytes& write, std::size_t count, std::size_t max_ite
   std::size_t next = 0;
 
   auto take_block = [&](tbb::flow_control& fc) -> Block* {
-    if (next >= count) {
+    if (next >= count || (progress && progress->cancelled())) {
       fc.stop();
       return nullptr;
     }
@@ -74,6 +102,7 @@ void write_items(const WriteBytes& write, std::size_t count, std::size_t max_ite
   };
   auto write_block = [&](Block* b) {
     write(b->bytes.data(), b->size);
+    if (progress) progress->advance(double(b->end - b->begin));
     std::lock_guard<std::mutex> lock(pool_mutex);
     free.push_back(b);
   };
@@ -82,6 +111,7 @@ void write_items(const WriteBytes& write, std::size_t count, std::size_t max_ite
                          tbb::make_filter<void, Block*>(tbb::filter_mode::serial_in_order, take_block) &
                              tbb::make_filter<Block*, Block*>(tbb::filter_mode::parallel, format_block) &
                              tbb::make_filter<Block*, void>(tbb::filter_mode::serial_in_order, write_block));
+  if (progress) progress->check();
 }
 
 MeshFormat mesh_format_of(const std::string& path) {
@@ -89,15 +119,27 @@ MeshFormat mesh_format_of(const std::string& path) {
   const std::size_t dot = path.find_last_of('.');
   if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
     throw Error(ErrorCode::InvalidArgument,
-                "mesh file " + path + " has no extension (use .ply, .obj, .stl or .drc)");
+                "mesh file " + path + " has no extension (use .ply, .obj, .stl, .drc or .glb)");
   std::string ext = path.substr(dot);
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
   if (ext == ".ply") return MeshFormat::Ply;
   if (ext == ".obj") return MeshFormat::Obj;
   if (ext == ".stl") return MeshFormat::Stl;
   if (ext == ".drc") return MeshFormat::Drc;
+  if (ext == ".glb") return MeshFormat::Glb;
   throw Error(ErrorCode::InvalidArgument,
-              "unknown mesh format '" + path.substr(dot) + "' of " + path + " (use .ply, .obj, .stl or .drc)");
+              "unknown mesh format '" + path.substr(dot) + "' of " + path + " (use .ply, .obj, .stl, .drc or .glb)");
+}
+
+MeshFormatInfo format_info(MeshFormat format, const MeshWriteOptions& options) {
+  switch (format) {
+    case MeshFormat::Ply: return {"PLY", true, true, true};
+    case MeshFormat::Obj: return {"OBJ", true, false, false};
+    case MeshFormat::Stl: return {"STL", false, false, false};
+    case MeshFormat::Drc: return {"Draco", true, true, true};
+    case MeshFormat::Glb: return {options.draco ? "glTF with Draco" : "glTF", true, true, !options.draco};
+  }
+  return {};
 }
 
 }  // namespace io
@@ -111,6 +153,7 @@ MeshPiece whole_piece(const Mesh& mesh) noexcept {
   piece.triangle_count = mesh.triangle_count();
   piece.triangles = mesh.triangles.data();
   piece.face_groups = layout.face_groups ? mesh.face_groups.data() : nullptr;
+  piece.values = layout.values ? mesh.values.data() : nullptr;
   return piece;
 }
 
@@ -176,18 +219,26 @@ class FileBytes {
 
 }  // namespace
 
+MeshFormatInfo mesh_format_carries(const std::string& path, const MeshWriteOptions& options) {
+  return io::format_info(io::mesh_format_of(path), options);
+}
+
 void write_mesh(const std::string& path, const Mesh& mesh, const MeshWriteOptions& options) {
   const io::MeshFormat format = io::mesh_format_of(path);
   if (format == io::MeshFormat::Drc) io::check_draco_options(options, path);
   check_mesh(mesh, "cannot write " + path);
   io::AtomicFile file(path);
+  io::WriteProgress progress(options.progress, double(mesh.vertex_count() + mesh.triangle_count()));
   switch (format) {
     case io::MeshFormat::Ply: io::write_ply(file, mesh); break;
     case io::MeshFormat::Obj: io::write_obj(file, mesh); break;
     case io::MeshFormat::Stl: io::write_stl(file, mesh); break;
     case io::MeshFormat::Drc: io::write_drc(file, mesh, options); break;
+    case io::MeshFormat::Glb: io::write_glb(file, mesh, options); break;
   }
+  progress.check();
   file.commit();
+  progress.finish();
 }
 
 void write_mesh(const std::string& path, const Mesh& mesh) { write_mesh(path, mesh, MeshWriteOptions{}); }
@@ -201,6 +252,7 @@ Mesh read_mesh(const std::string& path) {
     case io::MeshFormat::Obj: return io::read_obj(path, bytes);
     case io::MeshFormat::Stl: return io::read_stl(path, bytes);
     case io::MeshFormat::Drc: return io::read_drc(path, bytes);
+    case io::MeshFormat::Glb: return io::read_glb(path, bytes);
   }
   throw Error(ErrorCode::Internal, "unhandled mesh format");
 }

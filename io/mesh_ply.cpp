@@ -29,6 +29,7 @@ std::string ply_header_with_padding(std::uint64_t vertices, std::uint64_t triang
   header += "\nelement vertex " + std::to_string(vertices) + "\n";
   header += "property float x\nproperty float y\nproperty float z\n";
   if (layout.normals) header += "property float nx\nproperty float ny\nproperty float nz\n";
+  if (layout.values) header += "property float value\n";  // the --values volume at the vertex
   header += "element face " + std::to_string(triangles) + "\n";
   header += "property list uchar uint vertex_indices\n";
   if (layout.face_groups) header += "property uchar edge_group\n";  // the triangle's edge group (0-7)
@@ -36,12 +37,12 @@ std::string ply_header_with_padding(std::uint64_t vertices, std::uint64_t triang
   return header;
 }
 
-constexpr std::size_t kVertexBytes = 12, kNormalBytes = 12, kFaceBytes = 13, kGroupBytes = 1;
+constexpr std::size_t kVertexBytes = 12, kNormalBytes = 12, kValueBytes = 4, kFaceBytes = 13, kGroupBytes = 1;
 
 }  // namespace
 
 std::string ply_header(std::uint64_t vertices, std::uint64_t triangles, RecordLayout layout) {
-  static const std::size_t longest = ply_header_with_padding(UINT64_MAX, UINT64_MAX, {true, true}, 0).size();
+  static const std::size_t longest = ply_header_with_padding(UINT64_MAX, UINT64_MAX, {true, true, true}, 0).size();
   const std::size_t length = ply_header_with_padding(vertices, triangles, layout, 0).size();
   return ply_header_with_padding(vertices, triangles, layout, longest - length);
 }
@@ -49,12 +50,14 @@ std::string ply_header(std::uint64_t vertices, std::uint64_t triangles, RecordLa
 void write_ply_vertices(const WriteBytes& write, const MeshPiece& piece, RecordLayout layout) {
   const float* p = piece.positions;
   const float* n = piece.normals;
-  const std::size_t bytes = kVertexBytes + (layout.normals ? kNormalBytes : 0);
+  const float* value = piece.values;
+  const std::size_t bytes = kVertexBytes + (layout.normals ? kNormalBytes : 0) + (layout.values ? kValueBytes : 0);
   write_items(write, piece.vertex_count, bytes, [&](std::size_t begin, std::size_t end, char* out) {
     for (std::size_t v = begin; v != end; ++v) {
       for (int k = 0; k < 3; ++k) out = put_le32(out, p[3 * v + k]);
       if (layout.normals)
         for (int k = 0; k < 3; ++k) out = put_le32(out, n[3 * v + k]);
+      if (layout.values) out = put_le32(out, value[v]);
     }
     return out;
   });
@@ -318,23 +321,24 @@ void skip_property(Source& src, const Property& p, const Context& ctx) {
     src.skip(p.type);
 }
 
-// The vertex properties we keep, as slots 0..5 of a record; -1: skipped.
+// The vertex properties we keep, as slots 0..6 of a record; -1: skipped.
 int vertex_slot(const Property& p) {
-  static const char* const kNames[6] = {"x", "y", "z", "nx", "ny", "nz"};
+  static const char* const kNames[7] = {"x", "y", "z", "nx", "ny", "nz", "value"};
   if (p.list) return -1;
-  for (int k = 0; k < 6; ++k)
+  for (int k = 0; k < 7; ++k)
     if (p.name == kNames[k]) return k;
   return -1;
 }
 
 template <class Source>
-void read_vertices(Source& src, const Element& e, bool normals, Context& ctx, Mesh& mesh) {
+void read_vertices(Source& src, const Element& e, bool normals, bool values, Context& ctx, Mesh& mesh) {
   std::vector<int> slot;
   for (const Property& p : e.properties) slot.push_back(vertex_slot(p));
   mesh.positions.resize(3 * e.count);
   if (normals) mesh.normals.resize(3 * e.count);
+  if (values) mesh.values.resize(e.count);
   for (ctx.record = 0; ctx.record < e.count; ++ctx.record) {
-    float v[6] = {};
+    float v[7] = {};
     for (std::size_t i = 0; i < e.properties.size(); ++i) {
       if (slot[i] < 0)
         skip_property(src, e.properties[i], ctx);
@@ -343,18 +347,29 @@ void read_vertices(Source& src, const Element& e, bool normals, Context& ctx, Me
     }
     std::copy(v, v + 3, mesh.positions.data() + 3 * ctx.record);
     if (normals) std::copy(v + 3, v + 6, mesh.normals.data() + 3 * ctx.record);
+    if (values) mesh.values[ctx.record] = v[6];
   }
 }
 
 // Polygons become fans (v0, vk, vk+1); faces with fewer than 3 corners are dropped.
+// `group_property` (when below the property count): the face's edge group, given to
+// each triangle of its fan.
 template <class Source>
-void read_faces(Source& src, const Element& e, std::size_t index_property, std::uint64_t vertex_count,
-                Context& ctx, Mesh& mesh) {
+void read_faces(Source& src, const Element& e, std::size_t index_property, std::size_t group_property,
+                std::uint64_t vertex_count, Context& ctx, Mesh& mesh) {
   mesh.triangles.reserve(3 * e.count);
   std::vector<std::uint32_t> corners;
   for (ctx.record = 0; ctx.record < e.count; ++ctx.record) {
+    const std::size_t before = mesh.triangles.size();
+    std::uint8_t group = 0;
     for (std::size_t i = 0; i < e.properties.size(); ++i) {
       const Property& p = e.properties[i];
+      if (i == group_property) {
+        const std::int64_t g = src.integer(p.type);
+        if (g < 0 || g > 255) ctx.fail("edge group " + std::to_string(g) + " is not in 0..255");
+        group = static_cast<std::uint8_t>(g);
+        continue;
+      }
       if (i != index_property) {
         skip_property(src, p, ctx);
         continue;
@@ -374,6 +389,8 @@ void read_faces(Source& src, const Element& e, std::size_t index_property, std::
         mesh.triangles.push_back(corners[k + 1]);
       }
     }
+    if (group_property < e.properties.size())
+      mesh.face_groups.insert(mesh.face_groups.end(), (mesh.triangles.size() - before) / 3, group);
   }
 }
 
@@ -382,7 +399,9 @@ struct Layout {
   const Element* vertex = nullptr;
   const Element* face = nullptr;  // may be absent: a point cloud
   bool normals = false;
+  bool values = false;
   std::size_t face_indices = 0;  // index of the vertex_indices property of "face"
+  std::size_t face_groups = SIZE_MAX;  // index of its edge_group property, if any
   std::uint64_t vertex_count = 0;
 };
 
@@ -392,9 +411,9 @@ void read_body(Source& src, const Header& h, const Layout& layout, Context& ctx,
     ctx.element = &e;
     if (e.properties.empty()) continue;  // records of no bytes
     if (&e == layout.vertex)
-      read_vertices(src, e, layout.normals, ctx, mesh);
+      read_vertices(src, e, layout.normals, layout.values, ctx, mesh);
     else if (&e == layout.face)
-      read_faces(src, e, layout.face_indices, layout.vertex_count, ctx, mesh);
+      read_faces(src, e, layout.face_indices, layout.face_groups, layout.vertex_count, ctx, mesh);
     else
       for (ctx.record = 0; ctx.record < e.count; ++ctx.record)
         for (const Property& p : e.properties) skip_property(src, p, ctx);
@@ -440,6 +459,7 @@ Layout check_layout(const std::string& path, const Header& h) {
   layout.vertex = vertex;
   layout.vertex_count = vertex->count;
   layout.normals = has_scalar(*vertex, "nx") && has_scalar(*vertex, "ny") && has_scalar(*vertex, "nz");
+  layout.values = has_scalar(*vertex, "value");
   if (const Element* face = find_element(h, "face")) {
     const auto& props = face->properties;
     const auto it = std::find_if(props.begin(), props.end(), [](const Property& p) {
@@ -449,6 +469,9 @@ Layout check_layout(const std::string& path, const Header& h) {
     if (!is_integer(it->type)) throw_invalid(path, "face vertex_indices must have an integer type");
     layout.face = face;
     layout.face_indices = static_cast<std::size_t>(it - props.begin());
+    const auto group = std::find_if(props.begin(), props.end(),
+                                    [](const Property& p) { return !p.list && p.name == "edge_group"; });
+    if (group != props.end() && is_integer(group->type)) layout.face_groups = static_cast<std::size_t>(group - props.begin());
   }
   return layout;
 }

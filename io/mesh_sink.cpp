@@ -25,6 +25,10 @@ RecordLayout PieceTally::check(const MeshPiece& piece) {
     if (normals_known_ && normals != layout.normals)
       fail("piece " + std::to_string(pieces_) + (normals ? " has" : " lacks") + " normals, unlike the pieces before");
     layout.normals = normals;
+    const bool values = piece.values != nullptr;
+    if (normals_known_ && values != layout.values)
+      fail("piece " + std::to_string(pieces_) + (values ? " has" : " lacks") + " values, unlike the pieces before");
+    layout.values = values;
   }
   if (piece.triangle_count > 0) {
     const bool groups = piece.face_groups != nullptr;
@@ -74,6 +78,7 @@ class MemorySink final : public MeshSink {
     const io::RecordLayout layout = tally_.check(piece);
     append_values(mesh_.positions, piece.positions, 3 * piece.vertex_count);
     if (layout.normals) append_values(mesh_.normals, piece.normals, 3 * piece.vertex_count);
+    if (layout.values) append_values(mesh_.values, piece.values, piece.vertex_count);
     append_values(mesh_.triangles, piece.triangles, 3 * piece.triangle_count);
     if (layout.face_groups) append_values(mesh_.face_groups, piece.face_groups, piece.triangle_count);
   }
@@ -117,6 +122,7 @@ class DracoSink final : public MeshSink {
 std::unique_ptr<MeshSink> mesh_file_sink(const std::string& path, const MeshWriteOptions& options) {
   const io::MeshFormat format = io::mesh_format_of(path);
   if (format == io::MeshFormat::Drc) return std::make_unique<DracoSink>(path, options);
+  if (format == io::MeshFormat::Glb) return io::glb_file_sink(path, options);
   return io::streaming_file_sink(path, format);
 }
 

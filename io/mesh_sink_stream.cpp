@@ -96,7 +96,8 @@ std::unique_ptr<MeshSink> streaming_file_sink(const std::string& path, MeshForma
     case MeshFormat::Ply: return std::make_unique<PlySink>(path);
     case MeshFormat::Obj: return std::make_unique<ObjSink>(path);
     case MeshFormat::Stl: return std::make_unique<StlSink>(path);
-    case MeshFormat::Drc: break;
+    case MeshFormat::Drc:
+    case MeshFormat::Glb: break;
   }
   throw Error(ErrorCode::Internal, "no streaming writer for " + path);
 }

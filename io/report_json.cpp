@@ -88,6 +88,8 @@ nlohmann::json extract_report_json(const ExtractReport& r) {
                    {"memory_limit", r.bricks->memory_limit},
                    {"tile_cache", r.bricks->tile_cache}};
   }
+  if (o.box) j["box"] = {{"lo", {o.box->lo[0], o.box->lo[1], o.box->lo[2]}}, {"hi", {o.box->hi[0], o.box->hi[1], o.box->hi[2]}}};
+  if (r.values_path) j["values"] = {{"path", *r.values_path}};
   return j;
 }
 

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <limits>
 
+#include "engine/progress.h"
 #include "io/gzip_file.h"
 #include "io/volume_error.h"
 
@@ -138,11 +139,19 @@ void PayloadStream::finish() {
              "), got " + std::to_string(total_ + extra) + "; check the dims and type");
 }
 
-void read_payload(const Payload& p, Volume& v) {
+void read_payload(const Payload& p, Volume& v, const ProgressCallback& progress) {
   PayloadStream stream(p, v.dims, v.type);
   v.bytes.resize(static_cast<std::size_t>(stream.total_bytes()));
-  stream.read(v.bytes.data(), v.bytes.size());
+  // In slices when someone watches (a whole number of voxels each).
+  const std::size_t slice = progress ? (std::size_t(16) << 20) / voxel_size(v.type) * voxel_size(v.type) : v.bytes.size();
+  ProgressReporter reporter(progress, double(v.bytes.size()));
+  for (std::size_t at = 0; at < v.bytes.size(); at += slice) {
+    const std::size_t n = std::min(slice, v.bytes.size() - at);
+    stream.read(v.bytes.data() + at, n);
+    if (!reporter.advance(double(n))) reporter.check();
+  }
   stream.finish();
+  reporter.finish();
 }
 
 }  // namespace eg::io

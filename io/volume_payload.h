@@ -47,8 +47,8 @@ std::int64_t uncompressed_offset(const Payload& payload, std::int64_t file_size,
 void to_native_order(unsigned char* data, std::size_t n, VoxelType type, bool big_endian);
 
 // Fills volume.bytes with the voxels of a volume.dims x volume.type volume; throws Error
-// naming payload.path.
-void read_payload(const Payload& payload, Volume& volume);
+// naming payload.path. `progress` (optional) sees the fraction read; false cancels.
+void read_payload(const Payload& payload, Volume& volume, const ProgressCallback& progress = {});
 
 // The voxels of a payload, read front to back in pieces of any size, in native byte
 // order. Construction checks what can be checked before reading (file size, sizes a

@@ -73,7 +73,7 @@ Volume read_volume(const std::string& path, const ReadOptions& options) {
   volume.type = file.info.type;
   volume.spacing = file.info.spacing;
   volume.origin = file.info.origin;
-  io::read_payload(file.payload, volume);
+  io::read_payload(file.payload, volume, options.progress);
   return volume;
 }
 

@@ -29,3 +29,4 @@ endforeach()
 
 # test_draco decodes our .drc files with the Draco library itself.
 target_link_libraries(test_draco PRIVATE draco::draco)
+

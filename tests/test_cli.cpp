@@ -76,14 +76,18 @@ TEST(Cli, DefaultModeIsTheLibrarysDefaultOptions) {
 TEST(Cli, WritesEveryFormatAndNormals) {
   TempDir tmp;
   const std::string in = sphere_raw(tmp, "ball.raw");
-  for (const char* out : {"m.ply", "m.obj", "m.stl"}) {
-    const auto r = run_cli("extract '" + in + "' --dims 24 24 24 --type float32 --iso 0 --normals -q -o '" + tmp.file(out) + "'");
+  for (const char* out : {"m.ply", "m.obj", "m.stl", "m.drc", "m.glb"}) {
+    const std::string normals = std::string(out) == "m.stl" ? "" : " --normals";  // STL cannot carry them
+    const auto r = run_cli("extract '" + in + "' --dims 24 24 24 --type float32 --iso 0 -q -o '" + tmp.file(out) + "'" + normals);
     ASSERT_EQ(r.exit_code, 0) << out << ": " << r.err;
     const Mesh m = read_mesh(tmp.file(out));
     EXPECT_GT(m.triangle_count(), 500u) << out;
     EXPECT_EQ(measure_quality(m).boundary_edges, 0u) << out;
+    if (!normals.empty()) EXPECT_EQ(m.normals.size(), m.positions.size()) << out;
   }
-  EXPECT_EQ(read_mesh(tmp.file("m.ply")).normals.size(), read_mesh(tmp.file("m.ply")).positions.size());
+  const auto stl = run_cli("extract '" + in + "' --dims 24 24 24 --type float32 --iso 0 --normals -q -o '" + tmp.file("n.stl") + "'");
+  EXPECT_EQ(stl.exit_code, 2);
+  EXPECT_NE(stl.err.find("STL cannot carry normals"), std::string::npos) << stl.err;
 }
 
 TEST(Cli, SpacingAndOriginGiveWorldCoordinates) {

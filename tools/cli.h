@@ -22,8 +22,9 @@ void add_brick_command(CLI::App& app);    // tools/cli_brick.cpp
 // True when progress should be drawn: stderr is a terminal and --quiet was not given.
 bool progress_enabled(bool quiet);
 
-// A progress line "LABEL  42%" on stderr, redrawn in place once the work has taken a
-// second (short runs stay quiet); an empty callback when `enabled` is false.
+// A progress bar "LABEL [#########      ]  42%" on stderr, redrawn in place once the
+// work has taken a second (short runs stay quiet) and erased at 100%; an empty callback
+// when `enabled` is false.
 ProgressCallback progress_bar(bool enabled, const char* label);
 
 }  // namespace eg::cli

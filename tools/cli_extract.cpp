@@ -2,6 +2,7 @@
 // report on stdout and in --stats. Everything else happens in the library.
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "edgegroups/edgegroups.h"
 #include "io/atomic_file.h"
@@ -17,8 +18,10 @@ namespace {
 const ExtractOptions kDefaults = ExtractOptions::quality(0.0);
 
 struct ExtractArgs {
-  std::string input, output, stats;
-  double iso = 0.0;
+  std::string input, output, stats, values;
+  std::vector<double> isos;
+  std::vector<std::int64_t> box;  // X0 Y0 Z0 X1 Y1 Z1
+  bool no_draco = false;
   VolumeArgs volume;  // --dims, --type, --spacing, --origin (tools/cli_volume_args.h)
   int threads = 0;
   bool normals = false;
@@ -42,7 +45,7 @@ struct ExtractArgs {
 // The mode's options (quality, or --plain), with every flag given explicitly on top.
 ExtractOptions extract_options(const ExtractArgs& a, const CLI::App& cmd) {
   const Cell cell = *parse_cell(a.cell);  // the names are checked by CLI11
-  ExtractOptions o = a.plain ? ExtractOptions::plain(a.iso, cell) : ExtractOptions::quality(a.iso, cell);
+  ExtractOptions o = a.plain ? ExtractOptions::plain(a.isos[0], cell) : ExtractOptions::quality(a.isos[0], cell);
   auto given = [&](const char* flag) { return cmd.count(flag) > 0; };
   if (given("--table")) o.table = *parse_table(a.table);
   if (given("--displace")) o.displace = a.displace;
@@ -55,25 +58,35 @@ ExtractOptions extract_options(const ExtractArgs& a, const CLI::App& cmd) {
   o.threads = a.threads;
   o.normals = a.normals;
   o.face_groups = a.face_groups;
-  o.progress = progress_bar(progress_enabled(a.quiet), "extracting");
+  if (!a.box.empty()) o.box = IndexBox{{a.box[0], a.box[1], a.box[2]}, {a.box[3], a.box[4], a.box[5]}};
+  o.progress = progress_bar(progress_enabled(a.quiet), "extract");  // the whole run: read, extract, repair, write
   return o;
 }
 
 void run_extract(const ExtractArgs& a, const CLI::App& cmd) {
-  if (!a.stats.empty()) { io::AtomicFile probe(a.stats); }  // fail now, not after the extraction
+  if (!a.stats.empty() && a.isos.size() > 1 && a.stats.find("{iso}") == std::string::npos)
+    throw Error(ErrorCode::InvalidArgument, "several isovalues need \"{iso}\" in the --stats name too, got " + a.stats);
+  for (double iso : a.isos)
+    if (!a.stats.empty()) { io::AtomicFile probe(isovalue_path(a.stats, iso)); }  // fail now, not after the extraction
   FileExtraction job;
   job.input = a.input;
   job.output = a.output;
   job.read = read_options(a.volume);
   job.options = extract_options(a, cmd);
   job.write.draco_bits = a.draco_bits;
+  job.write.draco = !a.no_draco;
   job.out_of_core = cmd.count("--memory-limit") > 0 || cmd.count("--brick") > 0;
   job.memory_limit = a.memory_limit.empty() ? 0 : parse_byte_size(a.memory_limit);
   if (cmd.count("--brick")) job.brick = a.brick;
-  const ExtractReport report = extract_file(job);
-  for (const std::string& w : report.warnings) std::cerr << "edgegroups: warning: " << w << "\n";
-  if (!a.stats.empty()) write_text_file(a.stats, report_json(report));
-  if (!a.quiet) std::cout << "wrote " << a.output << ": " << extract_report_text(report);
+  job.values = a.values;
+  job.isovalues = a.isos;
+  const std::vector<ExtractReport> reports = extract_files(job);
+  for (const ExtractReport& report : reports) {
+    const double iso = report.options.isovalue;
+    for (const std::string& w : report.warnings) std::cerr << "edgegroups: warning: " << w << "\n";
+    if (!a.stats.empty()) write_text_file(isovalue_path(a.stats, iso), report_json(report));
+    if (!a.quiet) std::cout << "wrote " << isovalue_path(a.output, iso) << ": " << extract_report_text(report);
+  }
 }
 
 }  // namespace
@@ -88,17 +101,40 @@ void add_extract_command(CLI::App& app) {
       "only the bricks active at the isovalue are read, and the welded mesh streams to OUT (the\n"
       "same mesh as in core, measured as it streams).\n"
       "Outputs by extension: .ply (binary little-endian), .obj, .stl (binary), .drc (Draco,\n"
-      "positions quantized to --draco-bits). Positions are in world coordinates:\n"
+      "positions quantized to --draco-bits), .glb (binary glTF 2.0: KHR_draco_mesh_compression,\n"
+      "or plain buffers with --no-draco). Positions are in world coordinates:\n"
       "origin + index * spacing. Triangles are wound so that their normals point toward\n"
       "decreasing values (-grad f); --normals uses the same convention.\n"
+      "What each output carries: normals in .ply, .obj, .drc, .glb; face groups and --values in\n"
+      ".ply, .drc and .glb (face groups in a .glb need --no-draco); a flag the output cannot carry is\n"
+      "an error.\n"
+      "Several isovalues (--iso 30 60 90) read the volume once and write one mesh each: OUT (and\n"
+      "--stats) must hold {iso}, e.g. -o out_{iso}.ply.\n"
       "Default quality mode: --table dynamic --displace 0.3 --macet projection --macet-strength 0.5\n"
       "--repair (see README, 'Quality and speed'); --plain for the classic algorithm.\n"
       "--stats FILE.json: the report as JSON (triangles, vertices, quality, topology, timing, input,\n"
-      "isovalue, table, cell, cut_policy, repair, edge_groups, isovalue_error; bricks out of core).\n"
+      "isovalue, table, cell, cut_policy, repair, edge_groups, isovalue_error; bricks out of core, box\n"
+      "with --box, values with --values).\n"
+      "Progress: one bar on stderr over the whole run (read, extract, repair, write); none with -q or\n"
+      "when stderr is not a terminal.\n"
       "Exit codes: 0 success, 2 usage or input error, 1 internal error.");
   cmd->add_option("input", args->input, "Volume file to read")->required();
-  cmd->add_option("-o,--output", args->output, "Mesh file to write (.ply, .obj, .stl or .drc)")->required();
-  cmd->add_option("--iso", args->iso, "Isovalue: samples below it are inside (Bourke's rule)")->required();
+  cmd->add_option("-o,--output", args->output, "Mesh file to write (.ply, .obj, .stl, .drc or .glb; {iso}: the isovalue)")
+      ->required();
+  cmd->add_option("--iso", args->isos,
+                  "Isovalue(s): samples below it are inside (Bourke's rule); several give one mesh each")
+      ->required()
+      ->expected(1, -1);
+  cmd->add_option("--box", args->box,
+                  "Region of interest X0 Y0 Z0 X1 Y1 Z1: the samples X0 <= x < X1 (likewise y, z), in\n"
+                  "core and out of core (only the bricks meeting it are read); the mesh is that part of\n"
+                  "the whole-volume mesh")
+      ->expected(6);
+  cmd->add_option("--values", args->values,
+                  "A second volume on the same grid, sampled (trilinear) at every vertex: PLY property\n"
+                  "'value', glTF attribute _VALUE, Draco attribute 'value' (a raw file takes dims and type\n"
+                  "from its name, else from --dims/--type)");
+  cmd->add_flag("--no-draco", args->no_draco, ".glb output with plain buffers instead of Draco compression");
   add_volume_options(cmd, args->volume);
   cmd->add_option("--threads", args->threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--normals", args->normals, "Write per-vertex normals from central-difference gradients");
@@ -136,7 +172,8 @@ void add_extract_command(CLI::App& app) {
       ->check(CLI::IsMember({"cube", "kuhn", "bcc"}))
       ->capture_default_str();
   cmd->add_flag("--face-groups", args->face_groups,
-                "Write each triangle's edge group (cube 0-7, kuhn 0-9, bcc 0-3) as a PLY face property 'edge_group'");
+                "Write each triangle's edge group (cube 0-7, kuhn 0-9, bcc 0-3): PLY face property\n"
+                "'edge_group', Draco metadata (the mesh stays welded), one glTF primitive per group");
   cmd->add_option("--stats", args->stats, "Write the report (quality, timing, ...) as JSON to this file");
   cmd->add_flag("-q,--quiet", args->quiet, "No progress and no report on stdout");
   cmd->add_option("--memory-limit", args->memory_limit,
@@ -149,7 +186,7 @@ void add_extract_command(CLI::App& app) {
                   "also extracts out of core")
       ->check(CLI::Range(std::int64_t(4), std::int64_t(1024)))
       ->capture_default_str();
-  cmd->add_option("--draco-bits", args->draco_bits, "Position quantization bits of .drc output")
+  cmd->add_option("--draco-bits", args->draco_bits, "Position quantization bits of .drc and Draco .glb output")
       ->check(CLI::Range(1, 30))
       ->capture_default_str();
   cmd->add_flag("--repair,!--no-repair", args->repair,

@@ -1,6 +1,7 @@
 // The `edgegroups` executable: argument parsing and error reporting, nothing else.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -17,12 +18,18 @@ bool progress_enabled(bool quiet) { return !quiet && isatty(STDERR_FILENO); }
 
 ProgressCallback progress_bar(bool enabled, const char* label) {
   if (!enabled) return {};
+  constexpr int kWidth = 30;
   const auto start = std::chrono::steady_clock::now();
-  const std::string blank(std::strlen(label) + 6, ' ');
-  return [start, label, blank, shown = false](double f) mutable {
+  const std::string blank(std::strlen(label) + kWidth + 8, ' ');
+  return [start, label, blank, shown = false, last = -1](double f) mutable {
     if (!shown && std::chrono::steady_clock::now() - start < std::chrono::seconds(1)) return true;
     shown = true;
-    std::fprintf(stderr, "\r%s %3d%%", label, int(std::lround(100 * f)));
+    const int percent = int(std::lround(100 * f));
+    if (percent == last) return true;  // redraw only what changed
+    last = percent;
+    const int filled = int(kWidth * std::min(1.0, std::max(0.0, f)));
+    std::fprintf(stderr, "\r%s [%s%s] %3d%%", label, std::string(std::size_t(filled), '#').c_str(),
+                 std::string(std::size_t(kWidth - filled), ' ').c_str(), percent);
     if (f >= 1.0) std::fprintf(stderr, "\r%s\r", blank.c_str());
     std::fflush(stderr);
     return true;

@@ -62,6 +62,10 @@ class Error : public std::runtime_error {
   ErrorCode code_;
 };
 
+// Called with the fraction done in [0, 1]; return false to cancel (the work then throws
+// Error(Cancelled)). Called from the calling thread only.
+using ProgressCallback = std::function<bool(double fraction)>;
+
 // ---------------------------------------------------------------------------------------
 // Buffers: std::vector whose resize() does not zero-fill, so large outputs are first
 // touched by the threads that write them (page faults are expensive), and whose large
@@ -114,6 +118,11 @@ std::optional<VoxelType> parse_voxel_type(std::string_view name) noexcept;
 using Dims = std::array<std::int64_t, 3>;
 using Vec3 = std::array<double, 3>;
 
+// A box of samples in index space: lo <= (i, j, k) < hi per axis (inclusive-exclusive).
+struct IndexBox {
+  Dims lo{0, 0, 0}, hi{0, 0, 0};
+};
+
 // A non-owning view of a volume in caller memory (x fastest, native byte order).
 struct VolumeView {
   const void* data = nullptr;
@@ -149,6 +158,8 @@ struct ReadOptions {
   // Out-of-core sources of .vdb files (open_volume_source): bytes of decoded tiles kept
   // in memory between box reads (0: 256 MiB). Tiles past it are read again when needed.
   std::size_t cache_bytes = 0;
+  // read_volume: the fraction of the voxel bytes read (optional; false cancels).
+  ProgressCallback progress{};
 };
 
 // Reads .raw, .raw.gz, .nrrd, .nhdr, .mhd, .mha. Throws Error (InvalidInput,
@@ -166,6 +177,7 @@ struct Mesh {
   Buffer<std::uint32_t> triangles{};  // three vertex indices per triangle
   Buffer<float> normals{};            // empty, or x, y, z per vertex (unit, along -grad f)
   Buffer<std::uint8_t> face_groups{};  // empty, or the edge group (0..7) of each triangle
+  Buffer<float> values{};             // empty, or one value per vertex (add_vertex_values)
 
   std::size_t vertex_count() const noexcept { return positions.size() / 3; }
   std::size_t triangle_count() const noexcept { return triangles.size() / 3; }
@@ -173,27 +185,50 @@ struct Mesh {
 
 // How write_mesh / mesh_file_sink write what the format allows.
 struct MeshWriteOptions {
-  int draco_bits = 16;  // .drc: position quantization bits (normals use 10)
+  int draco_bits = 16;  // .drc, and .glb with draco: position quantization bits (normals use 10)
+  bool draco = true;    // .glb: KHR_draco_mesh_compression (false: plain buffers, streamed)
+  ProgressCallback progress{};  // write_mesh: the fraction of the records written
 };
 
-// Mesh files: .ply (binary little-endian), .obj, .stl (binary), .drc (Draco: positions
-// quantized to options.draco_bits, 1..30, else Error(InvalidArgument); vertices and
-// triangles renumbered by its Edgebreaker coding). The format follows the extension.
-// Writers go through a temporary file in the target directory and rename it, so a
-// failed write leaves no file behind.
+// Mesh files, by extension:
+//   .ply  binary little-endian; normals (nx ny nz), values (vertex property `value`) and
+//         face groups (face property `edge_group`) when the mesh has them.
+//   .obj  positions and normals.
+//   .stl  binary; positions only (each facet's normal follows its winding).
+//   .drc  Draco, Edgebreaker coding: positions quantized to options.draco_bits (1..30,
+//         else Error(InvalidArgument)), normals, values (generic attribute "value") and
+//         face groups (metadata "edge_group": the mesh stays welded for every Draco
+//         reader); vertices and triangles renumbered by the coding.
+//   .glb  binary glTF 2.0: one mesh, positions in world units, NORMAL, `_VALUE`; with
+//         options.draco one KHR_draco_mesh_compression primitive (quantized as .drc),
+//         without it plain buffers, and face groups as one primitive per group over
+//         the one shared vertex array (each with its own material colour; Draco
+//         compresses primitives separately, so groups need draco = false).
+// What a format cannot carry is left out by write_mesh (mesh_format_carries says what);
+// extract_file refuses a request the output cannot carry. Writers go through a
+// temporary file in the target directory and rename it, so a failed write leaves no
+// file behind.
 void write_mesh(const std::string& path, const Mesh& mesh, const MeshWriteOptions& options);
 void write_mesh(const std::string& path, const Mesh& mesh);
-// Reads PLY (ascii or binary), OBJ, STL (ascii or binary) and Draco. STL has no shared
-// vertices: its corners are welded by exact position.
+// Reads PLY (ascii or binary), OBJ, STL (ascii or binary), Draco and binary glTF (.glb:
+// triangle primitives, plain or KHR_draco_mesh_compression; primitives sharing one
+// POSITION accessor are one welded mesh). STL has no shared vertices: its corners are
+// welded by exact position. Normals, values and face groups come back when the file
+// has them in the form write_mesh writes.
 Mesh read_mesh(const std::string& path);
+
+// What a mesh file format can carry besides positions and triangles.
+struct MeshFormatInfo {
+  const char* name = "";  // "PLY", "OBJ", "STL", "Draco", "glTF"
+  bool normals = false, values = false, face_groups = false;
+};
+// By the extension of `path`; Error(InvalidArgument) for an unknown one. For .glb,
+// face_groups follows options.draco.
+MeshFormatInfo mesh_format_carries(const std::string& path, const MeshWriteOptions& options = {});
 
 // ---------------------------------------------------------------------------------------
 // Extraction
 // ---------------------------------------------------------------------------------------
-// Called with the fraction done in [0, 1]; return false to cancel (extract then throws
-// Error(Cancelled)). Called from the calling thread only.
-using ProgressCallback = std::function<bool(double fraction)>;
-
 // How each cell's polygons are cut into triangles (paper Sections 4.1 and 6).
 enum class Table {
   Classic,    // Bourke's table, the paper's "original MC table"
@@ -280,6 +315,16 @@ struct ExtractOptions {
   bool repair = true;
   double repair_threshold = 0.35;  // in (0, 1]
   int repair_passes = 8;           // at least 1
+  // Region of interest: only the cells whose eight corners lie in the box are extracted
+  // (so it needs at least two samples per axis, inside the volume; else
+  // Error(InvalidArgument)). The mesh is the part of the whole-volume mesh in those
+  // cells: vertices and gradients read the samples around the box as they would on the
+  // whole volume, and with the repair pass the box is extracted and repaired with a
+  // margin of kBoxRepairMargin cells (clipped to the volume), then cropped, so the pass
+  // sees the triangles beyond the box faces. Out of core, only the bricks meeting the
+  // box (with that margin) are read.
+  std::optional<IndexBox> box{};
+  static constexpr int kBoxRepairMargin = 8;
 
   // The quality mode (the defaults above) for the cell: on Kuhn and BCC cells, which
   // have neither Macet nor the repair pass, the displacement only.
@@ -289,10 +334,18 @@ struct ExtractOptions {
   static ExtractOptions plain(double isovalue, Cell cell = Cell::Cube);
 };
 
-// Marching Cubes (or Tetrahedra, by options.cell) on the whole volume, in memory. The
-// view and the options are validated first (Error(InvalidArgument) naming the first bad
-// one). `stats`, when given, receives what the cut-point guards and the repair pass did.
+// Marching Cubes (or Tetrahedra, by options.cell) on the whole volume (or options.box),
+// in memory. The view and the options are validated first (Error(InvalidArgument)
+// naming the first bad one). `stats`, when given, receives what the cut-point guards and
+// the repair pass did. Progress covers the cells, then the repair pass as one step.
 Mesh extract(const VolumeView& volume, const ExtractOptions& options, ExtractStats* stats = nullptr);
+
+// Per-vertex values: samples `values` (a second volume on the grid the mesh was
+// extracted from: same dims, and the spacing and origin of that extraction) at every
+// vertex, by trilinear interpolation in the cell holding it, into mesh.values (float;
+// NaN where a weighted corner is NaN). Throws Error(InvalidArgument) when a vertex lies
+// outside the values volume.
+void add_vertex_values(Mesh& mesh, const VolumeView& values);
 
 // ---------------------------------------------------------------------------------------
 // Out-of-core: volumes read box by box, meshes received piece by piece (accel/)
@@ -355,6 +408,7 @@ struct MeshPiece {
   std::size_t triangle_count = 0;
   const std::uint32_t* triangles = nullptr;   // 3 global vertex ids per triangle
   const std::uint8_t* face_groups = nullptr;  // null, or 1 per triangle
+  const float* values = nullptr;              // null, or 1 per new vertex
 };
 
 // A whole mesh as one piece (first_vertex 0), pointing into the mesh.
@@ -369,9 +423,11 @@ class MeshSink {
   virtual void finish() = 0;
 };
 
-// A sink that writes a mesh file by extension (.ply, .obj, .stl stream to disk as
-// pieces arrive: a mesh larger than memory can be written; .drc collects the mesh and
-// encodes it at finish()). Temporary file + rename, as write_mesh.
+// A sink that writes a mesh file by extension (.ply, .obj, .stl and a .glb with plain
+// buffers stream to disk as pieces arrive: a mesh larger than memory can be written;
+// .drc and a Draco .glb collect the mesh and encode it at finish(): about 24 bytes per
+// vertex and 12 per triangle, plus Draco's own copy while it encodes). Temporary file +
+// rename, as write_mesh.
 std::unique_ptr<MeshSink> mesh_file_sink(const std::string& path, const MeshWriteOptions& options = {});
 // A sink that assembles the pieces into a Mesh (which must outlive the sink): the mesh
 // is emptied first, and emptied again if the sink is destroyed before finish().
@@ -392,9 +448,16 @@ struct BrickOptions {
   // with ReadOptions::cache_bytes = tile_cache_bytes(limit) (half of it for a .vdb's
   // decoded tiles); for_source then gives the bricks in flight what the source's cache
   // leaves of the limit, and the brick size the source stored its ranges for (64, then
-  // 32; otherwise 64).
-  static std::size_t tile_cache_bytes(std::size_t memory_limit) noexcept;
-  static BrickOptions for_source(const VolumeSource& source, std::size_t memory_limit);
+  // 32; otherwise 64). With a values source (below) both caches share that half
+  // (tile_cache_bytes(limit, 2) each), and `values` is set.
+  static std::size_t tile_cache_bytes(std::size_t memory_limit, int sources = 1) noexcept;
+  static BrickOptions for_source(const VolumeSource& source, std::size_t memory_limit,
+                                 const VolumeSource* values = nullptr);
+
+  // Per-vertex values out of core: a second source on the same grid (same dims, else
+  // Error(InvalidArgument)), read brick by brick beside the volume and sampled at every
+  // vertex as add_vertex_values does (the pieces carry MeshPiece::values). Not owned.
+  const VolumeSource* values = nullptr;
 };
 
 // What an out-of-core extraction did (filled when asked for).
@@ -491,13 +554,15 @@ struct ExtractReport {
     std::size_t tile_cache = 0;    // bytes the source's tile cache may hold
   };
   std::optional<OutOfCore> bricks{};  // out of core only
+  std::optional<std::string> values_path{};  // with per-vertex values: their volume's path ("" in memory)
   std::vector<std::string> warnings{};  // for people: e.g. an isovalue outside the data
 };
 
 // The report as the JSON object of `edgegroups extract --stats`: triangles, vertices,
 // quality, topology, timing, input, isovalue, table, cell, cut_policy, repair,
-// edge_groups, isovalue_error, and bricks out of core. A contract: keys are added, never
-// renamed.
+// edge_groups, isovalue_error, bricks out of core, box (with options.box: {"lo": [x, y,
+// z], "hi": [x, y, z]}) and values (with per-vertex values: {"path"}). A contract: keys
+// are added, never renamed.
 std::string report_json(const ExtractReport& report);
 
 // Measures an in-core extraction: quality and topology of the mesh, its edge groups
@@ -510,25 +575,47 @@ ExtractReport measure_extraction(const Mesh& mesh, const VolumeView& volume, con
 struct FileExtraction {
   std::string input{}, output{};
   ReadOptions read{};
-  ExtractOptions options{};  // options.face_groups: whether the output carries them
+  // options.face_groups and options.normals: what the output carries. options.progress
+  // reports the whole run as one fraction: reading, extracting, repairing, measuring and
+  // writing, for every isovalue.
+  ExtractOptions options{};
   MeshWriteOptions write{};
   // Out of core (brick by brick, the mesh streaming to the output) when set, and always
   // for a .vdb input. memory_limit as BrickOptions::for_source takes it (0: none).
   bool out_of_core = false;
   std::size_t memory_limit = 0;
   std::optional<std::int64_t> brick;  // cells per brick (default: for_source's choice)
+  // A volume file on the same grid (same dims; read with `read`, its own spacing and
+  // origin ignored) sampled at every vertex: Mesh::values in the output.
+  std::string values{};
+  // Several isovalues from one read of the volume (in core; out of core each isovalue
+  // reads its own active bricks): when not empty options.isovalue is ignored, and each
+  // value's mesh goes to isovalue_path(output, value), so `output` must hold "{iso}"
+  // when there are several (Error(InvalidArgument) otherwise, or for a value given twice).
+  std::vector<double> isovalues{};
 };
 
-// Reads, extracts, writes and measures. Throws Error as the parts do; the output is
-// written all or nothing.
+// Reads, extracts, writes and measures one isovalue (job.isovalues at most one).
+// Throws Error as the parts do; the output is written all or nothing. An output format
+// that cannot carry what the job asks for (normals in .stl, face groups in .obj or .stl,
+// values in .obj or .stl, face groups in a Draco .glb) is refused before any work, with
+// Error(InvalidArgument) naming the formats that can.
 ExtractReport extract_file(const FileExtraction& job);
+// The same for every isovalue of the job, in order: one report each.
+std::vector<ExtractReport> extract_files(const FileExtraction& job);
+// `pattern` with every "{iso}" replaced by the isovalue's shortest decimal text that
+// reads back as the same double ("30", "30.5", "-0.001", "1e+20").
+std::string isovalue_path(const std::string& pattern, double iso);
 
 // extract() and measure_extraction() together, as extract_file does in core (and
 // Python's edgegroups.extract): `report` gets the whole report, its timing.seconds the
 // extraction's own time and its warnings e.g. an isovalue outside the data. The edge
 // groups are always measured; the mesh keeps its face_groups only when
-// options.face_groups.
-Mesh extract_measured(const VolumeView& volume, const ExtractOptions& options, ExtractReport& report);
+// options.face_groups. With `values` (same dims as the volume, else
+// Error(InvalidArgument)) the mesh gets them at its vertices (add_vertex_values).
+// options.progress covers the extraction, the repair pass and the measurements.
+Mesh extract_measured(const VolumeView& volume, const ExtractOptions& options, ExtractReport& report,
+                      const VolumeView* values = nullptr);
 
 
 

@@ -69,7 +69,8 @@ class Mesh:
         normals: (N, 3) float32 unit normals along -grad f, or None.
         face_groups: (M,) uint8, each triangle's edge group (cube 0-7, kuhn 0-9, bcc 0-3),
             or None.
-        values: per-vertex values, or None (reserved; extract does not fill it yet).
+        values: (N,) float32, a second volume sampled at every vertex (extract's
+            ``values``: trilinear in the cell holding the vertex), or None.
         stats: the extraction's report, the same dict as ``edgegroups extract --stats``
             writes (triangles, vertices, quality, topology, timing, input, isovalue, table,
             cell, cut_policy, repair, edge_groups, isovalue_error), or None.
@@ -92,7 +93,7 @@ class Mesh:
 
 
 def _options(mode, cell, table, displace, macet, macet_strength, macet_max_move, repair, repair_threshold,
-             repair_passes, normals, face_groups, threads):
+             repair_passes, normals, face_groups, threads, box=None):
     # displace=True is the paper's gain (as `--displace` without a value), False none.
     if displace is True:
         displace = 0.3
@@ -100,7 +101,31 @@ def _options(mode, cell, table, displace, macet, macet_strength, macet_max_move,
         displace = 0.0
     return dict(mode=mode, cell=cell, table=table, displace=displace, macet=macet, macet_strength=macet_strength,
                 macet_max_move=macet_max_move, repair=repair, repair_threshold=repair_threshold,
-                repair_passes=repair_passes, normals=normals, face_groups=face_groups, threads=threads)
+                repair_passes=repair_passes, normals=normals, face_groups=face_groups, threads=threads,
+                box=_box(box))
+
+
+def _box(box):
+    """box as six ints (x0, y0, z0, x1, y1, z1), from that or from ((x0, y0, z0), (x1, y1, z1))."""
+    if box is None:
+        return None
+    try:
+        flat = [int(v) for part in box for v in (part if hasattr(part, "__len__") else (part,))]
+    except (TypeError, ValueError):
+        flat = []
+    if len(flat) != 6:
+        raise TypeError("box must be (x0, y0, z0, x1, y1, z1) or ((x0, y0, z0), (x1, y1, z1)), got {!r}".format(box))
+    return tuple(flat)
+
+
+def _isovalues(iso):
+    """(values as floats, whether several were given)."""
+    if np.ndim(iso) == 0:
+        return [float(iso)], False
+    values = [float(v) for v in np.asarray(iso, dtype=float).ravel()]
+    if not values:
+        raise ValueError("iso must be a number or a non-empty sequence of numbers")
+    return values, True
 
 
 def _read_options(dims, dtype, spacing, origin):
@@ -130,8 +155,8 @@ def _warn(messages):
 
 def extract(volume, iso, *, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), mode="quality", cell="cube",
             table=None, displace=None, macet=None, macet_strength=None, macet_max_move=None, repair=None,
-            repair_threshold=None, repair_passes=None, normals=False, face_groups=False, threads=0,
-            progress=None):
+            repair_threshold=None, repair_passes=None, normals=False, face_groups=False, values=None, box=None,
+            threads=0, progress=None):
     """Extracts the isosurface of a volume in memory and measures it.
 
     Args:
@@ -139,7 +164,8 @@ def extract(volume, iso, *, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), mod
             dtype uint8, int8, uint16, int16, uint32, int32, float32 or float64 in native
             byte order. C order is volume[z, y, x], F order volume[x, y, z] (the module's
             docstring has the axis convention).
-        iso: the isovalue; samples below it are inside.
+        iso: the isovalue; samples below it are inside. A sequence of isovalues gives a
+            list of meshes, one per value.
         spacing, origin: (x, y, z) world placement of the samples.
         mode: "quality" (the default: dynamic table, displaced cut points, Macet's
             projection at half strength, the repair pass) or "plain" (classic Marching
@@ -154,56 +180,88 @@ def extract(volume, iso, *, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), mod
         normals: also compute per-vertex normals.
         face_groups: keep each triangle's edge group in Mesh.face_groups (the report
             counts them either way).
+        values: a second volume of the same shape (any supported dtype, the same memory
+            order as volume), sampled at every vertex by trilinear interpolation in the
+            cell holding it: Mesh.values (float32).
+        box: a region of interest (x0, y0, z0, x1, y1, z1) in index space, the samples
+            x0 <= x < x1 (likewise y, z) -- note the (x, y, z) order, the reverse of a
+            C-ordered array's indices. The mesh is the part of the whole-volume mesh in
+            the box's cells (the samples around it are read for gradients; with the
+            repair pass the box is repaired with a margin and cropped).
         threads: worker threads (0: all cores).
         progress: called with the fraction done in [0, 1] about every 50 ms on the
-            calling thread; returning False cancels (raises Cancelled). Ctrl-C cancels
-            with KeyboardInterrupt, with or without a callback. Both are looked at while
-            the cells are extracted; the repair pass and the measurements that follow
-            report no progress (a Ctrl-C then is raised when they are done).
+            calling thread, over the extraction, the repair pass and the measurements
+            (and every isovalue); returning False cancels (raises Cancelled). Ctrl-C
+            cancels with KeyboardInterrupt, with or without a callback. Both are looked
+            at while the cells are extracted and between the stages.
 
     Returns:
-        A Mesh with vertices, faces, normals (or None), face_groups (or None) and stats.
-        A warning is issued when the isovalue is outside the data (the mesh is empty).
+        A Mesh with vertices, faces, normals (or None), face_groups (or None), values
+        (or None) and stats; a list of them for a sequence of isovalues. A warning is
+        issued when an isovalue is outside the data (the mesh is empty).
     """
     options = _options(mode, cell, table, displace, macet, macet_strength, macet_max_move, repair,
-                       repair_threshold, repair_passes, normals, face_groups, threads)
+                       repair_threshold, repair_passes, normals, face_groups, threads, box)
     if not isinstance(volume, np.ndarray):
         raise TypeError("volume must be a NumPy array, got " + type(volume).__name__)
-    arrays, stats, messages = _ext.extract(volume, float(iso), _triple("spacing", spacing), _triple("origin", origin),
-                                           options, _progress(progress))
-    _warn(messages)
-    vertices, faces, mesh_normals, groups = arrays
-    return Mesh(vertices, faces, mesh_normals, groups, None, stats)
+    if values is not None and not isinstance(values, np.ndarray):
+        raise TypeError("values must be a NumPy array, got " + type(values).__name__)
+    if values is not None and values.shape != volume.shape:
+        raise ValueError("values must have the volume's shape {}, got {}".format(volume.shape, values.shape))
+    isos, several = _isovalues(iso)
+    progress = _progress(progress)
+    meshes = []
+    for i, value in enumerate(isos):
+        step = progress
+        if progress is not None and several:
+            step = (lambda i: lambda f: progress((i + f) / len(isos)))(i)
+        arrays, stats, messages = _ext.extract(volume, value, _triple("spacing", spacing), _triple("origin", origin),
+                                               options, values, step)
+        _warn(messages)
+        meshes.append(Mesh(*arrays, stats=stats))
+    return meshes if several else meshes[0]
 
 
 def extract_file(input, output, iso, *, memory_limit=None, brick=None, dims=None, dtype=None, spacing=None,
-                 origin=None, draco_bits=16, mode="quality", cell="cube", table=None, displace=None, macet=None,
-                 macet_strength=None, macet_max_move=None, repair=None, repair_threshold=None, repair_passes=None,
-                 normals=False, face_groups=False, threads=0, progress=None):
+                 origin=None, draco_bits=16, draco=True, mode="quality", cell="cube", table=None, displace=None,
+                 macet=None, macet_strength=None, macet_max_move=None, repair=None, repair_threshold=None,
+                 repair_passes=None, normals=False, face_groups=False, values=None, box=None, threads=0,
+                 progress=None):
     """Extracts from a volume file into a mesh file, as ``edgegroups extract INPUT -o OUTPUT``.
 
     The input is any volume file read_volume reads, or a .vdb (from brick, or another
     tool's scalar grid); the output's format follows its extension (.ply, .obj, .stl,
-    .drc), written all or nothing. With memory_limit (bytes, or a size such as "512M")
+    .drc, .glb), written all or nothing; an option the format cannot carry (normals in
+    .stl, face groups or values in .obj or .stl, face groups in a Draco .glb) raises
+    ValueError before any work. With memory_limit (bytes, or a size such as "512M")
     or brick (cells per brick edge), or for a .vdb input, the extraction runs out of
     core: only the bricks the surface crosses are read and the welded mesh streams to
     the output (the same mesh as in core). dims, dtype, spacing and origin are the raw
-    file overrides of read_volume; draco_bits the .drc position quantization; the other
-    options are extract's (face_groups: write each triangle's group into a .ply).
+    file overrides of read_volume; draco_bits the .drc and .glb position quantization;
+    draco=False writes a .glb with plain buffers; values a second volume file on the
+    same grid sampled at every vertex; the other options are extract's. A sequence of
+    isovalues reads the volume once (in core) and writes one mesh per value: output
+    must then contain "{iso}" (e.g. "out_{iso}.ply"). progress sees the whole run:
+    reading, extracting, repairing, measuring and writing.
 
     Returns:
         The report, the same dict as ``edgegroups extract --stats`` writes (with a
-        "bricks" entry out of core).
+        "bricks" entry out of core); a list of them for a sequence of isovalues.
     """
     options = _options(mode, cell, table, displace, macet, macet_strength, macet_max_move, repair,
-                       repair_threshold, repair_passes, normals, face_groups, threads)
+                       repair_threshold, repair_passes, normals, face_groups, threads, box)
     if memory_limit is not None and not isinstance(memory_limit, (int, str)):
         raise TypeError("memory_limit must be a size in bytes or a text like '512M'")
-    stats, messages = _ext.extract_file(os.fspath(input), os.fspath(output), float(iso),
-                                        _read_options(dims, dtype, spacing, origin), options, memory_limit, brick,
-                                        draco_bits, _progress(progress))
-    _warn(messages)
-    return stats
+    isos, several = _isovalues(iso)
+    results = _ext.extract_file(os.fspath(input), os.fspath(output), isos,
+                                _read_options(dims, dtype, spacing, origin), options, memory_limit, brick,
+                                int(draco_bits), bool(draco), "" if values is None else os.fspath(values),
+                                _progress(progress))
+    reports = []
+    for stats, messages in results:
+        _warn(messages)
+        reports.append(stats)
+    return reports if several else reports[0]
 
 
 def read_volume(path, *, dims=None, dtype=None, spacing=None, origin=None):
@@ -243,26 +301,46 @@ def _mesh_arrays(mesh):
     groups = getattr(mesh, "face_groups", None)
     if groups is not None:
         groups = np.ascontiguousarray(groups, dtype=np.uint8)
-    return vertices, faces, normals, groups
+    values = getattr(mesh, "values", None)
+    if values is not None:
+        values = np.ascontiguousarray(values, dtype=np.float32)
+    return vertices, faces, normals, groups, values
 
 
-def write_mesh(mesh, path, *, draco_bits=16):
-    """Writes a mesh file by extension: .ply (binary; normals and face groups when
-    present), .obj, .stl (binary) or .drc (Draco, positions quantized to draco_bits).
+def write_mesh(mesh, path, *, draco_bits=16, draco=True):
+    """Writes a mesh file by extension: .ply (binary; normals, values and face groups
+    when present), .obj (normals), .stl (binary), .drc (Draco: positions quantized to
+    draco_bits, normals, values, face groups in the metadata) or .glb (binary glTF:
+    Draco-compressed, or with draco=False plain buffers, where face groups become one
+    primitive per group).
 
     mesh is a Mesh, or anything with vertices (N x 3) and faces (M x 3 integers) and
-    optionally normals and face_groups. The file is written to a temporary file and
-    renamed: a failure leaves nothing.
+    optionally normals, face_groups and values. What the format cannot carry is left out
+    with a warning. The file is written to a temporary file and renamed: a failure
+    leaves nothing.
     """
-    vertices, faces, normals, groups = _mesh_arrays(mesh)
-    _ext.write_mesh(os.fspath(path), vertices, faces, normals, groups, int(draco_bits))
+    vertices, faces, normals, groups, values = _mesh_arrays(mesh)
+    path = os.fspath(path)
+    carries = _ext.format_carries(path, bool(draco))
+    dropped = [name.replace("_", " ") for name, array in (("normals", normals), ("values", values),
+                                                            ("face_groups", groups))
+               if array is not None and not carries[name]]
+    if "face groups" in dropped and path.lower().endswith(".glb"):
+        raise ValueError("cannot write {}: face groups in a .glb need plain buffers (draco=False)".format(path))
+    if dropped:
+        warnings.warn("{} cannot carry {}: not written to {}".format(carries["format"], " and ".join(dropped), path),
+                      stacklevel=2)
+        normals = None if "normals" in dropped else normals
+        values = None if "values" in dropped else values
+        groups = None if "face groups" in dropped else groups
+    _ext.write_mesh(path, vertices, faces, normals, groups, values, int(draco_bits), bool(draco))
 
 
 def read_mesh(path):
     """Reads a mesh file: PLY (ascii or binary), OBJ, STL (corners welded by exact
-    position) or Draco. Returns a Mesh (stats None)."""
-    vertices, faces, normals, groups = _ext.read_mesh(os.fspath(path))
-    return Mesh(vertices, faces, normals, groups)
+    position), Draco or binary glTF (.glb). Returns a Mesh (stats None) with the
+    normals, face groups and values the file has."""
+    return Mesh(*_ext.read_mesh(os.fspath(path)))
 
 
 def quality(mesh, volume=None, iso=None, *, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0)):
@@ -276,7 +354,7 @@ def quality(mesh, volume=None, iso=None, *, spacing=(1.0, 1.0, 1.0), origin=(0.0
         raise ValueError("quality needs both volume and iso, or neither")
     if volume is not None and not isinstance(volume, np.ndarray):
         raise TypeError("volume must be a NumPy array, got " + type(volume).__name__)
-    vertices, faces, _, _ = _mesh_arrays(mesh)
+    vertices, faces = _mesh_arrays(mesh)[:2]
     return _ext.quality(vertices, faces, volume, 0.0 if iso is None else float(iso), _triple("spacing", spacing),
                         _triple("origin", origin))
 

@@ -1,7 +1,7 @@
 # Type stubs of the edgegroups package (python/edgegroups/__init__.py has the docstrings;
 # python/tests/test_api.py checks that these signatures match it).
 import os
-from typing import Any, Callable, Literal, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Literal, Optional, Sequence, Tuple, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -16,6 +16,7 @@ _Mode = Literal["quality", "plain"]
 _CellName = Literal["cube", "kuhn", "bcc"]
 _TableName = Literal["classic", "edgegroup", "dynamic"]
 _MacetName = Literal["none", "projection", "transform"]
+_Box = Union[Sequence[int], Sequence[Sequence[int]]]
 
 class Cancelled(Exception): ...
 class InvalidInputError(ValueError): ...
@@ -25,7 +26,7 @@ class Mesh:
     faces: npt.NDArray[np.uint32]
     normals: Optional[npt.NDArray[np.float32]]
     face_groups: Optional[npt.NDArray[np.uint8]]
-    values: Optional[npt.NDArray[Any]]
+    values: Optional[npt.NDArray[np.float32]]
     stats: Optional[dict[str, Any]]
     def __init__(
         self,
@@ -37,6 +38,7 @@ class Mesh:
         stats: Optional[dict[str, Any]] = None,
     ) -> None: ...
 
+@overload
 def extract(
     volume: npt.NDArray[Any],
     iso: float,
@@ -55,21 +57,18 @@ def extract(
     repair_passes: Optional[int] = None,
     normals: bool = False,
     face_groups: bool = False,
+    values: Optional[npt.NDArray[Any]] = None,
+    box: Optional[_Box] = None,
     threads: int = 0,
     progress: _Progress = None,
 ) -> Mesh: ...
-def extract_file(
-    input: _Path,
-    output: _Path,
-    iso: float,
+@overload
+def extract(
+    volume: npt.NDArray[Any],
+    iso: Sequence[float],
     *,
-    memory_limit: Union[int, str, None] = None,
-    brick: Optional[int] = None,
-    dims: Optional[Sequence[int]] = None,
-    dtype: Optional[_VoxelDType] = None,
-    spacing: Optional[_Triple] = None,
-    origin: Optional[_Triple] = None,
-    draco_bits: int = 16,
+    spacing: _Triple = (1.0, 1.0, 1.0),
+    origin: _Triple = (0.0, 0.0, 0.0),
     mode: _Mode = "quality",
     cell: _CellName = "cube",
     table: Optional[_TableName] = None,
@@ -82,9 +81,41 @@ def extract_file(
     repair_passes: Optional[int] = None,
     normals: bool = False,
     face_groups: bool = False,
+    values: Optional[npt.NDArray[Any]] = None,
+    box: Optional[_Box] = None,
     threads: int = 0,
     progress: _Progress = None,
-) -> dict[str, Any]: ...
+) -> list[Mesh]: ...
+def extract_file(
+    input: _Path,
+    output: _Path,
+    iso: Union[float, Sequence[float]],
+    *,
+    memory_limit: Union[int, str, None] = None,
+    brick: Optional[int] = None,
+    dims: Optional[Sequence[int]] = None,
+    dtype: Optional[_VoxelDType] = None,
+    spacing: Optional[_Triple] = None,
+    origin: Optional[_Triple] = None,
+    draco_bits: int = 16,
+    draco: bool = True,
+    mode: _Mode = "quality",
+    cell: _CellName = "cube",
+    table: Optional[_TableName] = None,
+    displace: Union[float, bool, None] = None,
+    macet: Optional[_MacetName] = None,
+    macet_strength: Optional[float] = None,
+    macet_max_move: Optional[float] = None,
+    repair: Optional[bool] = None,
+    repair_threshold: Optional[float] = None,
+    repair_passes: Optional[int] = None,
+    normals: bool = False,
+    face_groups: bool = False,
+    values: Optional[_Path] = None,
+    box: Optional[_Box] = None,
+    threads: int = 0,
+    progress: _Progress = None,
+) -> Union[dict[str, Any], list[dict[str, Any]]]: ...
 def read_volume(
     path: _Path,
     *,
@@ -93,7 +124,7 @@ def read_volume(
     spacing: Optional[_Triple] = None,
     origin: Optional[_Triple] = None,
 ) -> Tuple[npt.NDArray[Any], Tuple[float, float, float], Tuple[float, float, float]]: ...
-def write_mesh(mesh: Mesh, path: _Path, *, draco_bits: int = 16) -> None: ...
+def write_mesh(mesh: Mesh, path: _Path, *, draco_bits: int = 16, draco: bool = True) -> None: ...
 def read_mesh(path: _Path) -> Mesh: ...
 def quality(
     mesh: Mesh,

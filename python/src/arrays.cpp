@@ -61,10 +61,11 @@ py::array take_volume(eg::Volume&& volume) {
 
 py::tuple take_mesh(eg::Mesh&& mesh) {
   const auto v = py::ssize_t(mesh.vertex_count()), t = py::ssize_t(mesh.triangle_count());
-  const bool normals = !mesh.normals.empty(), groups = !mesh.face_groups.empty();
+  const bool normals = !mesh.normals.empty(), groups = !mesh.face_groups.empty(), values = !mesh.values.empty();
   return py::make_tuple(take_buffer(std::move(mesh.positions), {v, 3}), take_buffer(std::move(mesh.triangles), {t, 3}),
                         normals ? py::object(take_buffer(std::move(mesh.normals), {v, 3})) : py::none(),
-                        groups ? py::object(take_buffer(std::move(mesh.face_groups), {t})) : py::none());
+                        groups ? py::object(take_buffer(std::move(mesh.face_groups), {t})) : py::none(),
+                        values ? py::object(take_buffer(std::move(mesh.values), {v})) : py::none());
 }
 
 namespace {
@@ -78,13 +79,14 @@ eg::Buffer<T> copy_buffer(const py::array_t<T, py::array::c_style>& a) {
 
 eg::Mesh copy_mesh(const py::array_t<float, py::array::c_style>& vertices,
                    const py::array_t<std::uint32_t, py::array::c_style>& faces, const py::object& normals,
-                   const py::object& face_groups) {
+                   const py::object& face_groups, const py::object& values) {
   eg::Mesh mesh;
   mesh.positions = copy_buffer(vertices);
   mesh.triangles = copy_buffer(faces);
   if (!normals.is_none()) mesh.normals = copy_buffer(normals.cast<py::array_t<float, py::array::c_style>>());
   if (!face_groups.is_none())
     mesh.face_groups = copy_buffer(face_groups.cast<py::array_t<std::uint8_t, py::array::c_style>>());
+  if (!values.is_none()) mesh.values = copy_buffer(values.cast<py::array_t<float, py::array::c_style>>());
   return mesh;
 }
 

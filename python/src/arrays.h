@@ -41,13 +41,13 @@ py::array take_buffer(eg::Buffer<T>&& buffer, std::vector<py::ssize_t> shape) {
 py::array take_volume(eg::Volume&& volume);
 
 // (vertices N x 3 float32, faces M x 3 uint32, normals N x 3 float32 or None, face_groups
-// M uint8 or None), owning the mesh's buffers.
+// M uint8 or None, values N float32 or None), owning the mesh's buffers.
 py::tuple take_mesh(eg::Mesh&& mesh);
 
 // A mesh copied from arrays of exactly those types (python/edgegroups/__init__.py
-// converts); normals and face_groups may be None. The library checks the indices.
+// converts); normals, face_groups and values may be None. The library checks the indices.
 eg::Mesh copy_mesh(const py::array_t<float, py::array::c_style>& vertices,
                    const py::array_t<std::uint32_t, py::array::c_style>& faces, const py::object& normals,
-                   const py::object& face_groups);
+                   const py::object& face_groups, const py::object& values);
 
 }  // namespace egpy

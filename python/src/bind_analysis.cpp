@@ -19,7 +19,7 @@ namespace {
 py::object quality(const py::array_t<float, py::array::c_style>& vertices,
                    const py::array_t<std::uint32_t, py::array::c_style>& faces, const py::object& volume, double iso,
                    const eg::Vec3& spacing, const eg::Vec3& origin) {
-  const eg::Mesh mesh = copy_mesh(vertices, faces, py::none(), py::none());
+  const eg::Mesh mesh = copy_mesh(vertices, faces, py::none(), py::none(), py::none());
   std::optional<eg::VolumeView> view;
   if (!volume.is_none()) view = volume_view(volume.cast<py::array>(), spacing, origin);
   const std::string json = without_gil([&] {

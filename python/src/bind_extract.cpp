@@ -2,7 +2,9 @@
 #include <pybind11/stl.h>
 
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "arrays.h"
 #include "bindings.h"
@@ -22,27 +24,36 @@ py::list warnings_of(const eg::ExtractReport& report) {
 // (mesh arrays..., stats, warnings): the mesh as take_mesh, the report as the CLI's
 // --stats JSON.
 py::tuple extract(const py::array& volume, double iso, const eg::Vec3& spacing, const eg::Vec3& origin,
-                  const py::dict& kwargs, py::object progress) {
+                  const py::dict& kwargs, const py::object& values, py::object progress) {
   const eg::VolumeView view = volume_view(volume, spacing, origin);
+  std::optional<eg::VolumeView> values_view;
+  if (!values.is_none()) values_view = volume_view(values.cast<py::array>(), spacing, origin);
   eg::ExtractOptions options = extract_options(iso, kwargs);
   ProgressBridge bridge(std::move(progress));
   options.progress = bridge.callback();
   eg::ExtractReport report;
-  eg::Mesh mesh = without_gil(bridge, [&] { return eg::extract_measured(view, options, report); });
+  eg::Mesh mesh = without_gil(bridge, [&] {
+    return eg::extract_measured(view, options, report, values_view ? &*values_view : nullptr);
+  });
   return py::make_tuple(take_mesh(std::move(mesh)), json_loads(eg::report_json(report)), warnings_of(report));
 }
 
 // As `edgegroups extract IN -o OUT`: out of core when memory_limit or brick is given, or
-// for a .vdb input. memory_limit: bytes, or a size such as "512M".
-py::tuple extract_file(const std::string& input, const std::string& output, double iso, const py::dict& read,
-                       const py::dict& kwargs, const py::object& memory_limit, std::optional<std::int64_t> brick,
-                       int draco_bits, py::object progress) {
+// for a .vdb input. memory_limit: bytes, or a size such as "512M". One (stats, warnings)
+// per isovalue; several need "{iso}" in the output.
+py::list extract_file(const std::string& input, const std::string& output, const std::vector<double>& isos,
+                      const py::dict& read, const py::dict& kwargs, const py::object& memory_limit,
+                      std::optional<std::int64_t> brick, int draco_bits, bool draco, const std::string& values,
+                      py::object progress) {
   eg::FileExtraction job;
   job.input = input;
   job.output = output;
   job.read = read_options(read);
-  job.options = extract_options(iso, kwargs);
+  job.options = extract_options(isos.empty() ? 0.0 : isos.front(), kwargs);
+  job.isovalues = isos;
+  job.values = values;
   job.write.draco_bits = draco_bits;
+  job.write.draco = draco;
   job.out_of_core = !memory_limit.is_none() || brick.has_value();
   if (py::isinstance<py::str>(memory_limit)) {
     job.memory_limit = eg::cli::parse_byte_size(memory_limit.cast<std::string>());
@@ -54,17 +65,21 @@ py::tuple extract_file(const std::string& input, const std::string& output, doub
   job.brick = brick;
   ProgressBridge bridge(std::move(progress));
   job.options.progress = bridge.callback();
-  const eg::ExtractReport report = without_gil(bridge, [&] { return eg::extract_file(job); });
-  return py::make_tuple(json_loads(eg::report_json(report)), warnings_of(report));
+  const std::vector<eg::ExtractReport> reports = without_gil(bridge, [&] { return eg::extract_files(job); });
+  py::list out;
+  for (const eg::ExtractReport& report : reports)
+    out.append(py::make_tuple(json_loads(eg::report_json(report)), warnings_of(report)));
+  return out;
 }
 
 }  // namespace
 
 void bind_extraction(py::module_& m) {
   m.def("extract", &extract, py::arg("volume"), py::arg("iso"), py::arg("spacing"), py::arg("origin"),
-        py::arg("options"), py::arg("progress"));
-  m.def("extract_file", &extract_file, py::arg("input"), py::arg("output"), py::arg("iso"), py::arg("read"),
-        py::arg("options"), py::arg("memory_limit"), py::arg("brick"), py::arg("draco_bits"), py::arg("progress"));
+        py::arg("options"), py::arg("values"), py::arg("progress"));
+  m.def("extract_file", &extract_file, py::arg("input"), py::arg("output"), py::arg("isos"), py::arg("read"),
+        py::arg("options"), py::arg("memory_limit"), py::arg("brick"), py::arg("draco_bits"), py::arg("draco"),
+        py::arg("values"), py::arg("progress"));
   // What extract sees of an array: its memory (the address proves there is no copy),
   // dims and voxel type. For tests and for checking the axis convention.
   m.def(

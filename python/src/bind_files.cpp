@@ -22,14 +22,28 @@ py::tuple read_volume(const std::string& path, const py::dict& read) {
 
 void write_mesh(const std::string& path, const py::array_t<float, py::array::c_style>& vertices,
                 const py::array_t<std::uint32_t, py::array::c_style>& faces, const py::object& normals,
-                const py::object& face_groups, int draco_bits) {
-  const eg::Mesh mesh = copy_mesh(vertices, faces, normals, face_groups);
+                const py::object& face_groups, const py::object& values, int draco_bits, bool draco) {
+  const eg::Mesh mesh = copy_mesh(vertices, faces, normals, face_groups, values);
   eg::MeshWriteOptions options;
   options.draco_bits = draco_bits;
+  options.draco = draco;
   without_gil([&] {
     eg::write_mesh(path, mesh, options);
     return 0;
   });
+}
+
+// What the format of `path` carries: {"format", "normals", "values", "face_groups"}.
+py::dict format_carries(const std::string& path, bool draco) {
+  eg::MeshWriteOptions options;
+  options.draco = draco;
+  const eg::MeshFormatInfo f = eg::mesh_format_carries(path, options);
+  py::dict out;
+  out["format"] = f.name;
+  out["normals"] = f.normals;
+  out["values"] = f.values;
+  out["face_groups"] = f.face_groups;
+  return out;
 }
 
 py::tuple read_mesh(const std::string& path) {
@@ -70,7 +84,8 @@ py::dict brick(const std::string& input, const std::string& output, const py::di
 void bind_files(py::module_& m) {
   m.def("read_volume", &read_volume, py::arg("path"), py::arg("read"));
   m.def("write_mesh", &write_mesh, py::arg("path"), py::arg("vertices"), py::arg("faces"), py::arg("normals"),
-        py::arg("face_groups"), py::arg("draco_bits"));
+        py::arg("face_groups"), py::arg("values"), py::arg("draco_bits"), py::arg("draco"));
+  m.def("format_carries", &format_carries, py::arg("path"), py::arg("draco"));
   m.def("read_mesh", &read_mesh, py::arg("path"));
   m.def("brick", &brick, py::arg("input"), py::arg("output"), py::arg("read"), py::arg("brick"),
         py::arg("compression"), py::arg("progress"));

@@ -2,6 +2,7 @@
 
 #include <pybind11/stl.h>
 
+#include <array>
 #include <optional>
 #include <string>
 
@@ -52,6 +53,8 @@ eg::ExtractOptions extract_options(double iso, const py::dict& kw) {
   o.normals = get<bool>(kw, "normals", "True or False").value_or(false);
   o.face_groups = get<bool>(kw, "face_groups", "True or False").value_or(false);
   o.threads = get<int>(kw, "threads", "an integer").value_or(0);
+  if (const auto box = get<std::array<std::int64_t, 6>>(kw, "box", "six integers (x0, y0, z0, x1, y1, z1)"))
+    o.box = eg::IndexBox{{(*box)[0], (*box)[1], (*box)[2]}, {(*box)[3], (*box)[4], (*box)[5]}};
   return o;
 }
 

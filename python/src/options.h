@@ -12,7 +12,8 @@ namespace egpy {
 namespace py = pybind11;
 
 // Keys: mode ("quality" | "plain"), cell, table, displace, macet, macet_strength,
-// macet_max_move, repair, repair_threshold, repair_passes, normals, face_groups, threads.
+// macet_max_move, repair, repair_threshold, repair_passes, normals, face_groups, threads,
+// box (x0, y0, z0, x1, y1, z1: the samples x0 <= x < x1, likewise y, z).
 // Unknown names throw ValueError; the values are checked by the library.
 eg::ExtractOptions extract_options(double iso, const py::dict& kwargs);
 

@@ -36,6 +36,7 @@ inline PiecedMesh cut_into_pieces(const Mesh& input, std::size_t count) {
 
   out.mesh.positions = input.positions;
   out.mesh.normals = input.normals;
+  out.mesh.values = input.values;
   const bool groups = !input.face_groups.empty();
   for (std::size_t f : order) {
     out.mesh.triangles.insert(out.mesh.triangles.end(), &input.triangles[3 * f], &input.triangles[3 * f] + 3);
@@ -48,6 +49,7 @@ inline PiecedMesh cut_into_pieces(const Mesh& input, std::size_t count) {
     p.vertex_count = static_cast<std::size_t>(first[k + 1] - first[k]);
     p.positions = out.mesh.positions.data() + 3 * first[k];
     p.normals = out.mesh.normals.empty() ? nullptr : out.mesh.normals.data() + 3 * first[k];
+    p.values = out.mesh.values.empty() ? nullptr : out.mesh.values.data() + first[k];
     std::size_t end = next_triangle;
     while (end < triangles && piece[order[end]] == k) ++end;
     p.triangle_count = end - next_triangle;

@@ -63,7 +63,8 @@ std::vector<std::uint8_t> rounded_distance_field(const Dims& dims, const Vec3& c
 }
 
 bool identical(const Mesh& a, const Mesh& b) {
-  return a.positions == b.positions && a.triangles == b.triangles && a.normals == b.normals && a.face_groups == b.face_groups;
+  return a.positions == b.positions && a.triangles == b.triangles && a.normals == b.normals && a.face_groups == b.face_groups &&
+         a.values == b.values;
 }
 
 VolumeView view_of(const std::vector<float>& field, const Dims& dims, Vec3 spacing, Vec3 origin) {

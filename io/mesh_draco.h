@@ -1,0 +1,34 @@
+// Draco encoding shared by the .drc writer and the glTF writer's
+// KHR_draco_mesh_compression primitives (io/mesh_draco.cpp, io/mesh_gltf.cpp), and
+// decoding shared by their readers.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <string_view>
+
+#include "edgegroups/edgegroups.h"
+
+namespace eg::io {
+
+// A mesh as Draco bytes: Edgebreaker connectivity, positions quantized to
+// options.draco_bits, normals to 10 bits, values (generic attribute "value") lossless.
+struct DracoBytes {
+  std::string bytes;
+  int position_id = -1, normal_id = -1, value_id = -1;  // attribute unique ids (-1: absent)
+  std::size_t points = 0, faces = 0;                    // as encoded
+};
+
+// Encodes positions, normals and values of `mesh` (validated). With `face_groups` (and
+// a mesh that has them) the groups go into the geometry metadata in the order a decoder
+// returns the faces, so the mesh stays welded for every Draco reader. Throws
+// Error(InvalidArgument) for bad draco_bits, Error(Internal) when the encoder fails.
+DracoBytes encode_draco(const Mesh& mesh, const MeshWriteOptions& options, bool face_groups, const std::string& path);
+
+// Decodes a Draco mesh or point cloud; `unique_ids` (position, normal, value; -1 to find
+// them by type and name) pick the attributes, as a glTF file names them. Throws
+// Error(InvalidInput) naming `path` for data that is not a Draco mesh.
+Mesh decode_draco(const std::string& path, std::string_view bytes, int position_id = -1, int normal_id = -1,
+                  int value_id = -1);
+
+}  // namespace eg::io

@@ -45,3 +45,7 @@ target_link_libraries(gen_gaussian_volume PRIVATE edgegroups_internal)
 # Draco against binary PLY: size and write time of one mesh (bench/draco_report.sh).
 add_executable(draco_size ${CMAKE_CURRENT_SOURCE_DIR}/draco_size.cpp)
 target_link_libraries(draco_size PRIVATE edgegroups::edgegroups)
+
+# The repair margin of regions of interest (bench/results/box_margin.md).
+add_executable(box_margin ${CMAKE_CURRENT_SOURCE_DIR}/box_margin.cpp)
+target_link_libraries(box_margin PRIVATE edgegroups_internal)

@@ -51,7 +51,7 @@ def main():
         counts, _ = np.histogram(radius_ratios(mesh), bins=edges)
         report = eg.quality(mesh)
         name = args.label[i] if i < len(args.label) else path.stem
-        label = "{}: {:,} triangles, worst q {:.3f}".format(name, report["triangles"], report["quality"]["min"])
+        label = "{}: {:,} triangles, worst q {:.4f}".format(name, report["triangles"], report["quality"]["min"])
         colour = COLOURS[i % len(COLOURS)]
         axes.stairs(counts, edges, color=colour, linewidth=1.6, label=label)
         axes.stairs(counts, edges, color=colour, alpha=0.15, fill=True)

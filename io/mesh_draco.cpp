@@ -12,9 +12,9 @@
 // glTF viewer) would see an unwelded mesh. They go into the geometry metadata instead
 // ("edge_group_zlib": one byte per face in the decoder's face order, zlib-compressed),
 // which other readers ignore. The decoder's face order is found with a probe: the same
-// connectivity encoded with each vertex's index as an extra attribute and decoded.
-// Edgebreaker's traversal depends on the connectivity only (an attribute with one value
-// per point has no seams), so the real encoding orders its faces the same way (the
+// connectivity encoded with each vertex's index as its (lossless) position, and decoded.
+// Edgebreaker's traversal depends on the connectivity only (attributes with one value
+// per point have no seams), so the real encoding orders its faces the same way (the
 // tests check it).
 //
 // Reading: any Draco mesh or point cloud with positions; vertices are the position
@@ -34,7 +34,6 @@
 #include <cstring>
 #include <memory>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include "edgegroups/edgegroups.h"
@@ -67,11 +66,11 @@ std::unique_ptr<draco::AttributeMetadata> named(const char* name) {
 
 struct DracoMesh {
   std::unique_ptr<draco::Mesh> mesh;
-  int position = -1, normal = -1, value = -1, probe = -1;  // attribute ids
+  int position = -1, normal = -1, value = -1;  // attribute ids
 };
 
-// Positions, normals and values; with `probe`, each vertex's index as a uint32 attribute.
-DracoMesh to_draco(const Mesh& mesh, bool probe) {
+// Positions, normals and values.
+DracoMesh to_draco(const Mesh& mesh) {
   DracoMesh out;
   out.mesh = std::make_unique<draco::Mesh>();
   draco::Mesh& dm = *out.mesh;
@@ -93,18 +92,36 @@ DracoMesh to_draco(const Mesh& mesh, bool probe) {
         dm.AddAttribute(attribute(draco::GeometryAttribute::GENERIC, draco::DT_FLOAT32, 1, mesh.values.data(), vertices));
     dm.AddAttributeMetadata(out.value, named(kValueName));
   }
-  if (probe) {
-    std::vector<std::uint32_t> ids(vertices);
-    for (std::size_t v = 0; v < vertices; ++v) ids[v] = static_cast<std::uint32_t>(v);
-    out.probe = dm.AddAttribute(attribute(draco::GeometryAttribute::GENERIC, draco::DT_UINT32, 1, ids.data(), vertices));
-  }
   return out;
 }
 
-void encode(const draco::Mesh& dm, const MeshWriteOptions& options, const std::string& path, draco::EncoderBuffer& out,
+// The probe: the mesh's connectivity with each vertex's index as its position (low and
+// high 24 bits, exact in float), unquantized. Edgebreaker builds its corner table from
+// the position attribute's mapping (the identity in both), not from its values, so the
+// probe's faces come out in the order of the real encoding's.
+std::unique_ptr<draco::Mesh> probe_of(const Mesh& mesh) {
+  auto out = std::make_unique<draco::Mesh>();
+  const std::size_t vertices = mesh.vertex_count(), triangles = mesh.triangle_count();
+  out->set_num_points(static_cast<std::uint32_t>(vertices));
+  out->SetNumFaces(triangles);
+  const std::uint32_t* t = mesh.triangles.data();
+  for (std::size_t f = 0; f < triangles; ++f)
+    out->SetFace(draco::FaceIndex(static_cast<std::uint32_t>(f)),
+                 {draco::PointIndex(t[3 * f]), draco::PointIndex(t[3 * f + 1]), draco::PointIndex(t[3 * f + 2])});
+  std::vector<float> ids(3 * vertices, 0.0f);
+  for (std::size_t v = 0; v < vertices; ++v) {
+    ids[3 * v] = float(v & 0xFFFFFF);
+    ids[3 * v + 1] = float(v >> 24);
+  }
+  out->AddAttribute(attribute(draco::GeometryAttribute::POSITION, draco::DT_FLOAT32, 3, ids.data(), vertices));
+  return out;
+}
+
+// position_bits 0: positions lossless (the probe's).
+void encode(const draco::Mesh& dm, int position_bits, const std::string& path, draco::EncoderBuffer& out,
             std::size_t* points = nullptr, std::size_t* faces = nullptr) {
   draco::Encoder encoder;
-  encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, options.draco_bits);
+  if (position_bits > 0) encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, position_bits);
   encoder.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, kNormalBits);
   encoder.SetEncodingMethod(draco::MESH_EDGEBREAKER_ENCODING);
   encoder.SetTrackEncodedProperties(true);
@@ -116,43 +133,50 @@ void encode(const draco::Mesh& dm, const MeshWriteOptions& options, const std::s
 }
 
 // The face groups in the order a decoder returns the faces of encode(to_draco(mesh)).
-std::vector<std::uint8_t> groups_in_decoded_order(const Mesh& mesh, const MeshWriteOptions& options,
-                                                  const std::string& path) {
-  const DracoMesh probe = to_draco(mesh, true);
+std::vector<std::uint8_t> groups_in_decoded_order(const Mesh& mesh, const std::string& path) {
   draco::EncoderBuffer encoded;
-  encode(*probe.mesh, options, path, encoded);
+  encode(*probe_of(mesh), 0, path, encoded);
   draco::DecoderBuffer buffer;
   buffer.Init(encoded.data(), encoded.size());
   auto decoded = draco::Decoder().DecodeMeshFromBuffer(&buffer);
   if (!decoded.ok()) throw Error(ErrorCode::Internal, "cannot write " + path + ": Draco cannot decode its own probe");
   const draco::Mesh& d = *decoded.value();
-  const draco::PointAttribute* ids = d.GetAttributeByUniqueId(probe.mesh->attribute(probe.probe)->unique_id());
-  if (!ids) throw Error(ErrorCode::Internal, "cannot write " + path + ": Draco probe lost its vertex ids");
+  const draco::PointAttribute* position = d.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+  if (!position) throw Error(ErrorCode::Internal, "cannot write " + path + ": Draco probe lost its vertex ids");
+  auto vertex_of = [&](draco::PointIndex p) {
+    float id[3];
+    position->ConvertValue<float, 3>(position->mapped_index(p), id);
+    return std::uint32_t(id[0]) | std::uint32_t(id[1]) << 24;
+  };
 
   // Original faces by their sorted corners; a face that occurs twice is used in order.
-  auto key = [](std::array<std::uint32_t, 3> c) {
-    std::sort(c.begin(), c.end());
-    return (std::uint64_t(c[0]) * 0x9E3779B97F4A7C15ull) ^ (std::uint64_t(c[1]) * 0xC2B2AE3D27D4EB4Full) ^ c[2];
+  struct Face {
+    std::array<std::uint32_t, 3> corners;  // sorted
+    std::uint32_t index;
+    bool operator<(const Face& o) const { return corners < o.corners; }
+  };
+  auto sorted = [](std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+    std::array<std::uint32_t, 3> s{a, b, c};
+    std::sort(s.begin(), s.end());
+    return s;
   };
   const std::size_t triangles = mesh.triangle_count();
-  std::unordered_multimap<std::uint64_t, std::uint32_t> faces;
-  faces.reserve(triangles);
   const std::uint32_t* t = mesh.triangles.data();
-  for (std::size_t f = 0; f < triangles; ++f) faces.emplace(key({t[3 * f], t[3 * f + 1], t[3 * f + 2]}), std::uint32_t(f));
+  std::vector<Face> faces(triangles);
+  for (std::size_t f = 0; f < triangles; ++f) faces[f] = {sorted(t[3 * f], t[3 * f + 1], t[3 * f + 2]), std::uint32_t(f)};
+  std::stable_sort(faces.begin(), faces.end());
+  std::vector<bool> used(triangles, false);
   std::vector<std::uint8_t> groups(d.num_faces());
   for (draco::FaceIndex f(0); f < d.num_faces(); ++f) {
-    std::array<std::uint32_t, 3> c;
-    for (int k = 0; k < 3; ++k) ids->ConvertValue<std::uint32_t, 1>(ids->mapped_index(d.face(f)[k]), &c[k]);
-    const std::array<std::uint32_t, 3> sorted_c = [&] { auto s = c; std::sort(s.begin(), s.end()); return s; }();
-    auto [lo, hi] = faces.equal_range(key(c));
-    for (; lo != hi; ++lo) {
-      std::array<std::uint32_t, 3> o{t[3 * lo->second], t[3 * lo->second + 1], t[3 * lo->second + 2]};
-      std::sort(o.begin(), o.end());
-      if (o == sorted_c) break;
-    }
-    if (lo == hi) throw Error(ErrorCode::Internal, "cannot write " + path + ": Draco probe returned an unknown face");
-    groups[f.value()] = mesh.face_groups[lo->second];
-    faces.erase(lo);
+    std::uint32_t c[3];
+    for (int k = 0; k < 3; ++k) c[k] = vertex_of(d.face(f)[k]);
+    const Face key{sorted(c[0], c[1], c[2]), 0};
+    auto it = std::lower_bound(faces.begin(), faces.end(), key);
+    while (it != faces.end() && it->corners == key.corners && used[std::size_t(it - faces.begin())]) ++it;
+    if (it == faces.end() || it->corners != key.corners)
+      throw Error(ErrorCode::Internal, "cannot write " + path + ": Draco probe returned an unknown face");
+    used[std::size_t(it - faces.begin())] = true;
+    groups[f.value()] = mesh.face_groups[it->index];
   }
   return groups;
 }
@@ -160,7 +184,7 @@ std::vector<std::uint8_t> groups_in_decoded_order(const Mesh& mesh, const MeshWr
 std::vector<std::uint8_t> deflate(const std::vector<std::uint8_t>& bytes) {
   uLongf size = compressBound(uLong(bytes.size()));
   std::vector<std::uint8_t> out(size);
-  if (compress2(out.data(), &size, bytes.data(), uLong(bytes.size()), Z_BEST_COMPRESSION) != Z_OK)
+  if (compress2(out.data(), &size, bytes.data(), uLong(bytes.size()), Z_DEFAULT_COMPRESSION) != Z_OK)  // level 9: 10x the time, 10 % smaller
     throw Error(ErrorCode::Internal, "zlib cannot compress the face groups");
   out.resize(size);
   return out;
@@ -245,14 +269,14 @@ void check_draco_options(const MeshWriteOptions& options, const std::string& pat
 
 DracoBytes encode_draco(const Mesh& mesh, const MeshWriteOptions& options, bool face_groups, const std::string& path) {
   check_draco_options(options, path);
-  DracoMesh dm = to_draco(mesh, false);
+  DracoMesh dm = to_draco(mesh);
   if (face_groups && layout_of(mesh).face_groups && mesh.triangle_count() > 0) {
     if (!dm.mesh->metadata()) dm.mesh->AddMetadata(std::make_unique<draco::GeometryMetadata>());
-    dm.mesh->metadata()->AddEntryBinary(kGroupMetadata, deflate(groups_in_decoded_order(mesh, options, path)));
+    dm.mesh->metadata()->AddEntryBinary(kGroupMetadata, deflate(groups_in_decoded_order(mesh, path)));
   }
   draco::EncoderBuffer buffer;
   DracoBytes out;
-  encode(*dm.mesh, options, path, buffer, &out.points, &out.faces);
+  encode(*dm.mesh, options.draco_bits, path, buffer, &out.points, &out.faces);
   out.bytes.assign(buffer.data(), buffer.size());
   auto id = [&](int att) { return att < 0 ? -1 : int(dm.mesh->attribute(att)->unique_id()); };
   out.position_id = id(dm.position);

@@ -74,7 +74,7 @@ def main():
     parser.add_argument("--volume", default="bonsai_256x256x256_uint8.raw.gz", help="volume file in DATA_DIR")
     parser.add_argument("--iso", type=float, default=49.5, help="isovalue (default: %(default)s)")
     parser.add_argument("-o", "--output", type=Path, default=Path("bonsai.png"), help="PNG to write")
-    parser.add_argument("--mesh", type=Path, help="also write the mesh (.ply, .obj, .stl or .drc)")
+    parser.add_argument("--mesh", type=Path, help="also write the mesh (.ply, .obj, .stl, .drc or .glb)")
     parser.add_argument("--up", choices=["x", "y", "z"], default="y",
                         help="world axis drawn upward (default: %(default)s, the Bonsai's)")
     args = parser.parse_args()

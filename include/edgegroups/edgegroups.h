@@ -202,10 +202,11 @@ struct MeshWriteOptions {
 //   .glb  binary glTF 2.0: one mesh, positions in world units, NORMAL, `_VALUE`; with
 //         options.draco one KHR_draco_mesh_compression primitive (quantized as .drc),
 //         without it plain buffers, and face groups as one primitive per group over
-//         the one shared vertex array (each with its own material colour; Draco
-//         compresses primitives separately, so groups need draco = false).
-// What a format cannot carry is left out by write_mesh (mesh_format_carries says what);
-// extract_file refuses a request the output cannot carry. Writers go through a
+//         the one shared vertex array (each with its own material colour). Draco
+//         compresses primitives separately, which would split the mesh at group
+//         borders: face groups with options.draco throw Error(InvalidArgument).
+// Otherwise what a format cannot carry is left out by write_mesh (mesh_format_carries
+// says what); extract_file refuses a request the output cannot carry. Writers go through a
 // temporary file in the target directory and rename it, so a failed write leaves no
 // file behind.
 void write_mesh(const std::string& path, const Mesh& mesh, const MeshWriteOptions& options);
@@ -321,10 +322,12 @@ struct ExtractOptions {
   // cells: vertices and gradients read the samples around the box as they would on the
   // whole volume, and with the repair pass the box is extracted and repaired with a
   // margin of kBoxRepairMargin cells (clipped to the volume), then cropped, so the pass
-  // sees the triangles beyond the box faces. Out of core, only the bricks meeting the
-  // box (with that margin) are read.
+  // sees the triangles beyond the box faces (a margin of 2 cells already gave the
+  // whole-volume mesh's part exactly in 160 random boxes of four CT volumes, 1 did not:
+  // bench/results/box_margin.md). Out of core, only the bricks meeting the box (with
+  // that margin) are read.
   std::optional<IndexBox> box{};
-  static constexpr int kBoxRepairMargin = 8;
+  static constexpr int kBoxRepairMargin = 4;
 
   // The quality mode (the defaults above) for the cell: on Kuhn and BCC cells, which
   // have neither Macet nor the repair pass, the displacement only.

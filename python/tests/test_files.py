@@ -27,21 +27,31 @@ def test_read_volume_raw_with_dims_and_overrides(tmp_path):
     assert eg.read_volume(tmp_path / "plain.raw", dims=(6, 5, 4), dtype="short")[0].dtype == np.int16
 
 
-@pytest.mark.parametrize("suffix", [".ply", ".obj", ".stl", ".drc"])
+@pytest.mark.parametrize("suffix", [".ply", ".obj", ".stl", ".drc", ".glb"])
 def test_write_and_read_mesh(tmp_path, silicium, suffix):
     mesh = eg.extract(silicium[0], SILICIUM_ISO, normals=True, face_groups=True)
-    eg.write_mesh(mesh, tmp_path / ("m" + suffix))
-    back = eg.read_mesh(str(tmp_path / ("m" + suffix)))
+    path = tmp_path / ("m" + suffix)
+    if suffix in (".obj", ".stl"):  # what the format cannot carry is left out, with a warning
+        with pytest.warns(UserWarning, match="cannot carry"):
+            eg.write_mesh(mesh, path)
+    else:
+        eg.write_mesh(mesh, path, draco=False)  # a .glb with face groups needs plain buffers
+    back = eg.read_mesh(str(path))
     assert back.stats is None and back.vertices.dtype == np.float32 and back.faces.dtype == np.uint32
     assert len(back.faces) == len(mesh.faces)
     if suffix in (".ply", ".obj"):  # exact vertex and triangle arrays
         np.testing.assert_array_equal(back.vertices, mesh.vertices)
         np.testing.assert_array_equal(back.faces, mesh.faces)
-    if suffix == ".ply":  # read_mesh does not read the face groups back (the library's reader)
+    if suffix in (".ply", ".glb"):  # exact normals, and the face groups back
         np.testing.assert_array_equal(back.normals, mesh.normals)
-    if suffix in (".stl", ".drc"):  # welded again / renumbered: compare the surfaces
+        assert np.bincount(back.face_groups).tolist() == np.bincount(mesh.face_groups).tolist()
+    if suffix == ".ply":
+        np.testing.assert_array_equal(back.face_groups, mesh.face_groups)
+    if suffix in (".stl", ".drc", ".glb"):  # welded again / renumbered: compare the surfaces
         assert len(back.vertices) == len(mesh.vertices)
         assert eg.quality(back)["topology"] == eg.quality(mesh)["topology"]
+    if suffix == ".drc":  # the face groups, welded, in the decoder's face order
+        assert np.bincount(back.face_groups).tolist() == np.bincount(mesh.face_groups).tolist()
 
 
 def test_write_mesh_takes_any_mesh_like(tmp_path):

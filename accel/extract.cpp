@@ -9,7 +9,7 @@
 #include "engine/marching_cubes.h"
 #include "engine/marching_tetrahedra.h"
 #include "engine/mesh_crop.h"
-#include "engine/region_field.h"
+#include "engine/orientation.h"
 #include "engine/repair.h"
 #include "engine/sample_field.h"
 #include "engine/staged_progress.h"
@@ -17,8 +17,8 @@
 namespace eg {
 
 // Stage weights of an extraction with the repair pass: the pass visits only the
-// neighbourhoods of bad triangles (on Bonsai 0.04 s against 0.3 s of cells).
-static constexpr double kCellsWeight = 0.9, kRepairWeight = 0.1;
+// neighbourhoods of bad triangles (on Bonsai about a sixth of the cells' time).
+static constexpr double kCellsWeight = 0.85, kRepairWeight = 0.15;
 
 Mesh extract(const VolumeView& volume, const ExtractOptions& options, ExtractStats* stats) {
   volume.validate();
@@ -26,7 +26,8 @@ Mesh extract(const VolumeView& volume, const ExtractOptions& options, ExtractSta
   const BoxPlan box = plan_box(options, volume.dims);
   ExtractStats guards;
   tbb::task_arena arena(plan.threads);
-  Mesh mesh = arena.execute([&] {
+  // The mesh in the volume's axis-aligned frame, origin + index * spacing.
+  auto in_frame = [&] {
     if (plan.cell != Cell::Cube) {  // Marching Tetrahedra (engine/marching_tetrahedra.h)
       plan.tets.progress = options.progress;
       plan.tets.stats = &guards;
@@ -34,7 +35,7 @@ Mesh extract(const VolumeView& volume, const ExtractOptions& options, ExtractSta
     }
     MarchingCubesParams& params = plan.cubes;
     params.stats = &guards;
-    if (options.box) {  // the box's cells, with the samples around it for gradients and Macet
+    if (options.box) {  // the box's cells (and margin), with the samples around it for gradients and Macet
       params.grid = volume.dims;
       params.box_lo = box.lo;
       params.box_hi = box.hi;
@@ -45,23 +46,32 @@ Mesh extract(const VolumeView& volume, const ExtractOptions& options, ExtractSta
     }
     StagedProgress progress(options.progress, {kCellsWeight, kRepairWeight});
     params.progress = progress.stage(0);
-    Buffer<std::uint64_t> vertex_edges, triangle_cells;  // what the repair pass needs of the kernel
-    params.vertex_edges = &vertex_edges;
-    params.triangle_cells = &triangle_cells;
+    // The kernel rates its triangles and keeps its row bookkeeping, so the pass finds
+    // the bad cells and their neighbours without per-vertex keys.
+    Buffer<std::uint64_t> bad_cells, triangle_cells;
+    std::shared_ptr<const BoxRows> rows;
+    params.bad_cells = &bad_cells;
+    params.bad_threshold = plan.repair_params.threshold;
+    params.rows_out = &rows;
+    if (box.crop) params.triangle_cells = &triangle_cells;  // what the crop keeps (slots stay put in the pass)
     Mesh m = marching_cubes(volume, params);
-    const std::unique_ptr<SampleField> field = view_sample_field(volume);
-    if (!options.box) {
-      guards.repair = repair_mesh(m, vertex_edges, triangle_cells, *params.table, params.isovalue, params.cut,
-                                  *field, plan.repair_params);
-    } else {  // on the extracted region as a grid of its own, then cropped to the box
-      const RegionField region(*field, box.lo, box.hi);
-      region.to_region(vertex_edges, triangle_cells, volume.dims);
-      guards.repair = repair_mesh(m, vertex_edges, triangle_cells, *params.table, params.isovalue, params.cut,
-                                  region, plan.repair_params);
-      if (box.crop)
-        crop_to_cells(m, vertex_edges, triangle_cells, region.dims(), region.local(box.crop_lo), region.local(box.crop_hi));
+    {
+      const std::unique_ptr<RepairMesh> target = kernel_repair_mesh(m, rows, *params.table, params.box_lo);
+      guards.repair = repair_mesh(*target, std::vector<std::uint64_t>(bad_cells.begin(), bad_cells.end()),
+                                  *params.table, params.isovalue, params.cut, *view_sample_field(volume),
+                                  plan.repair_params);
     }
+    if (box.crop) {
+      Buffer<std::uint64_t> no_keys;
+      crop_to_cells(m, no_keys, triangle_cells, volume.dims, box.crop_lo, box.crop_hi);
+    }
+    compact_unreferenced(m);
     progress.finish(1);
+    return m;
+  };
+  Mesh mesh = arena.execute([&] {
+    Mesh m = in_frame();
+    Orientation(volume.origin, volume.direction, /*reverse=*/false).apply(m);  // to world space (engine/orientation.h)
     return m;
   });
   if (stats) *stats = guards;

@@ -45,6 +45,14 @@ void warn_if_outside(ExtractReport& report, double iso, const std::array<double,
   report.warnings.push_back(s.str());
 }
 
+[[noreturn]] void isovalue_required() {
+  throw Error(ErrorCode::InvalidArgument, "--iso is required (only an OpenVDB level set defaults to 0)");
+}
+
+void warn_if_threads_clamped(ExtractReport& report, int threads) {
+  if (const auto w = threads_warning(threads)) report.warnings.push_back(*w);
+}
+
 std::string dims_text(const Dims& d) {
   return std::to_string(d[0]) + " x " + std::to_string(d[1]) + " x " + std::to_string(d[2]);
 }
@@ -91,6 +99,7 @@ std::vector<std::pair<double, std::string>> outputs_of(const FileExtraction& job
 
 std::vector<ExtractReport> extract_in_core(const FileExtraction& job,
                                            const std::vector<std::pair<double, std::string>>& outputs) {
+  if (job.level_set_isovalue) isovalue_required();  // a level set comes from a .vdb, out of core
   std::vector<double> weights{kReadWeight, job.values.empty() ? 0.0 : kReadWeight};
   for (std::size_t i = 0; i < outputs.size(); ++i) weights.insert(weights.end(), {kExtractWeight, kWriteWeight});
   StagedProgress stages(job.options.progress, weights);
@@ -105,6 +114,7 @@ std::vector<ExtractReport> extract_in_core(const FileExtraction& job,
     values = read_volume(job.values, read);
     values->spacing = volume.spacing;  // on the volume's grid
     values->origin = volume.origin;
+    values->direction = volume.direction;
   }
   const double read_seconds = seconds_since(read_start);
   const std::optional<VolumeView> values_view = values ? std::optional<VolumeView>(values->view()) : std::nullopt;
@@ -154,6 +164,7 @@ std::vector<ExtractReport> extract_out_of_core(const FileExtraction& job,
   ReadOptions read = job.read;
   read.cache_bytes = BrickOptions::tile_cache_bytes(job.memory_limit, job.values.empty() ? 1 : 2);
   const std::unique_ptr<VolumeSource> opened = open_volume_source(job.input, read);
+  if (job.level_set_isovalue && !opened->info().level_set) isovalue_required();
   const std::unique_ptr<VolumeSource> values = job.values.empty() ? nullptr : open_volume_source(job.values, read);
   BrickOptions bricks = BrickOptions::for_source(*opened, job.memory_limit, values.get());
   if (job.brick) bricks.brick = *job.brick;
@@ -175,7 +186,7 @@ std::vector<ExtractReport> extract_out_of_core(const FileExtraction& job,
   std::vector<ExtractReport> reports;
   for (std::size_t i = 0; i < outputs.size(); ++i) {
     ExtractOptions options = job.options;
-    options.isovalue = outputs[i].first;
+    options.isovalue = job.level_set_isovalue ? 0.0 : outputs[i].first;
     options.progress = stages.stage(1 + i);
     ExtractReport report;
     const auto start = std::chrono::steady_clock::now();
@@ -186,6 +197,7 @@ std::vector<ExtractReport> extract_out_of_core(const FileExtraction& job,
     stages.finish(1 + i);
     report.timing.seconds = seconds_since(start);
     report.bricks->memory_limit = job.memory_limit;
+    warn_if_threads_clamped(report, options.threads);
     if (values) report.values_path = job.values;
     if (report.quality.triangles == 0) {
       // An empty mesh: say whether the isovalue missed the data (the ranges are known).
@@ -236,12 +248,14 @@ Mesh extract_measured(const VolumeView& view, const ExtractOptions& job_options,
   report.options.face_groups = job_options.face_groups;
   report.options.progress = nullptr;
   report.timing = {seconds, 0.0, 0.0};
+  warn_if_threads_clamped(report, options.threads);
   warn_if_outside(report, options.isovalue, value_range(view));
   if (!job_options.face_groups) mesh.face_groups = {};
   if (values) {
     VolumeView on_grid = *values;
     on_grid.spacing = view.spacing;
     on_grid.origin = view.origin;
+    on_grid.direction = view.direction;
     add_vertex_values(mesh, on_grid);
     report.values_path = "";
   }

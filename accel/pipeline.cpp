@@ -5,22 +5,32 @@
 //        └──────────────────────── one brick done ◄─────────────────────────────┘
 //
 // The limiter keeps the bricks and mesh pieces in flight under the memory limit; the
-// sequencer restores brick order so the welded output is the same for any thread count.
+// sequencer restores the global brick order (accel/brick_order.h) so the welded output
+// is the same for any thread count.
+//
+// A region of interest (ExtractOptions::box) takes the bricks meeting it, clipped to it.
+// With the repair pass too, the welded mesh of the box and its margin is held whole,
+// repaired, cropped to the box and delivered as one piece (the streaming window works
+// on whole brick slabs of the grid). Per-vertex values (BrickOptions::values) are
+// sampled as the pieces leave, at their final positions (accel/values_sink.h).
 #include <tbb/flow_graph.h>
 #include <tbb/info.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <atomic>
-#include <cmath>
 #include <chrono>
 #include <exception>
 #include <memory>
 #include <mutex>
 #include <string>
 
+#include "accel/brick_order.h"
+#include "accel/pipeline.h"
+#include "accel/repair_window.h"
 #include "accel/source_field.h"
-#include "accel/span_index.h"
 #include "accel/stitcher.h"
+#include "accel/values_sink.h"
 #include "edgegroups/edgegroups.h"
 #include "engine/brick_grid.h"
 #include "engine/brick_ranges.h"
@@ -28,13 +38,12 @@
 #include "engine/isovalue_error.h"
 #include "engine/marching_cubes.h"
 #include "engine/mesh_crop.h"
-#include "engine/region_field.h"
+#include "engine/orientation.h"
 #include "engine/progress.h"
 #include "engine/quality_tally.h"
 #include "engine/repair.h"
 #include "engine/staged_progress.h"
 #include "engine/topology.h"
-#include "engine/vertex_values.h"
 
 namespace eg {
 namespace {
@@ -51,6 +60,7 @@ struct Piece {
   Mesh mesh;
   Buffer<std::uint64_t> vertex_edges;
   Buffer<std::uint64_t> triangle_cells;  // with the repair pass only
+  Buffer<std::uint64_t> bad_cells;       // likewise: cells holding a triangle below its threshold
   ExtractStats stats;
   TriangleMeasures measures;             // when measuring, without the repair pass
   IsovalueErrorReport isovalue_error;    // likewise
@@ -59,16 +69,12 @@ struct Piece {
 };
 using PiecePtr = std::shared_ptr<Piece>;
 
-// Bytes one brick in flight may take: its samples with the halo (and those of the values
-// volume, with its halo), and a mesh piece sized for a surface crossing the brick several
-// times (about 8 B^2 triangles with their vertices, keys and normals), plus the kernel's
-// per-row bookkeeping.
-std::size_t brick_budget(std::int64_t brick, std::int64_t halo, VoxelType type, const VolumeInfo* values,
-                         std::int64_t values_halo) {
+// Bytes one brick in flight may take: its samples with the halo, and a mesh piece
+// sized for a surface crossing the brick several times (about 8 B^2 triangles with
+// their vertices, keys and normals), plus the kernel's per-row bookkeeping.
+std::size_t brick_budget(std::int64_t brick, std::int64_t halo, VoxelType type) {
   const double side = double(brick + 1 + 2 * halo);
-  const double values_side = double(brick + 1 + 2 * values_halo);
-  const double samples = side * side * side * double(voxel_size(type)) +
-                         (values ? values_side * values_side * values_side * double(voxel_size(values->type)) : 0.0);
+  const double samples = side * side * side * double(voxel_size(type));
   const double triangles = 8.0 * double(brick) * double(brick);
   const double mesh = triangles * (12.0 + 1.0) + 0.5 * triangles * (12.0 + 12.0 + 8.0);
   const double rows = side * side * 64.0;
@@ -77,38 +83,38 @@ std::size_t brick_budget(std::int64_t brick, std::int64_t halo, VoxelType type, 
 
 std::string megabytes(std::size_t bytes) { return std::to_string((bytes + (1u << 20) - 1) >> 20) + " MiB"; }
 
-// Stage weights of a run: the pass that computes brick ranges reads the whole volume (or
-// box) once, the bricks are read again and extracted, the repair pass visits only bad
-// neighbourhoods.
+// Stage weights of a run: the pass that computes brick ranges reads the volume (or box)
+// once, the bricks are read again and extracted (with the streaming repair pass), a
+// box's repair pass on the whole mesh visits only bad neighbourhoods.
 constexpr double kRangesWeight = 0.3, kBricksWeight = 1.0, kRepairWeight = 0.1;
-
-// Halo samples a vertex's value needs around a brick: Macet moves vertices off their
-// edges by up to macet_max_move cells, into neighbouring cells.
-std::int64_t values_halo(const ExtractOptions& o) {
-  return o.macet == Macet::None ? 0 : std::int64_t(std::ceil(o.macet_max_move)) + 1;
-}
 
 class Pipeline {
  public:
-  Pipeline(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks, MeshSink& sink,
-           bool measure)
-      : source_(source), info_(source.info()), options_(options), values_(bricks.values),
-        box_(plan_box(options, info_.dims)), grid_(info_.dims, bricks.brick, box_.lo, box_.hi),
-        plan_(plan_extraction(options)), base_(plan_.cubes), measure_(measure),
-        quality_(edge_group_count(options.cell)), whole_sink_(mesh_memory_sink(whole_)),
-        stitcher_(grid_, options.repair ? *whole_sink_ : sink, options.face_groups || options.repair,
-                  measure && !options.repair ? &topology_ : nullptr),
-        sink_(sink) {
+  Pipeline(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks, const BrickRun& run,
+           MeshSink& sink, bool measure)
+      : source_(source), run_(run), info_(source.info()), options_(options), values_(bricks.values),
+        box_(plan_box(options, info_.dims)),
+        grid_(info_.dims, bricks.brick, box_.lo, box_.hi), plan_(plan_extraction(options)), base_(plan_.cubes),
+        measure_(measure), quality_(edge_group_count(options.cell)), sink_(sink),
+        whole_repair_(options.repair && options.box.has_value()) {
+    if (options.repair) field_ = source_sample_field(source_);
+    if (options.repair && !whole_repair_) {  // the pass as the bricks go (accel/repair_window.h)
+      pass_ = std::make_unique<TiledRepair>(*base_.table, base_.isovalue, base_.cut, *field_, plan_.repair_params);
+      const WindowMeasures measures =
+          measure ? WindowMeasures{&quality_, &topology_, &isovalue_error_} : WindowMeasures{};
+      window_ = std::make_unique<RepairWindow>(grid_, *pass_, *field_, base_.isovalue, sink, options.face_groups, measures);
+    }
+    if (whole_repair_) whole_sink_ = mesh_memory_sink(whole_);
+    MeshSink& stitched = whole_repair_ ? *whole_sink_ : options.repair ? static_cast<MeshSink&>(*window_) : sink;
+    stitcher_ = std::make_unique<Stitcher>(grid_, stitched, options.face_groups || options.repair,
+                                           measure && !options.repair ? &topology_ : nullptr, brick_order());
     if (options.cell != Cell::Cube)
       throw Error(ErrorCode::Unsupported, "bricked extraction supports cube cells only (not Kuhn or BCC tetrahedra)");
+    if (run.bricks && options.repair)
+      throw Error(ErrorCode::Unsupported, "the repair pass needs the whole welded mesh, not a run of its bricks");
     base_.face_groups = options.face_groups || measure;  // the report counts edge groups
-    halo_ = (base_.normals || base_.cut.macet != Macet::None) ? 1 : 0;
-    if (values_ && values_->info().dims != info_.dims)
-      throw Error(ErrorCode::InvalidArgument, "the values volume has " + dims_text(values_->info().dims) +
-                                                  " samples, the volume " + dims_text(info_.dims));
-    values_halo_ = values_halo(options);
-    const std::size_t budget =
-        brick_budget(bricks.brick, halo_, info_.type, values_ ? &values_->info() : nullptr, values_halo_);
+    halo_ = placement_halo(base_.cut, base_.normals);  // the stencil, declared once (engine/cut_policy.h)
+    const std::size_t budget = brick_budget(bricks.brick, halo_, info_.type);
     in_flight_ = std::size_t(2 * plan_.threads + 2);
     if (bricks.memory_limit > 0) {
       if (bricks.memory_limit < budget)
@@ -121,37 +127,51 @@ class Pipeline {
 
   int threads() const { return plan_.threads; }
 
+  // The streaming repair pass needs whole slabs of bricks one after another.
+  BrickOrder brick_order() const { return options_.repair ? BrickOrder::Slabs : BrickOrder::Morton; }
+
   void run(BrickStats* stats, ExtractReport* report) {
     const auto start = std::chrono::steady_clock::now();
     const std::uint64_t file_bytes_before = source_.file_bytes_read();
-    std::optional<BrickRanges> ranges = source_.stored_ranges(grid_.brick());
-    StagedProgress stages(options_.progress,
-                          {ranges ? 0.0 : kRangesWeight, kBricksWeight, options_.repair ? kRepairWeight : 0.0});
-    if (ranges) {
-      const Dims& c = ranges->counts;
-      if (c != grid_.global_counts() || ranges->min.size() != std::size_t(c[0] * c[1] * c[2]) ||
-          ranges->max.size() != ranges->min.size())
-        throw Error(ErrorCode::InvalidInput, "the volume's stored brick ranges do not match its dimensions");
-      ranges = local_ranges(*ranges);
+    std::optional<BrickRanges> ranges;
+    if (!run_.bricks) ranges = source_.stored_ranges(grid_.brick());
+    StagedProgress stages(options_.progress, {run_.bricks || ranges ? 0.0 : kRangesWeight, kBricksWeight,
+                                              whole_repair_ ? kRepairWeight : 0.0});
+    if (run_.bricks) {
+      active_ = *run_.bricks;
     } else {
-      ranges = compute_brick_ranges(source_, grid_, stages.stage(0));
+      if (ranges) {
+        const Dims& c = ranges->counts;
+        if (c != grid_.global_counts() || ranges->min.size() != std::size_t(c[0] * c[1] * c[2]) ||
+            ranges->max.size() != ranges->min.size())
+          throw Error(ErrorCode::InvalidInput, "the volume's stored brick ranges do not match its dimensions");
+        ranges = local_ranges(*ranges);
+      } else {
+        ranges = compute_brick_ranges(source_, grid_, stages.stage(0));
+      }
+      active_ = ordered_active_bricks(grid_, *ranges, options_.isovalue, brick_order());
     }
-    const bool has_cells = info_.dims[0] > 1 && info_.dims[1] > 1 && info_.dims[2] > 1;
-    if (has_cells) active_ = SpanIndex(value_spans(*ranges)).active(options_.isovalue);
     const ProgressCallback bricks_progress = stages.stage(1);
     ProgressReporter progress(bricks_progress, double(active_.size()));
     progress_ = &progress;
     run_graph();
     progress.check();
     if (error_) std::rethrow_exception(error_);
-    progress.finish();
-    if (options_.repair) repair_whole_mesh();
+    if (whole_repair_) {
+      progress.finish();
+      repair_whole_mesh();
+    } else if (options_.repair) {
+      window_->close();
+      tally_.repair = pass_->stats();
+    }
     sink_.finish();
+    progress.finish();
     stages.finish(2);
     BrickStats done;
     done.bricks = std::size_t(grid_.size());
     done.active_bricks = active_.size();
     done.bytes_read = bytes_read_;
+    if (window_) done.repair_window_vertices = window_->peak_vertices();
     done.file_bytes_read = source_.file_bytes_read() - file_bytes_before;
     done.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (stats) *stats = done;
@@ -159,10 +179,6 @@ class Pipeline {
   }
 
  private:
-  static std::string dims_text(const Dims& d) {
-    return std::to_string(d[0]) + " x " + std::to_string(d[1]) + " x " + std::to_string(d[2]);
-  }
-
   // The whole grid's ranges for the bricks of grid_ (a box's bricks keep their place).
   BrickRanges local_ranges(const BrickRanges& whole) const {
     BrickRanges out;
@@ -175,6 +191,30 @@ class Pipeline {
     return out;
   }
 
+  // A box with the repair pass: the pass on the welded mesh of the box and its margin
+  // (the same result as the in-core pass on it), then the crop to the box.
+  void repair_whole_mesh() {
+    whole_sink_->finish();
+    std::sort(bad_cells_.begin(), bad_cells_.end());
+    bad_cells_.erase(std::unique(bad_cells_.begin(), bad_cells_.end()), bad_cells_.end());
+    {
+      const std::unique_ptr<RepairMesh> target =
+          keyed_repair_mesh(whole_, vertex_edges_, triangle_cells_, *field_, base_.isovalue);
+      tally_.repair = repair_mesh(*target, bad_cells_, *base_.table, base_.isovalue, base_.cut, *field_,
+                                  plan_.repair_params);
+    }
+    if (box_.crop) crop_to_cells(whole_, vertex_edges_, triangle_cells_, info_.dims, box_.crop_lo, box_.crop_hi);
+    if (measure_) {
+      const std::size_t n = whole_.triangle_count();
+      const std::uint8_t* groups = whole_.face_groups.empty() ? nullptr : whole_.face_groups.data();
+      quality_.add(measure_triangles(whole_.positions.data(), whole_.triangles.data(), n), groups, n);
+      topology_.add_mesh(whole_);
+      isovalue_error_ = isovalue_error(whole_.positions.data(), whole_.triangles.data(), n, *field_, base_.isovalue);
+    }
+    if (!options_.face_groups) whole_.face_groups = {};
+    sink_.append(whole_piece(whole_));
+  }
+
   void fill(ExtractReport& r, const BrickStats& done) const {
     r.input = info_;
     r.options = options_;
@@ -184,42 +224,11 @@ class Pipeline {
     topology_.fill(r.quality);
     r.edge_groups = quality_.edge_groups();
     r.isovalue_error = isovalue_error_;
-    r.bricks = ExtractReport::OutOfCore{done, grid_.brick(), 0, source_.cache_bytes() + (values_ ? values_->cache_bytes() : 0)};
-    if (values_) r.values_path = std::string();
-  }
-
-  // The repair pass needs every triangle around a vertex, also across seams: it runs on
-  // the welded mesh, which is then held whole (the pass is order-independent, so the
-  // result equals extract()'s). Samples come from the source, tile by tile, only
-  // around the bad triangles.
-  void repair_whole_mesh() {
-    whole_sink_->finish();
-    const std::unique_ptr<SampleField> field = source_sample_field(source_);
-    if (!options_.box) {
-      tally_.repair = repair_mesh(whole_, vertex_edges_, triangle_cells_, *base_.table, base_.isovalue, base_.cut,
-                                  *field, plan_.repair_params);
-    } else {  // on the extracted region as a grid of its own (engine/region_field.h), then cropped to the box
-      const RegionField region(*field, box_.lo, box_.hi);
-      region.to_region(vertex_edges_, triangle_cells_, info_.dims);
-      tally_.repair = repair_mesh(whole_, vertex_edges_, triangle_cells_, *base_.table, base_.isovalue, base_.cut,
-                                  region, plan_.repair_params);
-      if (box_.crop)
-        crop_to_cells(whole_, vertex_edges_, triangle_cells_, region.dims(), region.local(box_.crop_lo),
-                      region.local(box_.crop_hi));
+    r.bricks = ExtractReport::OutOfCore{done, grid_.brick(), 0, source_.cache_bytes()};
+    if (values_) {
+      r.bricks->tile_cache += values_->cache_bytes();
+      r.values_path = std::string();
     }
-    if (values_) {  // at the repaired positions, tile by tile around the surface
-      whole_.values.resize(whole_.vertex_count());
-      vertex_values(whole_.positions.data(), whole_.vertex_count(), *source_sample_field(*values_), whole_.values.data());
-    }
-    if (measure_) {
-      const std::size_t n = whole_.triangle_count();
-      const std::uint8_t* groups = whole_.face_groups.empty() ? nullptr : whole_.face_groups.data();
-      quality_.add(measure_triangles(whole_.positions.data(), whole_.triangles.data(), n), groups, n);
-      topology_.add_mesh(whole_);
-      isovalue_error_ = isovalue_error(whole_.positions.data(), whole_.triangles.data(), n, *field, base_.isovalue);
-    }
-    if (!options_.face_groups) whole_.face_groups = {};
-    sink_.append(whole_piece(whole_));
   }
 
   void run_graph() {
@@ -276,21 +285,12 @@ class Pipeline {
       params.box_lo = box.lo;
       params.box_hi = box.hi;
       params.vertex_edges = &piece->vertex_edges;
-      if (options_.repair) params.triangle_cells = &piece->triangle_cells;
-      piece->mesh = marching_cubes(view, params);
-      if (values_ && !options_.repair) {  // with the repair pass: once its moves are made
-        const BrickBox around = grid_.with_halo(box, values_halo_);
-        Buffer<unsigned char> values;
-        values_->read_box(around.lo, around.hi, values);
-        piece->bytes_read += values.size();
-        const VolumeView values_view{values.data(),
-                                     {around.hi[0] - around.lo[0] + 1, around.hi[1] - around.lo[1] + 1,
-                                      around.hi[2] - around.lo[2] + 1},
-                                     values_->info().type, info_.spacing, info_.origin};
-        Mesh& m = piece->mesh;
-        m.values.resize(m.vertex_count());
-        vertex_values(m.positions.data(), m.vertex_count(), SampleBox{values_view, around.lo, info_.dims}, m.values.data());
+      if (options_.repair) {
+        params.triangle_cells = &piece->triangle_cells;
+        params.bad_cells = &piece->bad_cells;
+        params.bad_threshold = plan_.repair_params.threshold;
       }
+      piece->mesh = marching_cubes(view, params);
       if (measure_ && !options_.repair) {
         const Mesh& m = piece->mesh;
         piece->measures = measure_triangles(m.positions.data(), m.triangles.data(), m.triangle_count());
@@ -307,8 +307,17 @@ class Pipeline {
   void stitch_piece(Piece& piece) {
     if (piece.failed || failed_.load()) return;
     try {
-      stitcher_.add(piece.brick, piece.mesh, piece.vertex_edges, options_.repair ? &vertex_edges_ : nullptr);
-      if (options_.repair) triangle_cells_.insert(triangle_cells_.end(), piece.triangle_cells.begin(), piece.triangle_cells.end());
+      if (whole_repair_) {
+        stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, &vertex_edges_);
+        triangle_cells_.insert(triangle_cells_.end(), piece.triangle_cells.begin(), piece.triangle_cells.end());
+        bad_cells_.insert(bad_cells_.end(), piece.bad_cells.begin(), piece.bad_cells.end());
+      } else if (options_.repair) {
+        window_->begin_brick(piece.brick);
+        stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, &window_->vertex_edges());
+        window_->end_brick(piece.triangle_cells, piece.bad_cells);
+      } else {
+        stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, run_.vertex_edges);
+      }
       bytes_read_ += piece.bytes_read;
       tally_.merge_guards(piece.stats);
       if (measure_ && !options_.repair) {
@@ -329,10 +338,11 @@ class Pipeline {
   }
 
   const VolumeSource& source_;
+  const BrickRun run_;
   const VolumeInfo info_;
   const ExtractOptions& options_;
-  const VolumeSource* values_;  // sampled at every vertex, or null
-  const BoxPlan box_;           // the region of interest (the whole grid without one)
+  const VolumeSource* values_;  // sampled at every vertex (by the values sink), or null
+  const BoxPlan box_;  // the region of interest (the whole grid without one)
   const BrickGrid grid_;
   const ExtractionPlan plan_;
   MarchingCubesParams base_;
@@ -340,12 +350,19 @@ class Pipeline {
   QualityTally quality_;
   TopologyTally topology_;
   IsovalueErrorReport isovalue_error_;
-  Mesh whole_;  // the welded mesh, with the repair pass only
-  const std::unique_ptr<MeshSink> whole_sink_;
-  Buffer<std::uint64_t> vertex_edges_, triangle_cells_;  // of whole_
-  Stitcher stitcher_;
+  // The repair pass, with the repair only.
+  std::unique_ptr<SampleField> field_;
+  std::unique_ptr<TiledRepair> pass_;
+  std::unique_ptr<RepairWindow> window_;
+  std::unique_ptr<Stitcher> stitcher_;
   MeshSink& sink_;
-  std::int64_t halo_ = 0, values_halo_ = 0;
+  // A box with the repair pass: the welded mesh held whole, with its keys and bad cells.
+  const bool whole_repair_;
+  Mesh whole_;
+  std::unique_ptr<MeshSink> whole_sink_;
+  Buffer<std::uint64_t> vertex_edges_, triangle_cells_;
+  std::vector<std::uint64_t> bad_cells_;
+  std::int64_t halo_ = 0;
   std::size_t in_flight_ = 1;
   std::vector<std::uint32_t> active_;
   ProgressReporter* progress_ = nullptr;
@@ -358,11 +375,22 @@ class Pipeline {
 
 }  // namespace
 
-void extract_bricked(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,
-                     MeshSink& sink, BrickStats* stats, ExtractReport* report) {
-  Pipeline pipeline(source, options, bricks, sink, report != nullptr);
+void extract_brick_run(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,
+                       const BrickRun& run, MeshSink& sink, BrickStats* stats, ExtractReport* report) {
+  // orientation: the pieces go to world space, outward for a level set (engine/orientation.h)
+  const VolumeInfo& info = source.info();
+  const auto oriented = oriented_sink(sink, Orientation(info.origin, info.direction, info.level_set));
+  // values at the final positions, in the kernels' frame: before the orientation
+  const std::unique_ptr<MeshSink> valued =
+      bricks.values ? values_sink(*oriented, *bricks.values, info, BrickGrid(info.dims, bricks.brick)) : nullptr;
+  Pipeline pipeline(source, options, bricks, run, valued ? *valued : *oriented, report != nullptr);
   tbb::task_arena arena(pipeline.threads());
   arena.execute([&] { pipeline.run(stats, report); });
+}
+
+void extract_bricked(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,
+                     MeshSink& sink, BrickStats* stats, ExtractReport* report) {
+  extract_brick_run(source, options, bricks, BrickRun{}, sink, stats, report);
 }
 
 Mesh extract_bricked(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,

@@ -10,7 +10,8 @@ void add_vertex_values(Mesh& mesh, const VolumeView& values) {
   if (mesh.positions.size() % 3 != 0)
     throw Error(ErrorCode::InvalidArgument, "add_vertex_values: positions is not a multiple of 3 floats");
   Buffer<float> out(mesh.vertex_count());
-  vertex_values(mesh.positions.data(), mesh.vertex_count(), SampleBox{values, {0, 0, 0}, values.dims}, out.data());
+  vertex_values(mesh.positions.data(), mesh.vertex_count(), SampleBox{values, {0, 0, 0}, values.dims}, out.data(),
+                /*world=*/true);
   mesh.values = std::move(out);
 }
 

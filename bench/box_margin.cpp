@@ -1,7 +1,7 @@
 // How wide the repair margin of a region of interest must be (ExtractOptions::box,
 // kBoxRepairMargin): for random boxes of a volume, the triangles of the box's mesh when
-// it is extracted with a margin of M cells, repaired on that region and cropped (as
-// eg::extract does), against the whole-volume repaired mesh's triangles in the box.
+// it is extracted with a margin of M cells, repaired and cropped (as eg::extract does),
+// against the whole-volume repaired mesh's triangles in the box.
 //
 //   build/bench/box_margin VOLUME ISO [BOXES]     (default 40 boxes, margins 0 1 2 3 4 8)
 //
@@ -11,16 +11,17 @@
 #include <cstdio>
 #include <cstdlib>
 #include <iterator>
+#include <memory>
 #include <random>
 #include <set>
 #include <vector>
 
 #include "edgegroups/edgegroups.h"
+#include "engine/brick_grid.h"
 #include "engine/extract_options.h"
 #include "engine/grid_keys.h"
 #include "engine/marching_cubes.h"
 #include "engine/mesh_crop.h"
-#include "engine/region_field.h"
 #include "engine/repair.h"
 #include "engine/sample_field.h"
 
@@ -53,6 +54,31 @@ std::multiset<Triangle> triangles(const Mesh& m, const Buffer<std::uint64_t>* ce
   return out;
 }
 
+// The kernel's mesh of `region` (the whole volume when null) after the repair pass, as
+// eg::extract makes it, with each triangle's cell (the pass keeps triangles in their
+// cells' slots).
+Mesh repaired(const Volume& volume, const ExtractOptions& options, const SampleField& field, const BrickBox* region,
+              Buffer<std::uint64_t>& cells) {
+  ExtractionPlan plan = plan_extraction(options);
+  MarchingCubesParams& p = plan.cubes;
+  Buffer<std::uint64_t> bad;
+  std::shared_ptr<const BoxRows> rows;
+  p.bad_cells = &bad;
+  p.bad_threshold = plan.repair_params.threshold;
+  p.rows_out = &rows;
+  p.triangle_cells = &cells;
+  if (region) {
+    p.grid = volume.dims;
+    p.box_lo = region->lo;
+    p.box_hi = region->hi;
+  }
+  Mesh m = marching_cubes(volume.view(), p);
+  const std::unique_ptr<RepairMesh> target = kernel_repair_mesh(m, rows, *p.table, p.box_lo);
+  repair_mesh(*target, std::vector<std::uint64_t>(bad.begin(), bad.end()), *p.table, p.isovalue, p.cut, field,
+              plan.repair_params);
+  return m;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -67,12 +93,8 @@ int main(int argc, char** argv) {
     const ExtractOptions options = ExtractOptions::quality(iso);
     const std::unique_ptr<SampleField> field = view_sample_field(volume.view());
 
-    ExtractionPlan plan = plan_extraction(options);
-    Buffer<std::uint64_t> edges, cells;
-    plan.cubes.vertex_edges = &edges;
-    plan.cubes.triangle_cells = &cells;
-    Mesh whole = marching_cubes(volume.view(), plan.cubes);
-    repair_mesh(whole, edges, cells, *plan.cubes.table, iso, plan.cubes.cut, *field, plan.repair_params);
+    Buffer<std::uint64_t> cells;
+    const Mesh whole = repaired(volume, options, *field, nullptr, cells);
 
     const std::vector<int> margins = {0, 1, 2, 3, 4, 8};
     std::vector<std::size_t> differ(margins.size(), 0);
@@ -89,25 +111,16 @@ int main(int argc, char** argv) {
       const std::multiset<Triangle> expected = triangles(whole, &cells, &volume.dims, &box);
       total += expected.size();
       for (std::size_t i = 0; i < margins.size(); ++i) {
-        ExtractionPlan p = plan_extraction(options);
-        Buffer<std::uint64_t> e, c;
-        p.cubes.vertex_edges = &e;
-        p.cubes.triangle_cells = &c;
-        Dims lo, hi;
+        BrickBox region;
         for (int a = 0; a < 3; ++a) {
-          lo[a] = std::max<std::int64_t>(0, box.lo[a] - margins[i]);
-          lo[a] -= lo[a] % 2;
-          hi[a] = std::min<std::int64_t>(volume.dims[a] - 1, box.hi[a] - 1 + margins[i]);
+          region.lo[a] = std::max<std::int64_t>(0, box.lo[a] - margins[i]);
+          region.hi[a] = std::min<std::int64_t>(volume.dims[a] - 1, box.hi[a] - 1 + margins[i]);
         }
-        p.cubes.grid = volume.dims;
-        p.cubes.box_lo = lo;
-        p.cubes.box_hi = hi;
-        Mesh m = marching_cubes(volume.view(), p.cubes);
-        const RegionField region(*field, lo, hi);
-        region.to_region(e, c, volume.dims);
-        repair_mesh(m, e, c, *p.cubes.table, iso, p.cubes.cut, region, p.repair_params);
+        Buffer<std::uint64_t> c;
+        Mesh m = repaired(volume, options, *field, &region, c);
+        Buffer<std::uint64_t> no_keys;
         const Dims crop_lo{box.lo[0], box.lo[1], box.lo[2]}, crop_hi{box.hi[0] - 2, box.hi[1] - 2, box.hi[2] - 2};
-        crop_to_cells(m, e, c, region.dims(), region.local(crop_lo), region.local(crop_hi));
+        crop_to_cells(m, no_keys, c, volume.dims, crop_lo, crop_hi);
         const std::multiset<Triangle> got = triangles(m);
         std::vector<Triangle> diff;
         std::set_symmetric_difference(expected.begin(), expected.end(), got.begin(), got.end(), std::back_inserter(diff));

@@ -32,12 +32,13 @@ const char* macet_name(Macet macet) noexcept {
     case Macet::None: return "none";
     case Macet::Projection: return "projection";
     case Macet::Transform: return "transform";
+    case Macet::Warp: return "warp";
   }
   return "?";
 }
 
 std::optional<Macet> parse_macet(std::string_view name) noexcept {
-  for (Macet m : {Macet::None, Macet::Projection, Macet::Transform})
+  for (Macet m : {Macet::None, Macet::Projection, Macet::Transform, Macet::Warp})
     if (name == macet_name(m)) return m;
   return std::nullopt;
 }
@@ -91,9 +92,17 @@ ExtractStats& ExtractStats::merge_guards(const ExtractStats& part) noexcept {
 }
 
 // ---- validation ------------------------------------------------------------------------
-int resolved_threads(int requested) noexcept {
-  const int n = requested > 0 ? requested : tbb::info::default_concurrency();
-  return std::clamp(n, 1, kMaxThreads);
+namespace {
+int thread_limit() noexcept { return std::clamp(tbb::info::default_concurrency(), 1, kMaxThreads); }
+}  // namespace
+
+int resolved_threads(int requested) noexcept { return requested > 0 ? std::min(requested, thread_limit()) : thread_limit(); }
+
+std::optional<std::string> threads_warning(int requested) {
+  const int limit = thread_limit();
+  if (requested <= limit) return std::nullopt;
+  return "threads: " + std::to_string(requested) + " asked for, " + std::to_string(limit) + " used (" +
+         (limit == kMaxThreads ? "the most an extraction takes" : "the hardware threads") + ")";
 }
 
 namespace {
@@ -112,6 +121,8 @@ ExtractionPlan plan_extraction(const ExtractOptions& o) {
   require(o.macet_max_move > 0 && std::isfinite(o.macet_max_move), C::InvalidArgument,
           "the Macet move limit must be a positive number of cells");
   require(o.macet_strength > 0 && o.macet_strength <= 1, C::InvalidArgument, "the Macet strength must be in (0, 1]");
+  require(o.macet_distance > 0 && o.macet_distance <= 1, C::InvalidArgument,
+          "the Macet warp distance must be in (0, 1] cells");
   require(parse_cell(cell_name(o.cell)).has_value(), C::InvalidArgument, "unknown cell");
   if (o.repair) {
     require(o.repair_threshold > 0 && o.repair_threshold <= 1, C::InvalidArgument,
@@ -134,6 +145,7 @@ ExtractionPlan plan_extraction(const ExtractOptions& o) {
   cut.macet = o.macet;
   cut.max_move = o.macet_max_move;
   cut.strength = o.macet_strength;
+  cut.warp_distance = o.macet_distance;
 
   MarchingCubesParams& mc = plan.cubes;
   mc.isovalue = o.isovalue;
@@ -169,7 +181,6 @@ BoxPlan plan_box(const ExtractOptions& o, const Dims& dims) {
                       std::to_string(dims[a]));
     const std::int64_t margin = o.repair ? ExtractOptions::kBoxRepairMargin : 0;
     plan.lo[a] = std::max<std::int64_t>(0, b.lo[a] - margin);
-    if (o.repair) plan.lo[a] -= plan.lo[a] % 2;  // even: the repair pass's colour classes (engine/region_field.h)
     plan.hi[a] = std::min<std::int64_t>(dims[a] - 1, b.hi[a] - 1 + margin);
     plan.crop_lo[a] = b.lo[a];
     plan.crop_hi[a] = b.hi[a] - 2;  // the last cell whose far corner is the box's last sample

@@ -9,6 +9,7 @@
 #include <limits>
 #include <string>
 
+#include "engine/orientation.h"
 #include "engine/trilinear.h"
 #include "engine/voxel_dispatch.h"
 
@@ -18,21 +19,30 @@ namespace {
 constexpr double kOutsideTolerance = 1e-3;  // voxels, as the isovalue error's
 constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
 
+// Index coordinates of a position in the kernels' frame: (p - origin) / spacing.
+struct FrameToIndex {
+  Vec3 origin, spacing;
+  Vec3 operator()(const float* p) const {
+    Vec3 u;
+    for (int a = 0; a < 3; ++a) u[a] = (double(p[a]) - origin[a]) / spacing[a];
+    return u;
+  }
+};
+
 // Fills out[0, count) and returns the lowest vertex index outside the grid (or kNone).
-template <class Samples>
-std::size_t sample(const float* positions, std::size_t count, const Samples& s, float* out) {
+template <class Samples, class ToIndex>
+std::size_t sample(const float* positions, std::size_t count, const Samples& s, const ToIndex& to_index, float* out) {
   double top[3];
   for (int a = 0; a < 3; ++a) top[a] = double(s.grid()[a] - 1);
-  const Vec3& origin = s.origin();
-  const Vec3& spacing = s.spacing();
   return tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, count, 4096), kNone,
       [&](const tbb::blocked_range<std::size_t>& r, std::size_t outside) {
         for (std::size_t v = r.begin(); v != r.end(); ++v) {
           double u[3];
           std::int64_t home[3];
+          const Vec3 index = to_index(positions + 3 * v);
           for (int a = 0; a < 3; ++a) {
-            const double x = (double(positions[3 * v + a]) - origin[a]) / spacing[a];
+            const double x = index[a];
             if (!(x >= -kOutsideTolerance && x <= top[a] + kOutsideTolerance)) outside = std::min(outside, v);
             u[a] = x > 0.0 ? (x < top[a] ? x : top[a]) : 0.0;  // clamp; NaN -> 0
             home[a] = static_cast<std::int64_t>(std::floor(u[a]));
@@ -55,16 +65,14 @@ void check_inside(std::size_t outside, const float* positions) {
 
 }  // namespace
 
-void vertex_values(const float* positions, std::size_t count, const SampleBox& box, float* out) {
+void vertex_values(const float* positions, std::size_t count, const SampleBox& box, float* out, bool world) {
   box.view.validate();
   const std::size_t outside = with_voxel_type(box.view.type, [&](auto tag) {
-    return sample(positions, count, trilinear_detail::BoxSamples<voxel_of<decltype(tag)>>(box), out);
+    const trilinear_detail::BoxSamples<voxel_of<decltype(tag)>> samples(box);
+    if (world && box.view.direction != kIdentity) return sample(positions, count, samples, WorldToIndex(box.view), out);
+    return sample(positions, count, samples, FrameToIndex{box.view.origin, box.view.spacing}, out);
   });
   check_inside(outside, positions);
-}
-
-void vertex_values(const float* positions, std::size_t count, const SampleField& field, float* out) {
-  check_inside(sample(positions, count, trilinear_detail::FieldSamples(field), out), positions);
 }
 
 }  // namespace eg

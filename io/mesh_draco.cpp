@@ -1,6 +1,9 @@
 // Draco (.drc): Google's compressed mesh format, through the Draco library.
 //
-// Writing: positions quantized to MeshWriteOptions::draco_bits, normals to 10 bits
+// Writing: positions quantized to MeshWriteOptions::draco_bits, but to no more bits than
+// the mesh's float coordinates resolve (position_bits: at most 25 whatever the mesh;
+// Draco's encoder takes memory and time growing as 2^bits, 2 GB and 23 s at 30 bits for
+// any mesh, while bits past float precision change nothing), normals to 10 bits
 // (octahedral), values as a lossless float generic attribute named "value" in its
 // metadata. Edgebreaker connectivity coding: on the paper's meshes it is about half
 // the size of sequential coding at the same bits (bench/results/draco.md), and vertex
@@ -17,9 +20,13 @@
 // per point have no seams), so the real encoding orders its faces the same way (the
 // tests check it).
 //
-// Reading: any Draco mesh or point cloud with positions; vertices are the position
+// Reading: any Draco triangle mesh with positions; vertices are the position
 // attribute's values (so points that differ only in another attribute, e.g. the two
 // sides of a face-group seam in files written before the metadata, stay one vertex).
+// Point clouds are refused: they hold no triangles, and Draco's point-cloud decoders
+// size their buffers by counts in the file without checking them against its data (a
+// 44-byte file found by fuzzing made Draco 1.5.5 allocate 1.1 GB); its mesh decoders
+// check theirs.
 #include "io/mesh_draco.h"
 
 #include <draco/compression/decode.h>
@@ -30,6 +37,8 @@
 
 #include <algorithm>
 #include <array>
+#include <cfloat>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <memory>
@@ -117,19 +126,59 @@ std::unique_ptr<draco::Mesh> probe_of(const Mesh& mesh) {
   return out;
 }
 
-// position_bits 0: positions lossless (the probe's).
+// The quantization bits for positions: `requested`, capped where the quantization step
+// gets below half a float step of the largest coordinate (more bits change nothing).
+int position_bits(const Mesh& mesh, int requested) {
+  const std::size_t n = mesh.vertex_count();
+  if (n == 0) return requested;
+  float lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) lo[a] = hi[a] = mesh.positions[a];
+  double largest = 0;  // the largest coordinate's magnitude
+  for (std::size_t v = 0; v < n; ++v)
+    for (int a = 0; a < 3; ++a) {
+      const float x = mesh.positions[3 * v + a];
+      lo[a] = std::min(lo[a], x);
+      hi[a] = std::max(hi[a], x);
+      largest = std::max(largest, double(std::fabs(x)));
+    }
+  double extent = 0;
+  for (int a = 0; a < 3; ++a) extent = std::max(extent, double(hi[a]) - double(lo[a]));
+  if (!(extent > 0) || !std::isfinite(extent) || !std::isfinite(largest)) return 1;  // one point, or all at one position
+  // Float spacing at the largest coordinate; one bit more than the steps of that size
+  // across the extent puts every quantized value within half a float step.
+  const double ulp = std::ldexp(1.0, std::ilogb(std::max(largest, double(FLT_MIN))) - 23);
+  const int lossless = int(std::ceil(std::log2(extent / ulp))) + 1;
+  return std::max(1, std::min(requested, lossless));
+}
+
+// position_bits 0: positions lossless (the probe's). Without triangles Edgebreaker has
+// nothing to code, and quantizing no points crashes Draco: sequential coding, quantized
+// only when there are points; Edgebreaker refusing a mesh (e.g. "All triangles are
+// degenerate") falls back to sequential coding too. The probe and the real encoding
+// take the same way (it depends on the connectivity only).
 void encode(const draco::Mesh& dm, int position_bits, const std::string& path, draco::EncoderBuffer& out,
             std::size_t* points = nullptr, std::size_t* faces = nullptr) {
-  draco::Encoder encoder;
-  if (position_bits > 0) encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, position_bits);
-  encoder.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, kNormalBits);
-  encoder.SetEncodingMethod(draco::MESH_EDGEBREAKER_ENCODING);
-  encoder.SetTrackEncodedProperties(true);
-  const draco::Status status = encoder.EncodeMeshToBuffer(dm, &out);
+  const bool has_triangles = dm.num_faces() > 0;
+  const auto run = [&](draco::MeshEncoderMethod method) {
+    draco::Encoder encoder;
+    if (dm.num_points() > 0) {
+      if (position_bits > 0) encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, position_bits);
+      encoder.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, kNormalBits);
+    }
+    encoder.SetEncodingMethod(method);
+    encoder.SetTrackEncodedProperties(true);
+    out.Clear();
+    const draco::Status status = encoder.EncodeMeshToBuffer(dm, &out);
+    if (status.ok()) {
+      if (points) *points = encoder.num_encoded_points();
+      if (faces) *faces = encoder.num_encoded_faces();
+    }
+    return status;
+  };
+  draco::Status status = run(has_triangles ? draco::MESH_EDGEBREAKER_ENCODING : draco::MESH_SEQUENTIAL_ENCODING);
+  if (!status.ok() && has_triangles) status = run(draco::MESH_SEQUENTIAL_ENCODING);
   if (!status.ok())
     throw Error(ErrorCode::Internal, "cannot write " + path + ": Draco encoder: " + status.error_msg_string());
-  if (points) *points = encoder.num_encoded_points();
-  if (faces) *faces = encoder.num_encoded_faces();
 }
 
 // The face groups in the order a decoder returns the faces of encode(to_draco(mesh)).
@@ -227,10 +276,9 @@ Buffer<std::uint8_t> decoded_groups(const std::string& path, const draco::Mesh& 
   return groups;
 }
 
-Mesh from_draco(const std::string& path, const draco::PointCloud& pc, const draco::Mesh* faces, int position_id,
-                int normal_id, int value_id) {
+Mesh from_draco(const std::string& path, const draco::Mesh& pc, int position_id, int normal_id, int value_id) {
   const draco::PointAttribute* position = find_attribute(pc, draco::GeometryAttribute::POSITION, nullptr, position_id, 3);
-  if (!position) throw_invalid(path, "Draco data has no 3D positions");
+  if (!position) throw_invalid(path, "Draco file has no 3D positions");
   const draco::PointAttribute* normal = find_attribute(pc, draco::GeometryAttribute::NORMAL, nullptr, normal_id, 3);
   const draco::PointAttribute* value = find_attribute(pc, draco::GeometryAttribute::GENERIC, kValueName, value_id, 1);
   const std::size_t vertices = position->size();
@@ -249,13 +297,11 @@ Mesh from_draco(const std::string& path, const draco::PointCloud& pc, const drac
     if (normal) normal->ConvertValue<float, 3>(normal->mapped_index(p), &mesh.normals[3 * v]);
     if (value) value->ConvertValue<float, 1>(value->mapped_index(p), &mesh.values[v]);
   }
-  if (!faces) return mesh;
-
-  const std::size_t triangles = faces->num_faces();
+  const std::size_t triangles = pc.num_faces();
   mesh.triangles.resize(3 * triangles);
-  for (draco::FaceIndex f(0); f < faces->num_faces(); ++f)
-    for (int k = 0; k < 3; ++k) mesh.triangles[3 * f.value() + k] = position->mapped_index(faces->face(f)[k]).value();
-  mesh.face_groups = decoded_groups(path, *faces);
+  for (draco::FaceIndex f(0); f < pc.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) mesh.triangles[3 * f.value() + k] = position->mapped_index(pc.face(f)[k]).value();
+  mesh.face_groups = decoded_groups(path, pc);
   return mesh;
 }
 
@@ -276,7 +322,7 @@ DracoBytes encode_draco(const Mesh& mesh, const MeshWriteOptions& options, bool 
   }
   draco::EncoderBuffer buffer;
   DracoBytes out;
-  encode(*dm.mesh, options.draco_bits, path, buffer, &out.points, &out.faces);
+  encode(*dm.mesh, position_bits(mesh, options.draco_bits), path, buffer, &out.points, &out.faces);
   out.bytes.assign(buffer.data(), buffer.size());
   auto id = [&](int att) { return att < 0 ? -1 : int(dm.mesh->attribute(att)->unique_id()); };
   out.position_id = id(dm.position);
@@ -299,13 +345,9 @@ Mesh decode_draco(const std::string& path, std::string_view bytes, int position_
   if (type.value() == draco::TRIANGULAR_MESH) {
     auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
     if (!decoded.ok()) throw_invalid(path, "corrupt Draco mesh (" + decoded.status().error_msg_string() + ")");
-    return from_draco(path, *decoded.value(), decoded.value().get(), position_id, normal_id, value_id);
+    return from_draco(path, *decoded.value(), position_id, normal_id, value_id);
   }
-  if (type.value() == draco::POINT_CLOUD) {
-    auto decoded = decoder.DecodePointCloudFromBuffer(&buffer);
-    if (!decoded.ok()) throw_invalid(path, "corrupt Draco point cloud (" + decoded.status().error_msg_string() + ")");
-    return from_draco(path, *decoded.value(), nullptr, position_id, normal_id, value_id);
-  }
+  if (type.value() == draco::POINT_CLOUD) throw_invalid(path, "a Draco point cloud, not a triangle mesh (not read)");
   throw_invalid(path, "unknown Draco geometry type");
 }
 

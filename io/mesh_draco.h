@@ -25,7 +25,7 @@ struct DracoBytes {
 // Error(InvalidArgument) for bad draco_bits, Error(Internal) when the encoder fails.
 DracoBytes encode_draco(const Mesh& mesh, const MeshWriteOptions& options, bool face_groups, const std::string& path);
 
-// Decodes a Draco mesh or point cloud; `unique_ids` (position, normal, value; -1 to find
+// Decodes a Draco triangle mesh (point clouds are refused); `unique_ids` (position, normal, value; -1 to find
 // them by type and name) pick the attributes, as a glTF file names them. Throws
 // Error(InvalidInput) naming `path` for data that is not a Draco mesh.
 Mesh decode_draco(const std::string& path, std::string_view bytes, int position_id = -1, int normal_id = -1,

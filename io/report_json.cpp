@@ -57,7 +57,8 @@ nlohmann::json extract_report_json(const ExtractReport& r) {
                 {"dims", {v.dims[0], v.dims[1], v.dims[2]}},
                 {"type", voxel_type_name(v.type)},
                 {"spacing", {v.spacing[0], v.spacing[1], v.spacing[2]}},
-                {"origin", {v.origin[0], v.origin[1], v.origin[2]}}};
+                {"origin", {v.origin[0], v.origin[1], v.origin[2]}},
+                {"direction", v.direction}};  // row-major, column a the direction of index axis a
   j["isovalue"] = o.isovalue;
   j["table"] = table_name(o.table);
   j["cell"] = cell_name(o.cell);
@@ -66,6 +67,7 @@ nlohmann::json extract_report_json(const ExtractReport& r) {
                      {"macet", macet_name(o.macet)},
                      {"macet_max_move", o.macet_max_move},
                      {"macet_strength", o.macet_strength},
+                     {"macet_distance", o.macet_distance},
                      {"vertices_moved", s.vertices_moved},
                      {"moves_shortened", s.moves_shortened},
                      {"flat_gradients", s.flat_gradients},

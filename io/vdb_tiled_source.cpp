@@ -9,6 +9,7 @@
 #include "io/tile_cache.h"
 #include "io/vdb_box_copy.h"
 #include "io/vdb_sources.h"
+#include "io/volume_payload.h"
 #include "io/volume_sources.h"
 
 namespace eg::io::vdb {
@@ -103,7 +104,12 @@ class TiledSource final : public VolumeSource {
   // Tile t's grid, with its box checked against the tile's.
   openvdb::GridBase::Ptr load_grid(const Dims& t) const {
     const std::size_t index = tile_index(t);
-    const openvdb::GridBase::Ptr grid = reader_->read_grid(index);
+    IndexBox box;  // the samples the tile holds, apron included: its nodes must be there
+    for (int axis = 0; axis < 3; ++axis) {
+      box.lo[axis] = t[axis] * tile_;
+      box.hi[axis] = std::min(box.lo[axis] + tile_, info_.dims[axis] - 1);
+    }
+    const openvdb::GridBase::Ptr grid = reader_->read_grid(index, box);
     const auto& gd = reader_->grids()[index];
     file_bytes_ += std::uint64_t(gd.getEndPos() - gd.getGridPos());
     const auto* lo = meta<openvdb::Vec3IMetadata>(*grid, kBoxMinKey);
@@ -150,8 +156,11 @@ class TiledSource final : public VolumeSource {
     const auto* tile = meta<openvdb::Int32Metadata>(first, kTileKey);
     const auto* count = meta<openvdb::Int32Metadata>(first, kGridsKey);
     const auto voxel_type = type ? parse_voxel_type(type->value()) : std::nullopt;
-    if (!dims || !voxel_type || !spacing || !origin || !brick || !tile || !count || tile->value() < 8 ||
-        tile->value() % 8 != 0)
+    // Brick and tile sizes as the writer allows them (io/vdb_writer.cpp, check_options): a
+    // tile is decoded whole, so its size bounds the memory a read takes.
+    if (!dims || !voxel_type || !spacing || !origin || !brick || !tile || !count || brick->value() < 8 ||
+        brick->value() % 8 != 0 || brick->value() > 4096 || tile->value() < brick->value() ||
+        tile->value() % brick->value() != 0 || tile->value() > 4096)
       bad_metadata("missing or inconsistent edgegroups metadata");
     tile_ = tile->value();
     std::int64_t expected = 1;
@@ -161,9 +170,13 @@ class TiledSource final : public VolumeSource {
       info_.origin[a] = origin->value()[a];
       if (info_.dims[a] < 1) bad_metadata("bad edgegroups_dims");
       tiles_[a] = (info_.dims[a] + tile_ - 1) / tile_;
-      expected *= tiles_[a];
+      if (__builtin_mul_overflow(expected, tiles_[a], &expected)) bad_metadata("bad edgegroups_dims");
     }
     info_.type = *voxel_type;
+    volume_bytes(path_, info_.dims, info_.type);  // the byte count must not overflow
+    if (const auto* direction = meta<openvdb::Mat4DMetadata>(first, kDirectionKey))  // absent: axis-aligned
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) info_.direction[3 * r + c] = direction->value()(r, c);
     const auto& grids = reader_->grids();
     if (count->value() != expected || std::int64_t(grids.size()) != expected)
       bad_metadata("the file holds " + std::to_string(grids.size()) + " grids, its tiles need " +
@@ -193,6 +206,8 @@ class TiledSource final : public VolumeSource {
     r.brick = brick;
     r.counts = grid.counts();
     const std::size_t n = std::size_t(grid.size());
+    if (n > text.size() / 2)  // two numbers per brick, each at least a digit and a blank
+      bad_metadata("edgegroups_brick_ranges holds fewer than " + std::to_string(2 * n) + " numbers");
     r.min.resize(n);
     r.max.resize(n);
     const char* p = text.c_str();

@@ -2,6 +2,9 @@
 // for every table and cut-point policy, and the same bytes for any thread count.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <random>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -10,7 +13,10 @@
 #include <tuple>
 #include <vector>
 
+#include "accel/brick_order.h"
 #include "engine/brick_grid.h"
+#include "engine/brick_ranges.h"
+#include "engine/grid_keys.h"
 #include "edgegroups/edgegroups.h"
 #include "support/test_support.h"
 
@@ -92,7 +98,8 @@ const Policy kPolicies[] = {{"linear", 0.0, Macet::None, 1.0},
                             {"displace", 0.3, Macet::None, 1.0},
                             {"projection", 0.0, Macet::Projection, 1.0},
                             {"quality", 0.3, Macet::Projection, 0.5},
-                            {"transform", 0.3, Macet::Transform, 0.5}};
+                            {"transform", 0.3, Macet::Transform, 0.5},
+                            {"warp", 0.3, Macet::Warp, 0.5}};
 
 ExtractOptions options_for(Table table, const Policy& p, double iso) {
   ExtractOptions o = ExtractOptions::plain(iso);
@@ -156,9 +163,53 @@ TEST(Pipeline, RepairedBrickedEqualsRepairedInCore) {
     EXPECT_GT(in_stats.repair.vertices_changed, 0u) << measure_quality(in_core).min << " " << in_stats.repair.passes;
     EXPECT_EQ(in_stats.repair.vertices_changed, ooc_stats.repair.vertices_changed);
     EXPECT_EQ(in_stats.repair.passes, ooc_stats.repair.passes);
+    EXPECT_EQ(in_stats.repair.foldovers, ooc_stats.repair.foldovers);
     expect_same_mesh_up_to_order(in_core, bricked);
     o.face_groups = true;
     expect_same_report(measure_extraction(extract(view, o), view, o, in_stats), report);
+  }
+}
+
+// The default mode streams: the pass runs tile rows as the brick slabs arrive and holds a
+// window of the mesh, and the result is the in-core one for every brick size and thread
+// count, on an open surface (a noisy field cut by the volume's faces) crossing many
+// brick corners and on a closed one.
+TEST(Pipeline, DefaultModeStreamsAndEqualsInCoreForAnyBrickSize) {
+  const Dims dims{40, 36, 100};
+  std::vector<float> noisy(std::size_t(dims[0] * dims[1] * dims[2]));
+  std::mt19937 rng(11);
+  std::normal_distribution<float> noise(0.0f, 0.35f);
+  for (std::int64_t z = 0; z < dims[2]; ++z)
+    for (std::int64_t y = 0; y < dims[1]; ++y)
+      for (std::int64_t x = 0; x < dims[0]; ++x)
+        noisy[std::size_t(x + dims[0] * (y + dims[1] * z))] =
+            float(std::sin(0.31 * x) + std::cos(0.27 * y) + std::sin(0.11 * z + 0.2 * x)) + noise(rng);
+  std::vector<float> torus = test::torus_field(dims, {20.5, 17.7, 50.2}, 12.0, 5.0);
+  for (const std::vector<float>* f : {&noisy, &torus}) {
+    const VolumeView view = view_of(*f, dims);
+    const auto source = view_source(view);
+    ExtractOptions o{0.0};  // the default mode, with work for the pass on the torus too
+    o.repair_threshold = 0.5;
+    ExtractStats in_stats;
+    const Mesh in_core = extract(view, o, &in_stats);
+    ASSERT_GT(in_stats.repair.vertices_changed, 0u);
+    for (std::int64_t brick : {4, 7, 16, 64}) {
+      for (int threads : {1, 2}) {
+        SCOPED_TRACE("brick " + std::to_string(brick) + ", threads " + std::to_string(threads));
+        ExtractOptions t = o;
+        t.threads = threads;
+        ExtractReport report;
+        BrickStats stats;
+        const Mesh bricked = extract_bricked(*source, t, BrickOptions{brick, 0}, &stats, &report);
+        EXPECT_EQ(in_stats.repair.vertices_changed, report.stats.repair.vertices_changed);
+        EXPECT_EQ(in_stats.repair.passes, report.stats.repair.passes);
+        EXPECT_EQ(in_stats.repair.foldovers, report.stats.repair.foldovers);
+        expect_same_mesh_up_to_order(in_core, bricked);
+        if (f == &noisy && brick <= 8) {  // a surface through every slab: the window holds a part of it
+          EXPECT_LT(stats.repair_window_vertices, bricked.vertex_count() / 2);
+        }
+      }
+    }
   }
 }
 
@@ -167,17 +218,19 @@ TEST(Pipeline, AnyBrickSizeWeldsAClosedSurface) {
   const std::vector<float> field = test::torus_field(dims, {16.5, 14.7, 13.2}, 9.0, 4.0);
   const VolumeView view = view_of(field, dims);
   const auto source = view_source(view);
-  ExtractOptions o = options_for(Table::Dynamic, kPolicies[3], 0.0);
-  const Mesh in_core = extract(view, o);
-  for (std::int64_t brick : {1, 2, 5, 8, 33, 64}) {
-    SCOPED_TRACE("brick " + std::to_string(brick));
-    const Mesh bricked = extract_bricked(*source, o, BrickOptions{brick, 0});
-    expect_same_mesh_up_to_order(in_core, bricked);
-    const QualityReport q = measure_quality(bricked);
-    EXPECT_EQ(q.boundary_edges, 0u);
-    EXPECT_EQ(q.nonmanifold_edges, 0u);
-    EXPECT_EQ(q.duplicate_vertices, 0u);
-    EXPECT_EQ(q.euler_characteristic, 0);
+  for (const Policy& p : {kPolicies[3], kPolicies[5]}) {  // the quality mode's projection, the warp
+    const ExtractOptions o = options_for(Table::Dynamic, p, 0.0);
+    const Mesh in_core = extract(view, o);
+    for (std::int64_t brick : {1, 2, 5, 8, 33, 64}) {
+      SCOPED_TRACE(std::string(p.name) + " brick " + std::to_string(brick));
+      const Mesh bricked = extract_bricked(*source, o, BrickOptions{brick, 0});
+      expect_same_mesh_up_to_order(in_core, bricked);
+      const QualityReport q = measure_quality(bricked);
+      EXPECT_EQ(q.boundary_edges, 0u);
+      EXPECT_EQ(q.nonmanifold_edges, 0u);
+      EXPECT_EQ(q.duplicate_vertices, 0u);
+      EXPECT_EQ(q.euler_characteristic, 0);
+    }
   }
 }
 
@@ -319,6 +372,47 @@ TEST(Pipeline, BrickGridCoversEveryCellOnce) {
       for (int c : cells) EXPECT_EQ(c, 1);
     }
   }
+}
+
+TEST(Pipeline, EdgeBricksAreTheBricksWhoseBoxesHoldTheEdge) {
+  for (const Dims& dims : {Dims{17, 9, 13}, Dims{9, 9, 9}, Dims{2, 5, 6}}) {
+    const BrickGrid grid(dims, 4);
+    for (std::int64_t z = 0; z < dims[2]; ++z)
+      for (std::int64_t y = 0; y < dims[1]; ++y)
+        for (std::int64_t x = 0; x < dims[0]; ++x)
+          for (int axis = 0; axis < 3; ++axis) {
+            const std::int64_t p[3] = {x, y, z};
+            if (p[axis] + 1 >= dims[axis]) continue;
+            std::vector<std::int64_t> expected;
+            for (std::int64_t b = 0; b < grid.size(); ++b) {
+              const BrickBox box = grid.box(b);
+              bool inside = true;
+              for (int a = 0; a < 3; ++a)
+                inside = inside && box.lo[a] <= p[a] && p[a] + (a == axis) <= box.hi[a];
+              if (inside) expected.push_back(b);
+            }
+            std::int64_t got[4];
+            const int n = grid.edge_bricks(decode_edge(edge_key(dims, x, y, z, axis), dims), got);
+            std::vector<std::int64_t> found(got, got + n);
+            std::sort(found.begin(), found.end());
+            ASSERT_EQ(found, expected) << x << " " << y << " " << z << " axis " << axis;
+          }
+  }
+}
+
+TEST(Pipeline, BricksGoInMortonOrder) {
+  EXPECT_EQ(morton_code({0, 0, 0}), 0u);
+  EXPECT_EQ(morton_code({1, 0, 0}), 1u);
+  EXPECT_EQ(morton_code({0, 1, 0}), 2u);
+  EXPECT_EQ(morton_code({0, 0, 1}), 4u);
+  EXPECT_EQ(morton_code({3, 5, 6}), 0b110101011u);  // z2 y2 x2 z1 y1 x1 z0 y0 x0: 1 1 0 1 0 1 0 1 1
+  const std::vector<float> field = test::wavy_field(kDims);
+  const auto source = view_source(view_of(field, kDims));
+  const BrickGrid grid(kDims, 8);
+  const std::vector<std::uint32_t> order = ordered_active_bricks(grid, compute_brick_ranges(*source, 8), 0.1);
+  ASSERT_GT(order.size(), 20u);
+  for (std::size_t i = 1; i < order.size(); ++i)
+    EXPECT_LT(morton_code(grid.coords(order[i - 1])), morton_code(grid.coords(order[i])));
 }
 
 }  // namespace

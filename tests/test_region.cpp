@@ -3,6 +3,7 @@
 // and out of core, where only the bricks meeting the box are read.
 #include <algorithm>
 #include <array>
+#include <memory>
 #include <mutex>
 #include <set>
 #include <string>
@@ -48,14 +49,19 @@ std::multiset<Triangle> triangles_of(const Mesh& m, const std::vector<bool>* kee
 // of every triangle: what the box's mesh must be a part of.
 Mesh whole_mesh(const VolumeView& view, const ExtractOptions& options, Buffer<std::uint64_t>& cells) {
   ExtractionPlan plan = plan_extraction(options);
-  Buffer<std::uint64_t> edges;
-  plan.cubes.vertex_edges = &edges;
-  plan.cubes.triangle_cells = &cells;
-  Mesh m = marching_cubes(view, plan.cubes);
-  if (plan.repair)
-    repair_mesh(m, edges, cells, *plan.cubes.table, plan.cubes.isovalue, plan.cubes.cut, *view_sample_field(view),
-                plan.repair_params);
-  return m;
+  MarchingCubesParams& p = plan.cubes;
+  p.triangle_cells = &cells;
+  if (!plan.repair) return marching_cubes(view, p);
+  Buffer<std::uint64_t> bad;
+  std::shared_ptr<const BoxRows> rows;
+  p.bad_cells = &bad;
+  p.bad_threshold = plan.repair_params.threshold;
+  p.rows_out = &rows;
+  Mesh m = marching_cubes(view, p);
+  const std::unique_ptr<RepairMesh> target = kernel_repair_mesh(m, rows, *p.table, Dims{0, 0, 0});
+  repair_mesh(*target, std::vector<std::uint64_t>(bad.begin(), bad.end()), *p.table, p.isovalue, p.cut,
+              *view_sample_field(view), plan.repair_params);
+  return m;  // the pass keeps every triangle in its cell's slots: `cells` still holds
 }
 
 std::vector<bool> in_box(const Buffer<std::uint64_t>& cells, const Dims& dims, const IndexBox& box) {

@@ -7,6 +7,7 @@
 #include "edgegroups/edgegroups.h"
 #include "io/vdb_volume.h"
 #include "tools/cli.h"
+#include "tools/cli_paths.h"
 #include "tools/cli_volume_args.h"
 
 namespace eg::cli {
@@ -21,6 +22,7 @@ struct BrickArgs {
 };
 
 void run_brick(const BrickArgs& a) {
+  check_distinct_files({{"the input", a.input, false}, {"-o", a.output, true}});
   io::VdbWriteOptions options;
   options.brick = a.brick;
   options.compression = *io::parse_vdb_compression(a.compression);  // checked by CLI11

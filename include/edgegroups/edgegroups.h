@@ -7,18 +7,25 @@
 //   eg::QualityReport r = eg::measure_quality(m);
 //
 // Error mechanism (the whole API): functions throw eg::Error, a std::runtime_error
-// carrying an eg::ErrorCode. Nothing else is thrown on bad input; std::bad_alloc can
-// still escape when memory runs out.
+// carrying an eg::ErrorCode. Nothing else is thrown on bad input. Running out of memory
+// while reading a file (read_volume, open_volume_source, read_mesh) is reported as
+// Error(InvalidInput) naming the file; elsewhere std::bad_alloc can still escape.
 //
 // Conventions
 // - Volumes are x-fastest: voxel (x, y, z) is data[(z * Y + y) * X + x].
-// - World position of sample (i, j, k) = origin + (i, j, k) * spacing (component-wise).
+// - World position of sample (i, j, k) = origin + direction * ((i, j, k) * spacing), the
+//   product with spacing component-wise and `direction` a 3x3 matrix whose column a is
+//   the unit direction of index axis a (identity by default: origin + (i, j, k) * spacing).
 // - Case rule (Bourke): a sample is "below" when value < isovalue; a value equal to the
 //   isovalue counts as above. A grid edge is active when exactly one end is below.
 // - Cut points are clamped to t in [2^-10, 1 - 2^-10] along their edge so that no vertex
 //   ever lands on a grid point: samples equal to the isovalue create neither holes nor
 //   coincident vertices.
 // - Cells with a NaN corner produce no triangles; edges with a NaN end get no vertex.
+// - Infinite samples are beyond every isovalue (+inf above, -inf below): an edge from a
+//   finite to an infinite end is cut at its finite end, one from -inf to +inf at its
+//   middle, and a normal whose gradient is not finite points along its edge. No written
+//   position or normal is ever NaN or infinite.
 // - Orientation: every triangle (v0, v1, v2) has its right-hand normal
 //   (v1 - v0) x (v2 - v0) pointing toward decreasing field values, i.e. along -grad f
 //   ("outward" for a bright object in a CT scan). Vertex normals follow the same
@@ -117,6 +124,9 @@ std::optional<VoxelType> parse_voxel_type(std::string_view name) noexcept;
 
 using Dims = std::array<std::int64_t, 3>;
 using Vec3 = std::array<double, 3>;
+// A 3x3 matrix, row-major: m[3 * row + column].
+using Mat3 = std::array<double, 9>;
+inline constexpr Mat3 kIdentity{1, 0, 0, 0, 1, 0, 0, 0, 1};
 
 // A box of samples in index space: lo <= (i, j, k) < hi per axis (inclusive-exclusive).
 struct IndexBox {
@@ -124,16 +134,26 @@ struct IndexBox {
 };
 
 // A non-owning view of a volume in caller memory (x fastest, native byte order).
+// Sample (i, j, k) is at origin + direction * ((i, j, k) * spacing): `direction`'s column
+// a is the unit direction of index axis a (a flipped axis has a negative entry, permuted
+// axes a permutation, an oblique scan a rotation). The kernels work in the axis-aligned
+// frame origin + (i, j, k) * spacing; extract() then maps positions with
+// p -> origin + direction * (p - origin), normals with direction's inverse transpose,
+// and reverses the triangles when det(direction) < 0, so the orientation rule holds in
+// world space too.
 struct VolumeView {
   const void* data = nullptr;
   Dims dims{0, 0, 0};
   VoxelType type = VoxelType::Float32;
   Vec3 spacing{1.0, 1.0, 1.0};
   Vec3 origin{0.0, 0.0, 0.0};
+  Mat3 direction = kIdentity;
 
   std::int64_t voxel_count() const noexcept { return dims[0] * dims[1] * dims[2]; }
   // Throws Error(InvalidArgument) on null data, non-positive dims, non-finite or
-  // non-positive spacing, or a voxel count that overflows.
+  // non-positive spacing, a non-finite origin, a direction that is not finite and
+  // invertible, a voxel count that overflows, or world positions that would not be
+  // finite.
   void validate() const;
 };
 
@@ -144,8 +164,9 @@ struct Volume {
   VoxelType type = VoxelType::Float32;
   Vec3 spacing{1.0, 1.0, 1.0};
   Vec3 origin{0.0, 0.0, 0.0};
+  Mat3 direction = kIdentity;  // as in VolumeView
 
-  VolumeView view() const noexcept { return {bytes.data(), dims, type, spacing, origin}; }
+  VolumeView view() const noexcept { return {bytes.data(), dims, type, spacing, origin, direction}; }
 };
 
 // Overrides and hints for reading a volume file. Raw files need dims and type, either
@@ -154,7 +175,14 @@ struct ReadOptions {
   std::optional<Dims> dims{};
   std::optional<VoxelType> type{};
   std::optional<Vec3> spacing{};  // overrides the file's spacing
-  std::optional<Vec3> origin{};   // overrides the file's origin
+  std::optional<Vec3> origin{};   // overrides the file's origin (the direction stays)
+  // .vdb files: the grid to read, by name (empty: the file's only scalar grid; several
+  // are an Error(InvalidInput) that names them).
+  std::string grid{};
+  // A NRRD "data file" or MetaImage ElementDataFile is read only inside the header's
+  // directory (relative names without ".." leaving it); an absolute name or one that
+  // leaves it throws Error(InvalidInput) unless this is set.
+  bool allow_external_data = false;
   // Out-of-core sources of .vdb files (open_volume_source): bytes of decoded tiles kept
   // in memory between box reads (0: 256 MiB). Tiles past it are read again when needed.
   std::size_t cache_bytes = 0;
@@ -163,7 +191,12 @@ struct ReadOptions {
 };
 
 // Reads .raw, .raw.gz, .nrrd, .nhdr, .mhd, .mha. Throws Error (InvalidInput,
-// Unsupported, IoError) naming the problem.
+// Unsupported, IoError) naming the problem. NRRD "space directions" and "space origin"
+// give direction, spacing (the vectors' lengths) and origin in the file's own space (as
+// teem reads them: no conversion between LPS and RAS); MetaImage's TransformMatrix (its
+// first three numbers the direction of index axis x, as ITK reads it), Offset and
+// ElementSpacing give them likewise (AnatomicalOrientation is a label, ignored as ITK
+// and VTK do).
 Volume read_volume(const std::string& path, const ReadOptions& options = {});
 
 // The range of finite values; {NaN, NaN} if there is none.
@@ -197,7 +230,7 @@ struct MeshWriteOptions {
 //   .stl  binary; positions only (each facet's normal follows its winding).
 //   .drc  Draco, Edgebreaker coding: positions quantized to options.draco_bits (1..30,
 //         else Error(InvalidArgument)), normals, values (generic attribute "value") and
-//         face groups (metadata "edge_group": the mesh stays welded for every Draco
+//         face groups (metadata "edge_group_zlib": the mesh stays welded for every Draco
 //         reader); vertices and triangles renumbered by the coding.
 //   .glb  binary glTF 2.0: one mesh, positions in world units, NORMAL, `_VALUE`; with
 //         options.draco one KHR_draco_mesh_compression primitive (quantized as .drc),
@@ -206,16 +239,20 @@ struct MeshWriteOptions {
 //         compresses primitives separately, which would split the mesh at group
 //         borders: face groups with options.draco throw Error(InvalidArgument).
 // Otherwise what a format cannot carry is left out by write_mesh (mesh_format_carries
-// says what); extract_file refuses a request the output cannot carry. Writers go through a
-// temporary file in the target directory and rename it, so a failed write leaves no
-// file behind.
+// says what); extract_file refuses a request the output cannot carry. Writers go through
+// a temporary file in the target directory and rename it, so a failed write leaves no
+// file behind (an O_TMPFILE one where the file system has it: nothing is left even when
+// the process is killed). A target that is a directory, device, FIFO or socket throws
+// Error(IoError); a symlink is replaced by the file.
 void write_mesh(const std::string& path, const Mesh& mesh, const MeshWriteOptions& options);
 void write_mesh(const std::string& path, const Mesh& mesh);
 // Reads PLY (ascii or binary), OBJ, STL (ascii or binary), Draco and binary glTF (.glb:
 // triangle primitives, plain or KHR_draco_mesh_compression; primitives sharing one
 // POSITION accessor are one welded mesh). STL has no shared vertices: its corners are
 // welded by exact position. Normals, values and face groups come back when the file
-// has them in the form write_mesh writes.
+// has them in the form write_mesh writes. Strict: counts that disagree with the data,
+// indices out of range, faces of fewer than 3 vertices, statements that are not OBJ,
+// trailing bytes after a binary body throw Error(InvalidInput).
 Mesh read_mesh(const std::string& path);
 
 // What a mesh file format can carry besides positions and triangles.
@@ -246,6 +283,11 @@ enum class Macet {
   // reduced, and the moved segment cut on the trilinear interpolant. macet_strength scales
   // both moves; macet_max_move limits the push.
   Transform,
+  // Our reconstruction of Macet as the paper describes it, a warp of the grid
+  // (engine/macet_warp.h): each grid point nearer the surface than macet_distance cells
+  // moves away from it along its gradient, macet_strength of the way, once for all its
+  // edges, and each edge is cut on its moved ends. Same topology as plain MC.
+  Warp,
 };
 
 // The cells the volume is cut into. Cube: Marching Cubes with `table`.
@@ -264,7 +306,7 @@ enum class Cell { Cube, Kuhn, Bcc };
 // (parse_* returns nullopt for an unknown name).
 const char* table_name(Table table) noexcept;  // "classic", "edgegroup", "dynamic"
 std::optional<Table> parse_table(std::string_view name) noexcept;
-const char* macet_name(Macet macet) noexcept;  // "none", "projection", "transform"
+const char* macet_name(Macet macet) noexcept;  // "none", "projection", "transform", "warp"
 std::optional<Macet> parse_macet(std::string_view name) noexcept;
 const char* cell_name(Cell cell) noexcept;     // "cube", "kuhn", "bcc"
 std::optional<Cell> parse_cell(std::string_view name) noexcept;
@@ -298,7 +340,7 @@ struct ExtractStats {
 // Marching Cubes (Bourke's table, linear cut points, no repair), the fastest.
 struct ExtractOptions {
   double isovalue = 0.0;
-  int threads = 0;         // 0: all hardware threads; more than 256 are taken as 256
+  int threads = 0;         // 0: all hardware threads; more than those (or 256) are taken as that many
   bool normals = false;    // per-vertex normals from central-difference gradients
   Table table = Table::Dynamic;
   bool face_groups = false;  // fill Mesh::face_groups
@@ -307,6 +349,7 @@ struct ExtractOptions {
   Macet macet = Macet::Projection;
   double macet_max_move = 0.5;  // projection guard: the longest move, in cells
   double macet_strength = 0.5;  // fraction of the projection's move made, in (0, 1] (1: the paper's)
+  double macet_distance = 0.4;  // Macet::Warp: the trigger distance, in (0, 1] cells of the smallest spacing
   Cell cell = Cell::Cube;
   // The repair pass (engine/repair.h): every vertex next to a triangle with radius ratio
   // below repair_threshold moves to whichever of a few per-edge candidate positions
@@ -325,7 +368,7 @@ struct ExtractOptions {
   // sees the triangles beyond the box faces (a margin of 2 cells already gave the
   // whole-volume mesh's part exactly in 160 random boxes of four CT volumes, 1 did not:
   // bench/results/box_margin.md). Out of core, only the bricks meeting the box (with
-  // that margin) are read.
+  // that margin) are read, and with the repair pass the box's welded mesh is held whole.
   std::optional<IndexBox> box{};
   static constexpr int kBoxRepairMargin = 4;
 
@@ -344,8 +387,8 @@ struct ExtractOptions {
 Mesh extract(const VolumeView& volume, const ExtractOptions& options, ExtractStats* stats = nullptr);
 
 // Per-vertex values: samples `values` (a second volume on the grid the mesh was
-// extracted from: same dims, and the spacing and origin of that extraction) at every
-// vertex, by trilinear interpolation in the cell holding it, into mesh.values (float;
+// extracted from: same dims, and the spacing, origin and direction of that extraction;
+// positions in world space, as extract() gives them) at every vertex, by trilinear interpolation in the cell holding it, into mesh.values (float;
 // NaN where a weighted corner is NaN). Throws Error(InvalidArgument) when a vertex lies
 // outside the values volume.
 void add_vertex_values(Mesh& mesh, const VolumeView& values);
@@ -359,6 +402,11 @@ struct VolumeInfo {
   VoxelType type = VoxelType::Float32;
   Vec3 spacing{1.0, 1.0, 1.0};
   Vec3 origin{0.0, 0.0, 0.0};
+  Mat3 direction = kIdentity;  // as in VolumeView
+  // An OpenVDB level set (grid class "level set": a signed distance, negative inside).
+  // extract_bricked then faces the triangles and normals outward, toward increasing
+  // values, as OpenVDB's own tools do; the CLI's default isovalue is 0.
+  bool level_set = false;
 };
 
 // The [min, max] of the non-NaN samples of every brick (NaN, NaN when a brick has none;
@@ -391,7 +439,8 @@ class VolumeSource {
   virtual std::size_t cache_bytes() const { return 0; }
 };
 
-// Opens .vdb (OpenVDB; any scalar grid, metadata from `edgegroups brick` when present),
+// Opens .vdb (OpenVDB: the file's scalar grid or options.grid, every size checked before
+// OpenVDB reads it; metadata from `edgegroups brick` when present; io/vdb_volume.h),
 // .raw (needs dims and type, from options or the file name), and .nrrd/.nhdr/.mhd/.mha
 // with an uncompressed payload, reading boxes straight from the file. Compressed inputs
 // throw Error(Unsupported) naming `edgegroups brick` as the way to convert them.
@@ -470,6 +519,9 @@ struct BrickStats {
   std::size_t bytes_read = 0;     // voxel bytes read from the source, halos included
   std::uint64_t file_bytes_read = 0;  // bytes the source read from its file meanwhile (0: cannot tell)
   double seconds = 0.0;
+  // With the repair pass: the most vertices the pass held at once (a few brick slabs of
+  // the mesh, not the whole of it: the pass streams with the bricks).
+  std::size_t repair_window_vertices = 0;
 };
 
 struct ExtractReport;  // below, with the quality measures
@@ -477,9 +529,10 @@ struct ExtractReport;  // below, with the quality measures
 // Marching Cubes brick by brick: only bricks active at the isovalue are read (from the
 // stored ranges, or a first pass over the source that computes them), extracted in
 // parallel with the same kernels and options as extract(), and welded into one mesh
-// delivered to `sink` in brick order. The result equals extract() on the whole volume
-// up to vertex and triangle order, and is the same for any thread count. Cell must be
-// Cube. Progress and cancellation as for extract(). With options.repair the welded mesh
+// delivered to `sink` brick after brick, in the Morton (Z-order) order of the brick
+// coordinates, so any contiguous run of bricks is a compact block. The result equals
+// extract() on the whole volume up to vertex and triangle order, and is the same for
+// any thread count. Cell must be Cube. Progress and cancellation as for extract(). With options.repair the welded mesh
 // is held whole for the repair pass (which needs the triangles on both sides of every
 // seam) and delivered as one piece: memory_limit then bounds the bricks in flight, not
 // the mesh. `report`, when given, is filled as the pieces stream, as
@@ -588,14 +641,18 @@ struct FileExtraction {
   bool out_of_core = false;
   std::size_t memory_limit = 0;
   std::optional<std::int64_t> brick;  // cells per brick (default: for_source's choice)
-  // A volume file on the same grid (same dims; read with `read`, its own spacing and
-  // origin ignored) sampled at every vertex: Mesh::values in the output.
+  // A volume file on the same grid (same dims; read with `read`, its own spacing,
+  // origin and direction ignored) sampled at every vertex: Mesh::values in the output.
   std::string values{};
   // Several isovalues from one read of the volume (in core; out of core each isovalue
   // reads its own active bricks): when not empty options.isovalue is ignored, and each
   // value's mesh goes to isovalue_path(output, value), so `output` must hold "{iso}"
   // when there are several (Error(InvalidArgument) otherwise, or for a value given twice).
   std::vector<double> isovalues{};
+  // No isovalue was given: options.isovalue is ignored and the input must be an OpenVDB
+  // level set (VolumeInfo::level_set), extracted at 0; any other input throws
+  // Error(InvalidArgument) "--iso is required ...".
+  bool level_set_isovalue = false;
 };
 
 // Reads, extracts, writes and measures one isovalue (job.isovalues at most one).

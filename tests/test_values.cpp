@@ -100,6 +100,34 @@ TEST(Values, OutOfCoreEqualsInCore) {
   }
 }
 
+// A rotated, mirrored grid: in core the world positions map back through the direction
+// matrix, out of core the pieces are sampled before they are moved to world space.
+TEST(Values, OrientedVolumes) {
+  const std::vector<float> field = torus();
+  VolumeView view = test::view_of(field, kDims, kSpacing, kOrigin);
+  view.direction = Mat3{0, 1, 0, -1, 0, 0, 0, 0, -1};  // x -> -y... a rotation and a mirror
+  Mesh in_core = extract(view, ExtractOptions::plain(0.0));
+  add_vertex_values(in_core, view);
+  double worst = 0;
+  for (float v : in_core.values) worst = std::max(worst, double(std::abs(v)));
+  EXPECT_LT(worst, 2.5 * 2.0 / 1024);  // on the isosurface, as on an axis-aligned grid
+  const auto source = view_source(view), values = view_source(view);
+  BrickOptions bricks;
+  bricks.brick = 8;
+  bricks.values = values.get();
+  const Mesh bricked = extract_bricked(*source, ExtractOptions::plain(0.0), bricks);
+  // The same vertices; values equal up to rounding (in core the world positions are
+  // mapped back to index space, out of core the frame positions are used directly).
+  const auto a = values_by_position(bricked), b = values_by_position(in_core);
+  ASSERT_EQ(a.size(), b.size());
+  double differ = 0;
+  for (auto ia = a.begin(), ib = b.begin(); ia != a.end(); ++ia, ++ib) {
+    ASSERT_TRUE(ia->first == ib->first);
+    differ = std::max(differ, double(std::abs(ia->second - ib->second)));
+  }
+  EXPECT_LT(differ, 1e-5);
+}
+
 TEST(Values, ExtractMeasuredChecksTheGrid) {
   const std::vector<float> field = torus();
   const VolumeView view = test::view_of(field, kDims, kSpacing, kOrigin);

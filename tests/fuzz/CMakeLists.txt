@@ -3,7 +3,7 @@
 # - Otherwise (the normal and sanitizer builds): fuzz_<target>_replay runs the target's
 #   corpus (corpus/<target>: seeds and every crash found) once, as the ctest test
 #   fuzz_regression.<target>.
-set(EG_FUZZ_TARGETS raw nrrd nhdr mhd vdb_tiled vdb_plain ply obj stl drc options)
+set(EG_FUZZ_TARGETS raw nrrd nhdr mhd vdb_tiled vdb_plain ply obj stl drc glb options)
 
 foreach(target ${EG_FUZZ_TARGETS})
   set(source ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${target}.cpp)

@@ -10,7 +10,7 @@ build=$(cd "../../${1:-build}" && pwd)
 cli="$build/edgegroups"
 py=/usr/bin/python3
 c=corpus
-mkdir -p $c/{raw,nrrd,nhdr,mhd,vdb_tiled,vdb_plain,ply,obj,stl,drc,options}
+mkdir -p $c/{raw,nrrd,nhdr,mhd,vdb_tiled,vdb_plain,ply,obj,stl,drc,glb,options}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
@@ -92,8 +92,12 @@ PY
 printf '# a quad and a triangle\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0 1.0\nvt 0 0\nvn 0 0 1\ng part\nf 1/1/1 2/1/1 3/1/1 4/1/1\nf -4//1 -3//1 -1//1\n' > $c/obj/seed_quad.obj
 "$cli" extract "$tmp/small.raw" --dims 5 4 4 --type uint8 -o $c/stl/seed_binary.stl --iso 100.5 -q --plain
 printf 'solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n' > $c/stl/seed_ascii.stl
-"$cli" extract "$tmp/small.raw" --dims 5 4 4 --type uint8 -o $c/drc/seed_mesh.drc --iso 100.5 -q --normals --face-groups
+"$cli" extract "$tmp/small.raw" --dims 5 4 4 --type uint8 -o $c/drc/seed_mesh_groups_metadata.drc --iso 100.5 -q --normals --face-groups
+# (seed_mesh.drc, kept from before: face groups as a per-face attribute, the older layout the reader still takes)
 "$cli" extract "$tmp/small.raw" --dims 5 4 4 --type uint8 -o $c/drc/seed_plain_8bits.drc --iso 100.5 -q --plain --draco-bits 8
+"$cli" extract "$tmp/small.raw" --dims 5 4 4 --type uint8 -o $c/glb/seed_draco.glb --iso 100.5 -q --normals --values "$tmp/small.raw"
+"$cli" extract "$tmp/small.raw" --dims 5 4 4 --type uint8 -o $c/glb/seed_plain_groups.glb --iso 100.5 -q --normals --face-groups --values "$tmp/small.raw" --no-draco
+"$cli" extract "$tmp/small.raw" --dims 5 4 4 --type uint8 -o $c/glb/seed_empty.glb --iso 300 -q --no-draco 2>/dev/null
 
 # ---- options: text for the small parsers -------------------------------------------------
 i=0

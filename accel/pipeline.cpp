@@ -7,10 +7,17 @@
 // The limiter keeps the bricks and mesh pieces in flight under the memory limit; the
 // sequencer restores the global brick order (accel/brick_order.h) so the welded output
 // is the same for any thread count.
+//
+// A region of interest (ExtractOptions::box) takes the bricks meeting it, clipped to it.
+// With the repair pass too, the welded mesh of the box and its margin is held whole,
+// repaired, cropped to the box and delivered as one piece (the streaming window works
+// on whole brick slabs of the grid). Per-vertex values (BrickOptions::values) are
+// sampled as the pieces leave, at their final positions (accel/values_sink.h).
 #include <tbb/flow_graph.h>
 #include <tbb/info.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <exception>
@@ -23,16 +30,19 @@
 #include "accel/repair_window.h"
 #include "accel/source_field.h"
 #include "accel/stitcher.h"
+#include "accel/values_sink.h"
 #include "edgegroups/edgegroups.h"
 #include "engine/brick_grid.h"
 #include "engine/brick_ranges.h"
 #include "engine/extract_options.h"
 #include "engine/isovalue_error.h"
 #include "engine/marching_cubes.h"
+#include "engine/mesh_crop.h"
 #include "engine/orientation.h"
 #include "engine/progress.h"
 #include "engine/quality_tally.h"
 #include "engine/repair.h"
+#include "engine/staged_progress.h"
 #include "engine/topology.h"
 
 namespace eg {
@@ -73,22 +83,30 @@ std::size_t brick_budget(std::int64_t brick, std::int64_t halo, VoxelType type) 
 
 std::string megabytes(std::size_t bytes) { return std::to_string((bytes + (1u << 20) - 1) >> 20) + " MiB"; }
 
+// Stage weights of a run: the pass that computes brick ranges reads the volume (or box)
+// once, the bricks are read again and extracted (with the streaming repair pass), a
+// box's repair pass on the whole mesh visits only bad neighbourhoods.
+constexpr double kRangesWeight = 0.3, kBricksWeight = 1.0, kRepairWeight = 0.1;
+
 class Pipeline {
  public:
   Pipeline(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks, const BrickRun& run,
            MeshSink& sink, bool measure)
-      : source_(source), run_(run), info_(source.info()), options_(options), grid_(info_.dims, bricks.brick),
-        plan_(plan_extraction(options)), base_(plan_.cubes), measure_(measure),
-        quality_(edge_group_count(options.cell)), sink_(sink) {
-    if (options.repair) {  // the pass as the bricks go (accel/repair_window.h)
-      field_ = source_sample_field(source_);
+      : source_(source), run_(run), info_(source.info()), options_(options), values_(bricks.values),
+        box_(plan_box(options, info_.dims)),
+        grid_(info_.dims, bricks.brick, box_.lo, box_.hi), plan_(plan_extraction(options)), base_(plan_.cubes),
+        measure_(measure), quality_(edge_group_count(options.cell)), sink_(sink),
+        whole_repair_(options.repair && options.box.has_value()) {
+    if (options.repair) field_ = source_sample_field(source_);
+    if (options.repair && !whole_repair_) {  // the pass as the bricks go (accel/repair_window.h)
       pass_ = std::make_unique<TiledRepair>(*base_.table, base_.isovalue, base_.cut, *field_, plan_.repair_params);
       const WindowMeasures measures =
           measure ? WindowMeasures{&quality_, &topology_, &isovalue_error_} : WindowMeasures{};
       window_ = std::make_unique<RepairWindow>(grid_, *pass_, *field_, base_.isovalue, sink, options.face_groups, measures);
     }
-    stitcher_ = std::make_unique<Stitcher>(grid_, options.repair ? static_cast<MeshSink&>(*window_) : sink,
-                                           options.face_groups || options.repair,
+    if (whole_repair_) whole_sink_ = mesh_memory_sink(whole_);
+    MeshSink& stitched = whole_repair_ ? *whole_sink_ : options.repair ? static_cast<MeshSink&>(*window_) : sink;
+    stitcher_ = std::make_unique<Stitcher>(grid_, stitched, options.face_groups || options.repair,
                                            measure && !options.repair ? &topology_ : nullptr, brick_order());
     if (options.cell != Cell::Cube)
       throw Error(ErrorCode::Unsupported, "bricked extraction supports cube cells only (not Kuhn or BCC tetrahedra)");
@@ -115,26 +133,40 @@ class Pipeline {
   void run(BrickStats* stats, ExtractReport* report) {
     const auto start = std::chrono::steady_clock::now();
     const std::uint64_t file_bytes_before = source_.file_bytes_read();
+    std::optional<BrickRanges> ranges;
+    if (!run_.bricks) ranges = source_.stored_ranges(grid_.brick());
+    StagedProgress stages(options_.progress, {run_.bricks || ranges ? 0.0 : kRangesWeight, kBricksWeight,
+                                              whole_repair_ ? kRepairWeight : 0.0});
     if (run_.bricks) {
       active_ = *run_.bricks;
     } else {
-      std::optional<BrickRanges> ranges = source_.stored_ranges(grid_.brick());
-      if (!ranges) ranges = compute_brick_ranges(source_, grid_.brick());
-      if (ranges->counts != grid_.counts() || ranges->min.size() != std::size_t(grid_.size()))
-        throw Error(ErrorCode::InvalidInput, "the volume's stored brick ranges do not match its dimensions");
+      if (ranges) {
+        const Dims& c = ranges->counts;
+        if (c != grid_.global_counts() || ranges->min.size() != std::size_t(c[0] * c[1] * c[2]) ||
+            ranges->max.size() != ranges->min.size())
+          throw Error(ErrorCode::InvalidInput, "the volume's stored brick ranges do not match its dimensions");
+        ranges = local_ranges(*ranges);
+      } else {
+        ranges = compute_brick_ranges(source_, grid_, stages.stage(0));
+      }
       active_ = ordered_active_bricks(grid_, *ranges, options_.isovalue, brick_order());
     }
-    ProgressReporter progress(options_.progress, double(active_.size()));
+    const ProgressCallback bricks_progress = stages.stage(1);
+    ProgressReporter progress(bricks_progress, double(active_.size()));
     progress_ = &progress;
     run_graph();
     progress.check();
     if (error_) std::rethrow_exception(error_);
-    if (options_.repair) {
+    if (whole_repair_) {
+      progress.finish();
+      repair_whole_mesh();
+    } else if (options_.repair) {
       window_->close();
       tally_.repair = pass_->stats();
     }
     sink_.finish();
     progress.finish();
+    stages.finish(2);
     BrickStats done;
     done.bricks = std::size_t(grid_.size());
     done.active_bricks = active_.size();
@@ -147,6 +179,42 @@ class Pipeline {
   }
 
  private:
+  // The whole grid's ranges for the bricks of grid_ (a box's bricks keep their place).
+  BrickRanges local_ranges(const BrickRanges& whole) const {
+    BrickRanges out;
+    out.brick = whole.brick;
+    out.counts = grid_.counts();
+    for (std::int64_t b = 0; b < grid_.size(); ++b) {
+      out.min.push_back(whole.min[std::size_t(grid_.global(b))]);
+      out.max.push_back(whole.max[std::size_t(grid_.global(b))]);
+    }
+    return out;
+  }
+
+  // A box with the repair pass: the pass on the welded mesh of the box and its margin
+  // (the same result as the in-core pass on it), then the crop to the box.
+  void repair_whole_mesh() {
+    whole_sink_->finish();
+    std::sort(bad_cells_.begin(), bad_cells_.end());
+    bad_cells_.erase(std::unique(bad_cells_.begin(), bad_cells_.end()), bad_cells_.end());
+    {
+      const std::unique_ptr<RepairMesh> target =
+          keyed_repair_mesh(whole_, vertex_edges_, triangle_cells_, *field_, base_.isovalue);
+      tally_.repair = repair_mesh(*target, bad_cells_, *base_.table, base_.isovalue, base_.cut, *field_,
+                                  plan_.repair_params);
+    }
+    if (box_.crop) crop_to_cells(whole_, vertex_edges_, triangle_cells_, info_.dims, box_.crop_lo, box_.crop_hi);
+    if (measure_) {
+      const std::size_t n = whole_.triangle_count();
+      const std::uint8_t* groups = whole_.face_groups.empty() ? nullptr : whole_.face_groups.data();
+      quality_.add(measure_triangles(whole_.positions.data(), whole_.triangles.data(), n), groups, n);
+      topology_.add_mesh(whole_);
+      isovalue_error_ = isovalue_error(whole_.positions.data(), whole_.triangles.data(), n, *field_, base_.isovalue);
+    }
+    if (!options_.face_groups) whole_.face_groups = {};
+    sink_.append(whole_piece(whole_));
+  }
+
   void fill(ExtractReport& r, const BrickStats& done) const {
     r.input = info_;
     r.options = options_;
@@ -157,6 +225,10 @@ class Pipeline {
     r.edge_groups = quality_.edge_groups();
     r.isovalue_error = isovalue_error_;
     r.bricks = ExtractReport::OutOfCore{done, grid_.brick(), 0, source_.cache_bytes()};
+    if (values_) {
+      r.bricks->tile_cache += values_->cache_bytes();
+      r.values_path = std::string();
+    }
   }
 
   void run_graph() {
@@ -235,7 +307,11 @@ class Pipeline {
   void stitch_piece(Piece& piece) {
     if (piece.failed || failed_.load()) return;
     try {
-      if (options_.repair) {
+      if (whole_repair_) {
+        stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, &vertex_edges_);
+        triangle_cells_.insert(triangle_cells_.end(), piece.triangle_cells.begin(), piece.triangle_cells.end());
+        bad_cells_.insert(bad_cells_.end(), piece.bad_cells.begin(), piece.bad_cells.end());
+      } else if (options_.repair) {
         window_->begin_brick(piece.brick);
         stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, &window_->vertex_edges());
         window_->end_brick(piece.triangle_cells, piece.bad_cells);
@@ -265,6 +341,8 @@ class Pipeline {
   const BrickRun run_;
   const VolumeInfo info_;
   const ExtractOptions& options_;
+  const VolumeSource* values_;  // sampled at every vertex (by the values sink), or null
+  const BoxPlan box_;  // the region of interest (the whole grid without one)
   const BrickGrid grid_;
   const ExtractionPlan plan_;
   MarchingCubesParams base_;
@@ -278,6 +356,12 @@ class Pipeline {
   std::unique_ptr<RepairWindow> window_;
   std::unique_ptr<Stitcher> stitcher_;
   MeshSink& sink_;
+  // A box with the repair pass: the welded mesh held whole, with its keys and bad cells.
+  const bool whole_repair_;
+  Mesh whole_;
+  std::unique_ptr<MeshSink> whole_sink_;
+  Buffer<std::uint64_t> vertex_edges_, triangle_cells_;
+  std::vector<std::uint64_t> bad_cells_;
   std::int64_t halo_ = 0;
   std::size_t in_flight_ = 1;
   std::vector<std::uint32_t> active_;
@@ -296,7 +380,10 @@ void extract_brick_run(const VolumeSource& source, const ExtractOptions& options
   // orientation: the pieces go to world space, outward for a level set (engine/orientation.h)
   const VolumeInfo& info = source.info();
   const auto oriented = oriented_sink(sink, Orientation(info.origin, info.direction, info.level_set));
-  Pipeline pipeline(source, options, bricks, run, *oriented, report != nullptr);
+  // values at the final positions, in the kernels' frame: before the orientation
+  const std::unique_ptr<MeshSink> valued =
+      bricks.values ? values_sink(*oriented, *bricks.values, info, BrickGrid(info.dims, bricks.brick)) : nullptr;
+  Pipeline pipeline(source, options, bricks, run, valued ? *valued : *oriented, report != nullptr);
   tbb::task_arena arena(pipeline.threads());
   arena.execute([&] { pipeline.run(stats, report); });
 }

@@ -22,6 +22,8 @@ void Stitcher::add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint6
   global_.resize(n);
   positions_.clear();
   normals_.clear();
+  values_.clear();
+  const bool with_values = !mesh.values.empty();
   const std::uint64_t first = next_id_;
   opened_.clear();
   closed_.clear();
@@ -52,6 +54,7 @@ void Stitcher::add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint6
     if (new_vertex_edges) new_vertex_edges->push_back(key);
     positions_.insert(positions_.end(), &mesh.positions[3 * v], &mesh.positions[3 * v] + 3);
     if (with_normals) normals_.insert(normals_.end(), &mesh.normals[3 * v], &mesh.normals[3 * v] + 3);
+    if (with_values) values_.push_back(mesh.values[v]);
   }
   triangles_out_.resize(mesh.triangles.size());
   for (std::size_t i = 0; i < mesh.triangles.size(); ++i) triangles_out_[i] = global_[mesh.triangles[i]];
@@ -60,6 +63,7 @@ void Stitcher::add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint6
   piece.vertex_count = std::size_t(next_id_ - first);
   piece.positions = positions_.data();
   piece.normals = with_normals ? normals_.data() : nullptr;
+  piece.values = with_values ? values_.data() : nullptr;
   piece.triangle_count = mesh.triangle_count();
   piece.triangles = triangles_out_.data();
   piece.face_groups = face_groups_ && !mesh.face_groups.empty() ? mesh.face_groups.data() : nullptr;

@@ -27,9 +27,9 @@ class Stitcher {
            BrickOrder order = BrickOrder::Morton)
       : grid_(grid), sink_(sink), face_groups_(face_groups), topology_(topology), order_(order) {}
 
-  // Adds the mesh of one brick, whose vertex i lies on grid edge vertex_edges[i]
-  // (engine/grid_keys.h). Bricks must come in the constructor's order (accel/brick_order.h),
-  // possibly with gaps (a run of it). Passes the brick's
+  // Adds the mesh of one brick (with values when it has them), whose vertex i lies on
+  // grid edge vertex_edges[i] (engine/grid_keys.h). Bricks must come in the constructor's
+  // order (accel/brick_order.h), possibly with gaps (a run of it). Passes the brick's
   // new vertices and its triangles, in global ids, to the sink, and appends the new
   // vertices' edge keys to new_vertex_edges when given.
   void add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint64_t>& vertex_edges,
@@ -59,7 +59,7 @@ class Stitcher {
   bool stitched_any_ = false;
   // Scratch reused across bricks.
   Buffer<std::uint32_t> global_, triangles_out_;
-  Buffer<float> positions_, normals_;
+  Buffer<float> positions_, normals_, values_;
   std::vector<std::uint32_t> opened_, closed_;
 };
 

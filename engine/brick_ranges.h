@@ -11,12 +11,19 @@ namespace eg {
 // Throws what source.read_box throws, and Error(Cancelled) when progress asks to stop.
 // Runs in the caller's oneTBB arena.
 BrickRanges compute_brick_ranges(const VolumeSource& source, std::int64_t brick, const ProgressCallback& progress = {});
+// The ranges of the bricks of `grid` (a region of interest's bricks, numbered as the grid
+// numbers them), reading only their samples.
+BrickRanges compute_brick_ranges(const VolumeSource& source, const BrickGrid& grid, const ProgressCallback& progress = {});
 
 // The same for the brick rows [row_begin, row_end) only (row j + counts[1] * k holds the
 // bricks (0..counts[0] - 1, j, k), contiguous in brick index), which are all it reads:
 // the ranks of a distributed extraction share the pass. The other bricks' entries are
 // NaN, NaN.
 BrickRanges compute_brick_ranges(const VolumeSource& source, std::int64_t brick, std::int64_t row_begin,
+                                 std::int64_t row_end, const ProgressCallback& progress = {});
+// The same over the bricks of any grid (a region of interest's bricks, numbered as the
+// grid numbers them, rows of its counts): only their samples are read.
+BrickRanges compute_brick_ranges(const VolumeSource& source, const BrickGrid& grid, std::int64_t row_begin,
                                  std::int64_t row_end, const ProgressCallback& progress = {});
 
 }  // namespace eg

@@ -73,7 +73,7 @@ Volume read_volume(const std::string& path, const ReadOptions& options) {
     volume.spacing = file.info.spacing;
     volume.origin = file.info.origin;
     volume.direction = file.info.direction;
-    io::read_payload(file.payload, volume);
+    io::read_payload(file.payload, volume, options.progress);
     return volume;
   });
 }

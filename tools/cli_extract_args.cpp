@@ -26,9 +26,14 @@ ExtractArgs::ExtractArgs()
 
 void add_extract_flags(CLI::App* cmd, ExtractArgs& args) {
   cmd->add_option("input", args.input, "Volume file to read")->required();
-  cmd->add_option("-o,--output", args.output, "Mesh file to write (.ply, .obj, .stl or .drc)")->required();
-  cmd->add_option("--iso", args.iso_text,
-                  "Isovalue: samples below it are inside (Bourke's rule); 0 by default for an OpenVDB level set");
+  cmd->add_option("-o,--output", args.output,
+                  "Mesh file to write (.ply, .obj, .stl, .drc or .glb; with several isovalues, {iso} in the name\n"
+                  "becomes each value)")
+      ->required();
+  cmd->add_option("--iso", args.iso_texts,
+                  "Isovalue(s): samples below it are inside (Bourke's rule); 0 by default for an OpenVDB\n"
+                  "level set; several (--iso 30 60 90) give one mesh each from one read of the volume")
+      ->expected(1, -1);
   add_volume_options(cmd, args.volume);
   cmd->add_option("--threads", args.threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--normals", args.normals, "Write per-vertex normals from central-difference gradients");
@@ -75,7 +80,8 @@ void add_extract_flags(CLI::App* cmd, ExtractArgs& args) {
       ->check(CLI::IsMember({"cube", "kuhn", "bcc"}))
       ->capture_default_str();
   cmd->add_flag("--face-groups", args.face_groups,
-                "Write each triangle's edge group (cube 0-7, kuhn 0-9, bcc 0-3) as a PLY face property 'edge_group'");
+                "Write each triangle's edge group (cube 0-7, kuhn 0-9, bcc 0-3): PLY face property\n"
+                "'edge_group', Draco metadata (the mesh stays welded), one glTF primitive per group");
   cmd->add_option("--stats", args.stats, "Write the report (quality, timing, ...) as JSON to this file");
   cmd->add_flag("-q,--quiet", args.quiet, "No progress and no report on stdout");
   cmd->add_option("--memory-limit", args.memory_limit,
@@ -88,7 +94,7 @@ void add_extract_flags(CLI::App* cmd, ExtractArgs& args) {
                   "also extracts out of core")
       ->check(CLI::Range(std::int64_t(4), std::int64_t(1024)))
       ->capture_default_str();
-  cmd->add_option("--draco-bits", args.draco_bits, "Position quantization bits of .drc output")
+  cmd->add_option("--draco-bits", args.draco_bits, "Position quantization bits of .drc and Draco .glb output")
       ->check(CLI::Range(1, 30))
       ->capture_default_str();
   cmd->add_flag("--repair,!--no-repair", args.repair,
@@ -108,7 +114,7 @@ void add_extract_flags(CLI::App* cmd, ExtractArgs& args) {
 
 ExtractOptions extract_options(const ExtractArgs& a, const CLI::App& cmd) {
   const Cell cell = *parse_cell(a.cell);  // the names are checked by CLI11
-  const double iso = cmd.count("--iso") ? finite_isovalue("--iso", a.iso_text) : 0.0;
+  const double iso = cmd.count("--iso") ? isovalues(a).front() : 0.0;
   ExtractOptions o = a.plain ? ExtractOptions::plain(iso, cell) : ExtractOptions::quality(iso, cell);
   auto given = [&](const char* flag) { return cmd.count(flag) > 0; };
   if (given("--table")) o.table = *parse_table(a.table);
@@ -124,6 +130,12 @@ ExtractOptions extract_options(const ExtractArgs& a, const CLI::App& cmd) {
   o.normals = a.normals;
   o.face_groups = a.face_groups;
   return o;
+}
+
+std::vector<double> isovalues(const ExtractArgs& a) {
+  std::vector<double> out;
+  for (const std::string& text : a.iso_texts) out.push_back(finite_isovalue("--iso", text));
+  return out;
 }
 
 }  // namespace eg::cli

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -15,7 +16,7 @@ namespace eg::cli {
 
 struct ExtractArgs {
   std::string input, output, stats;
-  std::string iso_text;  // --iso, checked by finite_isovalue (tools/cli_volume_args.h)
+  std::vector<std::string> iso_texts;  // --iso, one or more, checked by finite_isovalue (tools/cli_volume_args.h)
   VolumeArgs volume;  // --dims, --type, --spacing, --origin (tools/cli_volume_args.h)
   int threads = 0;
   bool normals = false;
@@ -45,8 +46,10 @@ struct ExtractArgs {
 void add_extract_flags(CLI::App* cmd, ExtractArgs& args);
 
 // The mode's options (quality, or --plain), with every flag given explicitly on top; the
-// isovalue is --iso's (a finite number, else Error(InvalidArgument)), 0 when not given. No
-// progress callback: the caller decides how to show progress.
+// isovalue is --iso's first (a finite number, else Error(InvalidArgument)), 0 when not
+// given. No progress callback: the caller decides how to show progress.
 ExtractOptions extract_options(const ExtractArgs& args, const CLI::App& cmd);
+// Every --iso value, checked as extract_options checks the first (empty when not given).
+std::vector<double> isovalues(const ExtractArgs& args);
 
 }  // namespace eg::cli

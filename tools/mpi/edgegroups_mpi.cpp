@@ -72,6 +72,7 @@ std::string report_json(const mpi::DistributedReport& r) {
 
 int run_extract(const ExtractArgs& a, const CLI::App& cmd, int rank) {
   if (cmd.count("--iso") == 0) throw Error(ErrorCode::InvalidArgument, "--iso is required");
+  if (a.iso_texts.size() > 1) throw Error(ErrorCode::InvalidArgument, "edgegroups-mpi takes one isovalue");
   mpi::DistributedJob job;
   job.input = a.input;
   job.output = a.output;

@@ -142,6 +142,19 @@ def _triple(name, value):
     return x, y, z
 
 
+def _direction(direction):
+    """A direction matrix as the library takes it: nine numbers, row by row."""
+    if direction is None:
+        return (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+    try:
+        matrix = np.asarray(direction, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError("direction must be a 3x3 matrix of numbers, got {!r}".format(direction)) from None
+    if matrix.shape != (3, 3):
+        raise ValueError("direction must be a 3x3 matrix, got shape {}".format(matrix.shape))
+    return tuple(float(v) for v in matrix.ravel())
+
+
 def _progress(progress):
     if progress is not None and not callable(progress):
         raise TypeError("progress must be a callable taking the fraction done, or None")
@@ -153,7 +166,7 @@ def _warn(messages):
         warnings.warn(message, stacklevel=3)
 
 
-def extract(volume, iso, *, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), mode="quality", cell="cube",
+def extract(volume, iso, *, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), direction=None, mode="quality", cell="cube",
             table=None, displace=None, macet=None, macet_strength=None, macet_max_move=None, macet_distance=None,
             repair=None, repair_threshold=None, repair_passes=None, normals=False, face_groups=False, values=None,
             box=None, threads=0, progress=None):
@@ -167,6 +180,10 @@ def extract(volume, iso, *, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), mod
         iso: the isovalue; samples below it are inside. A sequence of isovalues gives a
             list of meshes, one per value.
         spacing, origin: (x, y, z) world placement of the samples.
+        direction: None (axis-aligned) or a 3x3 matrix whose column a is the unit
+            direction of index axis a (x, y, z), as read_volume(..., with_direction=True)
+            returns it: sample (i, j, k) is at origin + direction @ ((i, j, k) * spacing).
+            Normals follow, and a mirror keeps the triangles' orientation rule.
         mode: "quality" (the default: dynamic table, displaced cut points, Macet's
             projection at half strength, the repair pass) or "plain" (classic Marching
             Cubes: Bourke's table, linear cut points, the fastest). Options given
@@ -208,6 +225,7 @@ def extract(volume, iso, *, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), mod
         raise TypeError("values must be a NumPy array, got " + type(values).__name__)
     if values is not None and values.shape != volume.shape:
         raise ValueError("values must have the volume's shape {}, got {}".format(volume.shape, values.shape))
+    matrix = _direction(direction)
     isos, several = _isovalues(iso)
     progress = _progress(progress)
     meshes = []
@@ -216,7 +234,7 @@ def extract(volume, iso, *, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), mod
         if progress is not None and several:
             step = (lambda i: lambda f: progress((i + f) / len(isos)))(i)
         arrays, stats, messages = _ext.extract(volume, value, _triple("spacing", spacing), _triple("origin", origin),
-                                               options, values, step)
+                                               matrix, options, values, step)
         _warn(messages)
         meshes.append(Mesh(*arrays, stats=stats))
     return meshes if several else meshes[0]
@@ -264,7 +282,7 @@ def extract_file(input, output, iso, *, memory_limit=None, brick=None, dims=None
     return reports if several else reports[0]
 
 
-def read_volume(path, *, dims=None, dtype=None, spacing=None, origin=None):
+def read_volume(path, *, dims=None, dtype=None, spacing=None, origin=None, with_direction=False):
     """Reads a volume file: .raw, .raw.gz, .nrrd, .nhdr, .mhd, .mha.
 
     A raw file needs dims (X, Y, Z) and dtype, given here or in an Open SciVis style
@@ -273,8 +291,16 @@ def read_volume(path, *, dims=None, dtype=None, spacing=None, origin=None):
     Returns:
         (volume, spacing, origin): volume a C-ordered array of shape (Z, Y, X), indexed
         volume[z, y, x], that extract uses as it is; spacing and origin (x, y, z) tuples.
+        With with_direction=True, (volume, spacing, origin, direction): direction the
+        file's 3x3 direction matrix (NRRD space directions, MetaImage TransformMatrix;
+        the identity for raw files), column a the unit direction of index axis a. Pass
+        it to extract(direction=...) to place an oriented volume's mesh in world space
+        (as extract_file does); without it the mesh is in the axis-aligned frame.
     """
-    volume, file_spacing, file_origin = _ext.read_volume(os.fspath(path), _read_options(dims, dtype, spacing, origin))
+    volume, file_spacing, file_origin, direction = _ext.read_volume(os.fspath(path),
+                                                                    _read_options(dims, dtype, spacing, origin))
+    if with_direction:
+        return volume, tuple(file_spacing), tuple(file_origin), np.array(direction, dtype=np.float64).reshape(3, 3)
     return volume, tuple(file_spacing), tuple(file_origin)
 
 

@@ -45,6 +45,7 @@ def extract(
     *,
     spacing: _Triple = (1.0, 1.0, 1.0),
     origin: _Triple = (0.0, 0.0, 0.0),
+    direction: Optional[npt.ArrayLike] = None,
     mode: _Mode = "quality",
     cell: _CellName = "cube",
     table: Optional[_TableName] = None,
@@ -70,6 +71,7 @@ def extract(
     *,
     spacing: _Triple = (1.0, 1.0, 1.0),
     origin: _Triple = (0.0, 0.0, 0.0),
+    direction: Optional[npt.ArrayLike] = None,
     mode: _Mode = "quality",
     cell: _CellName = "cube",
     table: Optional[_TableName] = None,
@@ -126,7 +128,11 @@ def read_volume(
     dtype: Optional[_VoxelDType] = None,
     spacing: Optional[_Triple] = None,
     origin: Optional[_Triple] = None,
-) -> Tuple[npt.NDArray[Any], Tuple[float, float, float], Tuple[float, float, float]]: ...
+    with_direction: bool = False,
+) -> Union[
+    Tuple[npt.NDArray[Any], Tuple[float, float, float], Tuple[float, float, float]],
+    Tuple[npt.NDArray[Any], Tuple[float, float, float], Tuple[float, float, float], npt.NDArray[np.float64]],
+]: ...
 def write_mesh(mesh: Mesh, path: _Path, *, draco_bits: int = 16, draco: bool = True) -> None: ...
 def read_mesh(path: _Path) -> Mesh: ...
 def quality(

@@ -24,8 +24,9 @@ py::list warnings_of(const eg::ExtractReport& report) {
 // (mesh arrays..., stats, warnings): the mesh as take_mesh, the report as the CLI's
 // --stats JSON.
 py::tuple extract(const py::array& volume, double iso, const eg::Vec3& spacing, const eg::Vec3& origin,
-                  const py::dict& kwargs, const py::object& values, py::object progress) {
-  const eg::VolumeView view = volume_view(volume, spacing, origin);
+                  const eg::Mat3& direction, const py::dict& kwargs, const py::object& values, py::object progress) {
+  eg::VolumeView view = volume_view(volume, spacing, origin);
+  view.direction = direction;
   std::optional<eg::VolumeView> values_view;
   if (!values.is_none()) values_view = volume_view(values.cast<py::array>(), spacing, origin);
   eg::ExtractOptions options = extract_options(iso, kwargs);
@@ -76,7 +77,7 @@ py::list extract_file(const std::string& input, const std::string& output, const
 
 void bind_extraction(py::module_& m) {
   m.def("extract", &extract, py::arg("volume"), py::arg("iso"), py::arg("spacing"), py::arg("origin"),
-        py::arg("options"), py::arg("values"), py::arg("progress"));
+        py::arg("direction"), py::arg("options"), py::arg("values"), py::arg("progress"));
   m.def("extract_file", &extract_file, py::arg("input"), py::arg("output"), py::arg("isos"), py::arg("read"),
         py::arg("options"), py::arg("memory_limit"), py::arg("brick"), py::arg("draco_bits"), py::arg("draco"),
         py::arg("values"), py::arg("progress"));

@@ -12,12 +12,14 @@
 namespace egpy {
 namespace {
 
-// (volume[z, y, x], spacing, origin).
+// (volume[z, y, x], spacing, origin, direction): direction row-major, column a the
+// unit direction of index axis a (edgegroups.h).
 py::tuple read_volume(const std::string& path, const py::dict& read) {
   const eg::ReadOptions options = read_options(read);
   eg::Volume volume = without_gil([&] { return eg::read_volume(path, options); });
   const eg::Vec3 spacing = volume.spacing, origin = volume.origin;
-  return py::make_tuple(take_volume(std::move(volume)), spacing, origin);
+  const eg::Mat3 direction = volume.direction;
+  return py::make_tuple(take_volume(std::move(volume)), spacing, origin, direction);
 }
 
 void write_mesh(const std::string& path, const py::array_t<float, py::array::c_style>& vertices,

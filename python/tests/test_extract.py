@@ -134,3 +134,38 @@ def test_tetrahedral_cells_have_their_groups():
         assert mesh.face_groups.max() < groups
         assert len(mesh.stats["edge_groups"]["histogram"]) == groups
         assert mesh.stats["topology"]["boundary_edges"] == 0
+
+
+def test_oriented_volume_is_placed_as_extract_file_places_it(tmp_path):
+    """A NRRD with mirrored, scaled axes: read_volume(with_direction=True) + extract
+    gives the vertices extract_file writes (world = origin + D (index * spacing)), with
+    the orientation rule kept under the mirror."""
+    volume = sphere_volume((14, 12, 10), dtype=np.float32)  # volume[z, y, x]
+    header = ("NRRD0004\ntype: float\ndimension: 3\nsizes: 10 12 14\nencoding: raw\nendian: little\n"
+              "space dimension: 3\nspace directions: (-0.7,0,0) (0,0,0.9) (0,1.1,0)\n"
+              "space origin: (3,-2,5)\n\n")
+    path = tmp_path / "oriented.nrrd"
+    path.write_bytes(header.encode() + volume.astype("<f4").tobytes())
+    array, spacing, origin, direction = eg.read_volume(path, with_direction=True)
+    assert spacing == pytest.approx((0.7, 0.9, 1.1))
+    assert origin == (3.0, -2.0, 5.0)
+    np.testing.assert_allclose(direction, [[-1, 0, 0], [0, 0, 1], [0, 1, 0]])
+    assert len(eg.read_volume(path)) == 3  # the three-tuple stays the default
+
+    mesh = eg.extract(array, 4.0, spacing=spacing, origin=origin, direction=direction, mode="plain", normals=True)
+    eg.extract_file(path, tmp_path / "file.ply", 4.0, mode="plain", normals=True)
+    written = eg.read_mesh(tmp_path / "file.ply")
+    assert mesh.faces.shape == written.faces.shape
+    np.testing.assert_array_equal(np.unique(mesh.vertices, axis=0), np.unique(written.vertices, axis=0))
+    # x runs along -x, y along +z, z along +y: the box of the sphere's vertices follows.
+    axis_aligned = eg.extract(array, 4.0, spacing=spacing, origin=origin, mode="plain")
+    lo, hi = axis_aligned.vertices.min(0) - origin, axis_aligned.vertices.max(0) - origin
+    np.testing.assert_allclose(mesh.vertices.min(0) - origin, [-hi[0], lo[2], lo[1]], atol=1e-4)
+    # Normals point toward decreasing values: inward for a distance field, under the mirror too.
+    centre = mesh.vertices.mean(0)
+    assert np.all(np.einsum("ij,ij->i", mesh.normals, mesh.vertices - centre) < 0)
+    v = mesh.vertices[mesh.faces]
+    face_normals = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    assert np.all(np.einsum("ij,ij->i", face_normals, v.mean(axis=1) - centre) < 0)
+    with pytest.raises(ValueError, match="3x3"):
+        eg.extract(array, 4.0, direction=[1, 0, 0])

@@ -12,8 +12,8 @@ build=$1
 seconds=$2
 shift 2
 targets=("$@")
-if [ ${#targets[@]} -eq 0 ]; then
-  targets=(raw nrrd nhdr mhd vdb_tiled vdb_plain ply obj stl drc options)
+if [ ${#targets[@]} -eq 0 ]; then  # every target the build has (EG_FUZZ_TARGETS in CMakeLists.txt)
+  for exe in "$build"/fuzz/fuzz_*; do [ -f "$exe" ] && [ -x "$exe" ] && targets+=("${exe##*/fuzz_}"); done
 fi
 # Memory: a reader may need a few tens of MiB for these small inputs; one allocation
 # past 512 MiB or a process past 2.5 GiB (ASan included) is a finding.

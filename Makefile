@@ -25,10 +25,11 @@ demo: build
 	$(BUILD)/edgegroups extract data/silicium_98x34x34_uint8.raw.gz -o out/demo.ply --iso 140.5 --stats out/demo.json
 
 # The tests also drive Debian's draco_decoder, a real client of our .drc files, read our
-# .glb files with VTK's vtkGLTFReader (python3-vtk9), and the Python suite compares with
+# .glb files with VTK's vtkGLTFReader (python3-vtk9), place oriented NRRDs as teem's
+# unu and gprobe do (teem-apps), and the Python suite compares with
 # scikit-image and renders with matplotlib.
 test: build
-	@tools/install_deps.sh draco python3-skimage python3-matplotlib python3-vtk9
+	@tools/install_deps.sh draco python3-skimage python3-matplotlib python3-vtk9 teem-apps
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
 
 # The whole suite under AddressSanitizer + UndefinedBehaviorSanitizer; any report fails.

@@ -81,6 +81,13 @@ std::size_t brick_budget(std::int64_t brick, std::int64_t halo, VoxelType type) 
   return std::size_t(samples + mesh + rows);
 }
 
+// The repair pass's samples out of core (accel/source_field.h): a quarter of the bricks'
+// share of the memory limit, 256 MiB without one. The pass moves with the bricks, so a
+// bounded cache serves it (unbounded, it kept every tile it touched: 1.2 GB on 1024^3).
+std::size_t repair_field_bytes(std::size_t memory_limit) {
+  return memory_limit > 0 ? memory_limit / 4 : std::size_t(256) << 20;
+}
+
 std::string megabytes(std::size_t bytes) { return std::to_string((bytes + (1u << 20) - 1) >> 20) + " MiB"; }
 
 // Stage weights of a run: the pass that computes brick ranges reads the volume (or box)
@@ -97,7 +104,7 @@ class Pipeline {
         grid_(info_.dims, bricks.brick, box_.lo, box_.hi), plan_(plan_extraction(options)), base_(plan_.cubes),
         measure_(measure), quality_(edge_group_count(options.cell)), sink_(sink),
         whole_repair_(options.repair && options.box.has_value()) {
-    if (options.repair) field_ = source_sample_field(source_);
+    if (options.repair) field_ = source_sample_field(source_, repair_field_bytes(bricks.memory_limit));
     if (options.repair && !whole_repair_) {  // the pass as the bricks go (accel/repair_window.h)
       pass_ = std::make_unique<TiledRepair>(*base_.table, base_.isovalue, base_.cut, *field_, plan_.repair_params);
       const WindowMeasures measures =
@@ -121,7 +128,8 @@ class Pipeline {
         throw Error(ErrorCode::InvalidArgument, "the memory limit (" + megabytes(bricks.memory_limit) +
                                                     ") is below what one brick of " + std::to_string(bricks.brick) +
                                                     " cells needs (" + megabytes(budget) + ")");
-      in_flight_ = std::max<std::size_t>(1, std::min(in_flight_ * 4, bricks.memory_limit / budget));
+      const std::size_t for_bricks = bricks.memory_limit - (options.repair ? repair_field_bytes(bricks.memory_limit) : 0);
+      in_flight_ = std::max<std::size_t>(1, std::min(in_flight_ * 4, for_bricks / budget));
     }
   }
 

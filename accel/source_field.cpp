@@ -1,5 +1,7 @@
 #include "accel/source_field.h"
 
+#include <algorithm>
+#include <list>
 #include <mutex>
 #include <unordered_map>
 #include <vector>
@@ -11,14 +13,15 @@ namespace {
 
 class SourceField final : public SampleField {
  public:
-  explicit SourceField(const VolumeSource& source) : source_(source), info_(source.info()) {
+  SourceField(const VolumeSource& source, std::size_t cache_bytes)
+      : source_(source), info_(source.info()), capacity_(std::max<std::size_t>(1, cache_bytes / kTileBytes)) {
     for (int a = 0; a < 3; ++a) tiles_[a] = (info_.dims[a] + kTile - 1) / kTile;
   }
 
   double value(std::int64_t x, std::int64_t y, std::int64_t z) const override {
     const std::int64_t t[3] = {x / kTile, y / kTile, z / kTile};
-    const Tile& tile = fetch(t[0] + tiles_[0] * (t[1] + tiles_[1] * t[2]), t);
-    return tile.values[std::size_t((x - tile.lo[0]) + tile.n[0] * ((y - tile.lo[1]) + tile.n[1] * (z - tile.lo[2])))];
+    const std::shared_ptr<const Tile> tile = fetch(t[0] + tiles_[0] * (t[1] + tiles_[1] * t[2]), t);
+    return tile->values[std::size_t((x - tile->lo[0]) + tile->n[0] * ((y - tile->lo[1]) + tile->n[1] * (z - tile->lo[2])))];
   }
   Dims dims() const override { return info_.dims; }
   Vec3 spacing() const override { return info_.spacing; }
@@ -27,16 +30,28 @@ class SourceField final : public SampleField {
 
  private:
   static constexpr std::int64_t kTile = 32;
+  static constexpr std::size_t kTileBytes = std::size_t(kTile * kTile * kTile) * sizeof(double);
   struct Tile {
     Dims lo{}, n{};
     std::vector<double> values;
   };
+  using Recency = std::list<std::int64_t>;  // tile indices, most recently used first
+  struct Entry {
+    std::shared_ptr<const Tile> tile;  // shared: a reader keeps a tile another thread evicts
+    Recency::iterator used;
+  };
 
-  const Tile& fetch(std::int64_t index, const std::int64_t t[3]) const {
+  // The tile, read on a miss. At most capacity_ tiles are kept (least recently used
+  // ones go): the pass moves through the volume with the bricks, so the tiles it left
+  // behind are not needed again.
+  std::shared_ptr<const Tile> fetch(std::int64_t index, const std::int64_t t[3]) const {
     std::lock_guard<std::mutex> lock(mutex_);
     auto it = cache_.find(index);
-    if (it != cache_.end()) return *it->second;
-    auto tile = std::make_unique<Tile>();
+    if (it != cache_.end()) {
+      recency_.splice(recency_.begin(), recency_, it->second.used);
+      return it->second.tile;
+    }
+    auto tile = std::make_shared<Tile>();
     Dims hi;
     for (int a = 0; a < 3; ++a) {
       tile->lo[a] = t[a] * kTile;
@@ -51,20 +66,28 @@ class SourceField final : public SampleField {
       const T* v = reinterpret_cast<const T*>(bytes.data());
       for (std::size_t i = 0; i < tile->values.size(); ++i) tile->values[i] = double(v[i]);
     });
-    return *cache_.emplace(index, std::move(tile)).first->second;
+    if (cache_.size() >= capacity_) {
+      cache_.erase(recency_.back());
+      recency_.pop_back();
+    }
+    recency_.push_front(index);
+    cache_.emplace(index, Entry{tile, recency_.begin()});
+    return tile;
   }
 
   const VolumeSource& source_;
   const VolumeInfo info_;
+  const std::size_t capacity_;  // tiles
   std::int64_t tiles_[3];
   mutable std::mutex mutex_;
-  mutable std::unordered_map<std::int64_t, std::unique_ptr<Tile>> cache_;
+  mutable Recency recency_;
+  mutable std::unordered_map<std::int64_t, Entry> cache_;
 };
 
 }  // namespace
 
-std::unique_ptr<SampleField> source_sample_field(const VolumeSource& source) {
-  return std::make_unique<SourceField>(source);
+std::unique_ptr<SampleField> source_sample_field(const VolumeSource& source, std::size_t cache_bytes) {
+  return std::make_unique<SourceField>(source, cache_bytes);
 }
 
 }  // namespace eg

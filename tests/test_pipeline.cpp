@@ -210,6 +210,14 @@ TEST(Pipeline, DefaultModeStreamsAndEqualsInCoreForAnyBrickSize) {
         }
       }
     }
+    // A memory limit whose quarter keeps one 32^3 tile of the pass's samples: tiles are
+    // evicted and read again all the time, and the mesh is the same.
+    ExtractOptions t = o;
+    t.threads = 2;
+    ExtractReport report;
+    const Mesh limited = extract_bricked(*source, t, BrickOptions{16, std::size_t(1) << 20}, nullptr, &report);
+    EXPECT_EQ(in_stats.repair.vertices_changed, report.stats.repair.vertices_changed);
+    expect_same_mesh_up_to_order(in_core, limited);
   }
 }
 

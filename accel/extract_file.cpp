@@ -3,6 +3,8 @@
 // extract, measure, write. Out of core (a .vdb input, or asked for): per isovalue the
 // bricks stream through the pipeline to a file sink and are measured as they pass.
 // options.progress sees the whole run as one fraction (engine/staged_progress.h).
+// extract_pieces_files (accel/extract_pieces.h): the same with a directory of per-brick
+// Draco fragments for neuroglancer as the output (accel/brick_fragments.h), out of core.
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -13,12 +15,17 @@
 #include <memory>
 #include <sstream>
 
+#include "accel/brick_fragments.h"
+#include "accel/extract_pieces.h"
+#include "accel/pipeline.h"
 #include "edgegroups/edgegroups.h"
+#include "engine/brick_grid.h"
 #include "engine/brick_ranges.h"
 #include "engine/extract_options.h"
 #include "engine/staged_progress.h"
 #include "io/atomic_file.h"
 #include "io/mesh_formats.h"
+#include "io/precomputed_mesh.h"
 #include "io/volume_header.h"
 
 namespace eg {
@@ -77,6 +84,41 @@ void check_output_carries(const FileExtraction& job) {
   if (job.options.normals && !format.normals) refuse("normals", &MeshFormatInfo::normals);
   if (job.options.face_groups && !format.face_groups) refuse("face groups", &MeshFormatInfo::face_groups);
   if (!job.values.empty() && !format.values) refuse("per-vertex values", &MeshFormatInfo::values);
+}
+
+// What a pieces directory cannot take: fragments carry positions only, and come from
+// the bricks as the pipeline stitches them (no repair pass, whose pieces are not bricks).
+void check_pieces(const FileExtraction& job) {
+  const std::string dir = job.output + " (--pieces)";
+  if (job.options.normals || job.options.face_groups || !job.values.empty())
+    throw Error(ErrorCode::InvalidArgument,
+                "cannot write " + dir + ": neuroglancer fragments carry positions only (no normals, face groups or values)");
+  if (job.options.repair)
+    throw Error(ErrorCode::Unsupported, "cannot write " + dir +
+                                            ": the repair pass delivers no per-brick pieces: use --no-repair, or --plain");
+  if (job.options.cell != Cell::Cube)
+    throw Error(ErrorCode::Unsupported, "cannot write " + dir + ": pieces are bricks, of cube cells only");
+  io::precomputed_grid(VolumeInfo{}, 1, job.write.draco_bits);  // 10 or 16 bits
+}
+
+// One isovalue into a pieces directory: the welded mesh in memory with each brick's
+// triangle count, its fragments encoded in parallel, the data file, then the manifest.
+void extract_pieces(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,
+                    const FileExtraction& job, const std::string& dir, ExtractReport& report) {
+  Mesh mesh;
+  std::vector<BrickTriangles> per_brick;
+  {
+    const std::unique_ptr<MeshSink> sink = mesh_memory_sink(mesh);
+    extract_brick_run(source, options, bricks, BrickRun{nullptr, nullptr, &per_brick}, *sink, nullptr, &report);
+  }
+  const VolumeInfo& info = source.info();
+  const io::PrecomputedGrid target = io::precomputed_grid(info, bricks.brick, job.write.draco_bits);
+  const BrickFragments fragments = encode_brick_fragments(mesh, per_brick, BrickGrid(info.dims, bricks.brick), target,
+                                                          resolved_threads(options.threads), dir);
+  io::AtomicFile data(io::prepare_precomputed_dir(dir));
+  data.write(fragments.bytes);
+  data.commit();
+  io::write_precomputed_metadata(dir, target, fragments.entries, pieces_label(options.isovalue, job.input));
 }
 
 // The job's isovalues and their output paths, checked.
@@ -160,7 +202,7 @@ class RangesComputedOnce final : public VolumeSource {
 };
 
 std::vector<ExtractReport> extract_out_of_core(const FileExtraction& job,
-                                               const std::vector<std::pair<double, std::string>>& outputs) {
+                                               const std::vector<std::pair<double, std::string>>& outputs, bool pieces) {
   ReadOptions read = job.read;
   read.cache_bytes = BrickOptions::tile_cache_bytes(job.memory_limit, job.values.empty() ? 1 : 2);
   const std::unique_ptr<VolumeSource> opened = open_volume_source(job.input, read);
@@ -190,7 +232,9 @@ std::vector<ExtractReport> extract_out_of_core(const FileExtraction& job,
     options.progress = stages.stage(1 + i);
     ExtractReport report;
     const auto start = std::chrono::steady_clock::now();
-    {
+    if (pieces) {
+      extract_pieces(source, options, bricks, job, outputs[i].second, report);
+    } else {
       const std::unique_ptr<MeshSink> sink = mesh_file_sink(outputs[i].second, job.write);
       extract_bricked(source, options, bricks, *sink, nullptr, &report);
     }
@@ -263,17 +307,30 @@ Mesh extract_measured(const VolumeView& view, const ExtractOptions& job_options,
   return mesh;
 }
 
-std::vector<ExtractReport> extract_files(const FileExtraction& job) {
+namespace {
+
+std::vector<ExtractReport> run_files(const FileExtraction& job, bool pieces) {
   const std::vector<std::pair<double, std::string>> outputs = outputs_of(job);
-  io::mesh_format_of(job.output);  // an unknown format fails now, not after the extraction
-  check_output_carries(job);
-  for (const auto& output : outputs) io::AtomicFile probe(output.second);  // so does an unwritable output
-  std::vector<ExtractReport> reports = job.out_of_core || io::ends_with_nocase(job.input, ".vdb")
-                                           ? extract_out_of_core(job, outputs)
+  if (pieces) {
+    check_pieces(job);
+    for (const auto& output : outputs) io::prepare_precomputed_dir(output.second);  // fail now, not after the extraction
+  } else {
+    io::mesh_format_of(job.output);  // an unknown format fails now, not after the extraction
+    check_output_carries(job);
+    for (const auto& output : outputs) io::AtomicFile probe(output.second);  // so does an unwritable output
+  }
+  std::vector<ExtractReport> reports = pieces || job.out_of_core || io::ends_with_nocase(job.input, ".vdb")
+                                           ? extract_out_of_core(job, outputs, pieces)
                                            : extract_in_core(job, outputs);
   for (ExtractReport& report : reports) report.input_path = job.input;
   return reports;
 }
+
+}  // namespace
+
+std::vector<ExtractReport> extract_files(const FileExtraction& job) { return run_files(job, false); }
+
+std::vector<ExtractReport> extract_pieces_files(const FileExtraction& job) { return run_files(job, true); }
 
 ExtractReport extract_file(const FileExtraction& job) {
   if (job.isovalues.size() > 1)

@@ -112,6 +112,8 @@ class Pipeline {
       throw Error(ErrorCode::Unsupported, "bricked extraction supports cube cells only (not Kuhn or BCC tetrahedra)");
     if (run.bricks && options.repair)
       throw Error(ErrorCode::Unsupported, "the repair pass needs the whole welded mesh, not a run of its bricks");
+    if (run.brick_triangles && options.repair)
+      throw Error(ErrorCode::Unsupported, "the repair pass delivers no per-brick pieces: use --no-repair, or --plain");
     base_.face_groups = options.face_groups || measure;  // the report counts edge groups
     halo_ = placement_halo(base_.cut, base_.normals);  // the stencil, declared once (engine/cut_policy.h)
     const std::size_t budget = brick_budget(bricks.brick, halo_, info_.type);
@@ -317,6 +319,7 @@ class Pipeline {
         window_->end_brick(piece.triangle_cells, piece.bad_cells);
       } else {
         stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, run_.vertex_edges);
+        if (run_.brick_triangles) run_.brick_triangles->push_back({grid_.global(piece.brick), piece.mesh.triangle_count()});
       }
       bytes_read_ += piece.bytes_read;
       tally_.merge_guards(piece.stats);

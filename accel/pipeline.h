@@ -10,6 +10,12 @@
 
 namespace eg {
 
+// The triangles one brick passed to the sink (they come brick after brick).
+struct BrickTriangles {
+  std::int64_t brick = 0;  // index in the whole grid
+  std::uint64_t triangles = 0;
+};
+
 struct BrickRun {
   // The bricks to extract: a run of the global order (accel/brick_order.h), whose
   // vertices are welded among themselves only. Null: every active brick (from the
@@ -18,6 +24,9 @@ struct BrickRun {
   // When given, receives the grid edge (engine/grid_keys.h) of every vertex passed to the
   // sink, in vertex id order.
   Buffer<std::uint64_t>* vertex_edges = nullptr;
+  // When given, receives each stitched brick's triangle count, in order (not with the
+  // repair pass, whose pieces are not bricks: Error(Unsupported)).
+  std::vector<BrickTriangles>* brick_triangles = nullptr;
 };
 
 // eg::extract_bricked over `run`. A run with explicit bricks cannot take the repair pass

@@ -157,13 +157,18 @@ int position_bits(const Mesh& mesh, int requested) {
 // only when there are points; Edgebreaker refusing a mesh (e.g. "All triangles are
 // degenerate") falls back to sequential coding too. The probe and the real encoding
 // take the same way (it depends on the connectivity only).
+// `box`: positions quantized over that cube rather than the mesh's bounding box.
 void encode(const draco::Mesh& dm, int position_bits, const std::string& path, draco::EncoderBuffer& out,
-            std::size_t* points = nullptr, std::size_t* faces = nullptr) {
+            std::size_t* points = nullptr, std::size_t* faces = nullptr, const QuantizationBox* box = nullptr) {
   const bool has_triangles = dm.num_faces() > 0;
   const auto run = [&](draco::MeshEncoderMethod method) {
     draco::Encoder encoder;
     if (dm.num_points() > 0) {
-      if (position_bits > 0) encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, position_bits);
+      if (box)
+        encoder.SetAttributeExplicitQuantization(draco::GeometryAttribute::POSITION, position_bits, 3,
+                                                 box->origin.data(), box->range);
+      else if (position_bits > 0)
+        encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, position_bits);
       encoder.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, kNormalBits);
     }
     encoder.SetEncodingMethod(method);
@@ -339,6 +344,19 @@ DracoBytes encode_draco(const Mesh& mesh, const MeshWriteOptions& options, bool 
   out.normal_id = id(dm.normal);
   out.value_id = id(dm.value);
   return out;
+}
+
+std::string encode_draco_in_box(const Mesh& mesh, int bits, const QuantizationBox& box, const std::string& path) {
+  if (bits < 1 || bits > 30)
+    throw Error(ErrorCode::InvalidArgument, "cannot write " + path + ": Draco position bits must be 1 to 30, not " +
+                                                std::to_string(bits));
+  Mesh positions_only;
+  positions_only.positions = mesh.positions;
+  positions_only.triangles = mesh.triangles;
+  const DracoMesh dm = to_draco(positions_only);
+  draco::EncoderBuffer buffer;
+  encode(*dm.mesh, bits, path, buffer, nullptr, nullptr, &box);
+  return std::string(buffer.data(), buffer.size());
 }
 
 void write_drc(AtomicFile& file, const Mesh& mesh, const MeshWriteOptions& options) {

@@ -3,6 +3,7 @@
 // decoding shared by their readers.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <string>
 #include <string_view>
@@ -24,6 +25,19 @@ struct DracoBytes {
 // returns the faces, so the mesh stays welded for every Draco reader. Throws
 // Error(InvalidArgument) for bad draco_bits, Error(Internal) when the encoder fails.
 DracoBytes encode_draco(const Mesh& mesh, const MeshWriteOptions& options, bool face_groups, const std::string& path);
+
+// The cube positions are quantized over: [origin, origin + range] on every axis.
+struct QuantizationBox {
+  std::array<float, 3> origin{};
+  float range = 1.0f;
+};
+
+// Positions and triangles of `mesh` only, quantized to `bits` over `box` (Draco's
+// explicit quantization: a decoder that skips the dequantization sees integers in
+// [0, 2^bits - 1] that scale to the box, as neuroglancer's multi-resolution meshes
+// need). Positions outside the box do not fit: the caller clamps them. Edgebreaker,
+// sequential coding when it refuses the mesh. Throws as encode_draco.
+std::string encode_draco_in_box(const Mesh& mesh, int bits, const QuantizationBox& box, const std::string& path);
 
 // Decodes a Draco triangle mesh (point clouds are refused); `unique_ids` (position, normal, value; -1 to find
 // them by type and name) pick the attributes, as a glTF file names them. Throws

@@ -7,11 +7,13 @@
 #include <memory>
 #include <thread>
 
+#include "accel/brick_fragments.h"
 #include "accel/brick_order.h"
 #include "accel/pipeline.h"
 #include "engine/brick_ranges.h"
 #include "io/atomic_file.h"
 #include "io/mesh_formats.h"
+#include "io/precomputed_mesh.h"
 #include "mpi/agreement.h"
 #include "mpi/mesh_output.h"
 #include "mpi/partition.h"
@@ -60,6 +62,23 @@ BrickRanges job_ranges(MPI_Comm comm, int rank, int size, const VolumeSource& so
   return ranges;
 }
 
+// The pieces directory: this rank's fragments at its offset of the data file, then rank
+// 0 renames it into place and writes the manifest of every rank's fragments.
+void write_pieces(MPI_Comm comm, int rank, const DistributedJob& job, const VolumeSource& source,
+                  const BrickGrid& grid, const ExtractOptions& options, const Mesh& local,
+                  const std::vector<BrickTriangles>& per_brick, OutputReservation& output) {
+  const io::PrecomputedGrid target = io::precomputed_grid(source.info(), grid.brick(), job.write.draco_bits);
+  BrickFragments fragments;
+  agree(comm, [&] { fragments = encode_brick_fragments(local, per_brick, grid, target, options.threads, job.output); });
+  agree(comm, [&] { write_bytes_collective(comm, output.temporary(), fragments.bytes); });
+  const std::vector<io::FragmentEntry> entries = gather_fragment_entries(comm, fragments.entries);
+  agree(comm, [&] {
+    if (rank != 0) return;
+    output.commit();
+    io::write_precomputed_metadata(job.output, target, entries, pieces_label(options.isovalue, job.input));
+  });
+}
+
 }  // namespace
 
 DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) {
@@ -85,9 +104,16 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
     if (options.repair)
       throw Error(ErrorCode::Unsupported,
                   "the repair pass is not distributed (it needs the whole welded mesh): use --no-repair, or --plain");
-    io::mesh_format_of(job.output);
+    if (job.pieces) {
+      if (options.normals || options.face_groups)
+        throw Error(ErrorCode::InvalidArgument, "cannot write " + job.output +
+                                                    " (--pieces): neuroglancer fragments carry positions only");
+      io::precomputed_grid(VolumeInfo{}, 1, job.write.draco_bits);  // 10 or 16 bits
+    } else {
+      io::mesh_format_of(job.output);
+    }
     if (rank == 0) {
-      output.reserve(job.output);
+      output.reserve(job.pieces ? io::prepare_precomputed_dir(job.output) : job.output);
       for (const std::string& f : job.rank0_files) io::AtomicFile probe(f);
     }
     ReadOptions read = job.read;
@@ -99,7 +125,7 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
     (void)checked;
   });
   output.share(comm, rank);
-  const bool ply = io::mesh_format_of(job.output) == io::MeshFormat::Ply;
+  const bool ply = !job.pieces && io::mesh_format_of(job.output) == io::MeshFormat::Ply;
 
   // The partition, the same on every rank.
   auto t = Clock::now();
@@ -116,10 +142,12 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
   t = Clock::now();
   Mesh local;
   Buffer<std::uint64_t> vertex_edges;
+  std::vector<BrickTriangles> per_brick;
   agree(comm, [&] {
     BrickStats stats;
     const std::unique_ptr<MeshSink> sink = mesh_memory_sink(local);
-    extract_brick_run(*source, options, bricks, BrickRun{&mine, &vertex_edges}, *sink, &stats);
+    extract_brick_run(*source, options, bricks, BrickRun{&mine, &vertex_edges, job.pieces ? &per_brick : nullptr},
+                      *sink, &stats);
     me.bytes_read = double(stats.bytes_read);
     me.file_bytes_read = double(stats.file_bytes_read);
   });
@@ -133,30 +161,37 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
   MPI_Exscan(counts, firsts, 2, MPI_UINT64_T, MPI_SUM, comm);
   if (rank == 0) firsts[0] = firsts[1] = 0;  // MPI_Exscan leaves rank 0's undefined
   MPI_Allreduce(counts, totals, 2, MPI_UINT64_T, MPI_SUM, comm);
-  agree(comm, [&] { weld->exchange(comm, firsts[0]); });
-  RankPart part;
-  agree(comm, [&] {
-    part = rank_part(local, *weld, firsts[0], firsts[1], totals[0], totals[1]);
-    local = Mesh{};
-    vertex_edges = {};
-  });
-  me.weld_seconds = seconds_since(t);
-
-  // One file.
-  t = Clock::now();
-  if (ply) {
-    agree(comm, [&] { write_ply_collective(comm, output.temporary(), part); });
-    agree(comm, [&] {
-      if (rank == 0) output.commit();
-    });
+  if (job.pieces) {
+    // Each brick's fragment is its own triangles: no seam ids to exchange.
+    me.weld_seconds = seconds_since(t);
+    t = Clock::now();
+    write_pieces(comm, rank, job, *source, grid, options, local, per_brick, output);
+    me.write_seconds = seconds_since(t);
   } else {
-    std::vector<RankPart> parts = gather_parts(comm, std::move(part));
+    agree(comm, [&] { weld->exchange(comm, firsts[0]); });
+    RankPart part;
     agree(comm, [&] {
-      if (rank == 0) write_gathered(parts, job.output, job.write);
+      part = rank_part(local, *weld, firsts[0], firsts[1], totals[0], totals[1]);
+      local = Mesh{};
+      vertex_edges = {};
     });
-  }
-  me.write_seconds = seconds_since(t);
+    me.weld_seconds = seconds_since(t);
 
+    // One file.
+    t = Clock::now();
+    if (ply) {
+      agree(comm, [&] { write_ply_collective(comm, output.temporary(), part); });
+      agree(comm, [&] {
+        if (rank == 0) output.commit();
+      });
+    } else {
+      std::vector<RankPart> parts = gather_parts(comm, std::move(part));
+      agree(comm, [&] {
+        if (rank == 0) write_gathered(parts, job.output, job.write);
+      });
+    }
+    me.write_seconds = seconds_since(t);
+  }
   const SeamTraffic& seam = weld->traffic();
   me.vertices = double(counts[0]);
   me.triangles = double(counts[1]);

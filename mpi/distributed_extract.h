@@ -9,6 +9,9 @@
 //   ─► seam vertex ids from their owners, neighbours only (mpi/rank_weld.h)
 //   ─► one output file: PLY with MPI-IO at MPI_Exscan offsets, other formats gathered
 //   to rank 0 (mpi/mesh_output.h)
+//   ─► or, with `pieces`, a neuroglancer directory (io/precomputed_mesh.h): each rank
+//   encodes its own bricks' Draco fragments (no seam exchange: a fragment is one
+//   brick's triangles) and writes them with MPI-IO, rank 0 the manifest
 //
 // Plain and quality modes without the repair pass; the repair pass needs the whole
 // welded mesh and is refused (Error(Unsupported)). A failure on any rank becomes the
@@ -34,6 +37,8 @@ struct DistributedJob {
   MeshWriteOptions write{};
   std::size_t memory_limit = 0;       // per rank, as eg::BrickOptions::for_source takes it
   std::optional<std::int64_t> brick;  // cells per brick (default: for_source's choice)
+  // `output` is a pieces directory, the same bytes as eg::FileExtraction::pieces writes.
+  bool pieces = false;
   // Files rank 0 writes after the job (e.g. the --stats JSON): checked to be writable
   // before the work starts, as the output is.
   std::vector<std::string> rank0_files{};

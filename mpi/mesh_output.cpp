@@ -67,6 +67,44 @@ void recv_array(MPI_Comm comm, Buffer<T>& a, int from, int tag) {
   }
 }
 
+struct Chunk {
+  MPI_Offset at;
+  const char* data;
+  std::size_t size;
+};
+
+// `bytes` at `at`, in pieces MPI-IO's int counts take.
+void add_chunks(std::vector<Chunk>& chunks, MPI_Offset at, const std::string& bytes) {
+  for (std::size_t done = 0; done < bytes.size(); done += kChunkBytes)
+    chunks.push_back({at + MPI_Offset(done), bytes.data() + done, std::min(kChunkBytes, bytes.size() - done)});
+}
+
+// Collective: every rank's chunks into the (reserved) file, each rank making as many
+// write calls as the rank with the most chunks.
+void write_chunks_collective(MPI_Comm comm, const std::string& temporary, const std::vector<Chunk>& chunks) {
+  std::uint64_t rounds = chunks.size(), most = 0;
+  MPI_Allreduce(&rounds, &most, 1, MPI_UINT64_T, MPI_MAX, comm);
+
+  std::string failure;
+  auto check = [&](int err, const char* what) {
+    if (err != MPI_SUCCESS && failure.empty()) failure = std::string(what) + ": " + mpi_error_text(err);
+  };
+  MPI_File file;
+  const int opened = MPI_File_open(comm, temporary.c_str(), MPI_MODE_WRONLY, MPI_INFO_NULL, &file);
+  // Opening is collective and fails on every rank or none (the same file for all).
+  if (opened != MPI_SUCCESS) throw Error(ErrorCode::IoError, "cannot write " + temporary + ": " + mpi_error_text(opened));
+  for (std::uint64_t i = 0; i < most; ++i) {
+    MPI_Status status;
+    if (i < chunks.size())
+      check(MPI_File_write_at_all(file, chunks[i].at, chunks[i].data, int(chunks[i].size), MPI_BYTE, &status), "write");
+    else
+      check(MPI_File_write_at_all(file, 0, nullptr, 0, MPI_BYTE, &status), "write");
+  }
+  check(MPI_File_sync(file), "sync");
+  check(MPI_File_close(&file), "close");
+  if (!failure.empty()) throw Error(ErrorCode::IoError, "cannot write " + temporary + ": " + failure);
+}
+
 }  // namespace
 
 OutputReservation::~OutputReservation() {
@@ -115,40 +153,43 @@ void write_ply_collective(MPI_Comm comm, const std::string& temporary, const Ran
   MPI_Exscan(mine, before, 2, MPI_UINT64_T, MPI_SUM, comm);
   if (rank == 0) before[0] = before[1] = 0;  // MPI_Exscan leaves rank 0's undefined
   MPI_Allreduce(mine, total, 2, MPI_UINT64_T, MPI_SUM, comm);
-  struct Chunk {
-    MPI_Offset at;
-    const char* data;
-    std::size_t size;
-  };
   std::vector<Chunk> chunks;
-  auto add = [&](MPI_Offset at, const std::string& bytes) {
-    for (std::size_t done = 0; done < bytes.size(); done += kChunkBytes)
-      chunks.push_back({at + MPI_Offset(done), bytes.data() + done, std::min(kChunkBytes, bytes.size() - done)});
-  };
-  if (rank == 0) add(0, header);
-  add(MPI_Offset(header.size() + before[0]), vertices);
-  add(MPI_Offset(header.size() + total[0] + before[1]), faces);
-  std::uint64_t rounds = chunks.size(), most = 0;
-  MPI_Allreduce(&rounds, &most, 1, MPI_UINT64_T, MPI_MAX, comm);
+  if (rank == 0) add_chunks(chunks, 0, header);
+  add_chunks(chunks, MPI_Offset(header.size() + before[0]), vertices);
+  add_chunks(chunks, MPI_Offset(header.size() + total[0] + before[1]), faces);
+  write_chunks_collective(comm, temporary, chunks);
+}
 
-  std::string failure;
-  auto check = [&](int err, const char* what) {
-    if (err != MPI_SUCCESS && failure.empty()) failure = std::string(what) + ": " + mpi_error_text(err);
-  };
-  MPI_File file;
-  const int opened = MPI_File_open(comm, temporary.c_str(), MPI_MODE_WRONLY, MPI_INFO_NULL, &file);
-  // Opening is collective and fails on every rank or none (the same file for all).
-  if (opened != MPI_SUCCESS) throw Error(ErrorCode::IoError, "cannot write " + temporary + ": " + mpi_error_text(opened));
-  for (std::uint64_t i = 0; i < most; ++i) {
-    MPI_Status status;
-    if (i < chunks.size())
-      check(MPI_File_write_at_all(file, chunks[i].at, chunks[i].data, int(chunks[i].size), MPI_BYTE, &status), "write");
-    else
-      check(MPI_File_write_at_all(file, 0, nullptr, 0, MPI_BYTE, &status), "write");
+void write_bytes_collective(MPI_Comm comm, const std::string& temporary, const std::string& bytes) {
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  std::uint64_t mine = bytes.size(), before = 0;
+  MPI_Exscan(&mine, &before, 1, MPI_UINT64_T, MPI_SUM, comm);
+  if (rank == 0) before = 0;  // MPI_Exscan leaves rank 0's undefined
+  std::vector<Chunk> chunks;
+  add_chunks(chunks, MPI_Offset(before), bytes);
+  write_chunks_collective(comm, temporary, chunks);
+}
+
+std::vector<io::FragmentEntry> gather_fragment_entries(MPI_Comm comm, const std::vector<io::FragmentEntry>& mine) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  std::vector<std::uint32_t> words;  // x, y, z, bytes per fragment
+  for (const io::FragmentEntry& f : mine)
+    words.insert(words.end(), {std::uint32_t(f.coords[0]), std::uint32_t(f.coords[1]), std::uint32_t(f.coords[2]), f.bytes});
+  const int count = int(words.size());
+  std::vector<int> counts(rank == 0 ? std::size_t(size) : 0), offsets(counts.size());
+  MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
+  std::vector<std::uint32_t> all;
+  if (rank == 0) {
+    for (int r = 1; r < size; ++r) offsets[std::size_t(r)] = offsets[std::size_t(r - 1)] + counts[std::size_t(r - 1)];
+    all.resize(std::size_t(offsets.back() + counts.back()));
   }
-  check(MPI_File_sync(file), "sync");
-  check(MPI_File_close(&file), "close");
-  if (!failure.empty()) throw Error(ErrorCode::IoError, "cannot write " + temporary + ": " + failure);
+  MPI_Gatherv(words.data(), count, MPI_UINT32_T, all.data(), counts.data(), offsets.data(), MPI_UINT32_T, 0, comm);
+  std::vector<io::FragmentEntry> out;
+  for (std::size_t i = 0; i + 3 < all.size(); i += 4) out.push_back({{all[i], all[i + 1], all[i + 2]}, all[i + 3]});
+  return out;
 }
 
 std::vector<RankPart> gather_parts(MPI_Comm comm, RankPart part) {

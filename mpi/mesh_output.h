@@ -5,14 +5,18 @@
 // formats (.drc, .obj, .stl) are gathered to rank 0 and written there by the
 // single-process sink (rank 0 then holds the whole mesh). Either way the bytes go to a
 // temporary file beside the target that rank 0 renames over it once every rank is done,
-// and removes otherwise.
+// and removes otherwise. A pieces directory (io/precomputed_mesh.h): every rank writes its
+// bricks' fragments into the data file at its offset (MPI_Exscan), rank 0 gathers their
+// sizes and writes the manifest.
 #pragma once
 
 #include <mpi.h>
 
 #include <string>
+#include <vector>
 
 #include "edgegroups/edgegroups.h"
+#include "io/precomputed_mesh.h"
 #include "mpi/rank_part.h"
 
 namespace eg::mpi {
@@ -45,6 +49,14 @@ class OutputReservation {
 // one binary PLY. Throws Error(IoError) on the ranks whose writes failed, after every
 // rank has made the same MPI-IO calls.
 void write_ply_collective(MPI_Comm comm, const std::string& temporary, const RankPart& part);
+
+// Collective: every rank's `bytes` into the (reserved, empty) file `temporary`, one
+// after another in rank order. Throws as write_ply_collective.
+void write_bytes_collective(MPI_Comm comm, const std::string& temporary, const std::string& bytes);
+
+// Collective: every rank's fragment entries, received by rank 0 in rank order (empty on
+// the other ranks).
+std::vector<io::FragmentEntry> gather_fragment_entries(MPI_Comm comm, const std::vector<io::FragmentEntry>& mine);
 
 // Collective: the parts of every rank, received by rank 0 in rank order (empty on the
 // other ranks). A failure mid-transfer ends the job (abort_job, mpi/agreement.h).

@@ -32,10 +32,12 @@ endforeach()
 
 # test_draco decodes our .drc files with the Draco library itself.
 target_link_libraries(test_draco PRIVATE draco::draco)
+# test_pieces (and test_mpi) decode neuroglancer fragments as neuroglancer does.
+target_link_libraries(test_pieces PRIVATE draco::draco)
 
 # test_mpi runs edgegroups-mpi under mpirun and the MPI layer's partition directly.
 if(EG_HAVE_MPI)
-  target_link_libraries(test_mpi PRIVATE edgegroups_mpi)
+  target_link_libraries(test_mpi PRIVATE edgegroups_mpi draco::draco)
   target_compile_definitions(test_mpi PRIVATE EG_MPI_CLI="$<TARGET_FILE:edgegroups_mpi_cli>"
     EG_MPIEXEC="${MPIEXEC_EXECUTABLE}")
   add_dependencies(test_mpi edgegroups_mpi_cli)

@@ -2,11 +2,14 @@
 // byte-identical to `edgegroups extract --memory-limit ...` with the same flags, on open
 // and closed surfaces, in plain and quality (--no-repair) modes, for every format; a
 // failure on any rank gives every rank a non-zero exit, one message and no file. And the
-// partition itself: contiguous, balanced, with symmetric neighbours.
+// partition itself: contiguous, balanced, with symmetric neighbours. With --pieces, the
+// neuroglancer directory is byte-identical to `edgegroups extract --pieces` for 1, 2 and
+// 3 ranks, and its fragments cover the single-file mesh.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -14,6 +17,7 @@
 #include "accel/brick_order.h"
 #include "engine/brick_ranges.h"
 #include "mpi/partition.h"
+#include "support/pieces_check.h"
 #include "support/test_support.h"
 
 namespace eg {
@@ -131,6 +135,31 @@ TEST(Mpi, WeldedAndWatertightWithSeamTraffic) {
   EXPECT_GT(sent, 0);
   EXPECT_EQ(sent, received);  // every seam vertex a rank needs arrives, and no other
   EXPECT_GT(j["mpi"]["seam_bytes"].get<double>(), 0);
+}
+
+// Each rank encodes its own bricks' fragments; rank 0 writes the manifest of all.
+TEST(Mpi, PiecesSameBytesForOneTwoThreeRanks) {
+  for (const char* mode : {"--plain", "--no-repair"}) {
+    SCOPED_TRACE(mode);
+    TempDir tmp;
+    const std::string common =
+        "extract '" + volumes().closed + "' -q --iso 0 --brick 8 --spacing 1 1 1.5 --memory-limit 64M " + mode;
+    const auto r = test::run_cli(common + " --pieces -o '" + tmp.file("ref") + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    ASSERT_EQ(test::run_cli(common + " -o '" + tmp.file("whole.ply") + "'").exit_code, 0);
+    for (int ranks : {1, 2, 3}) {
+      SCOPED_TRACE(ranks);
+      const std::string dir = tmp.file("np" + std::to_string(ranks));
+      const auto m = run_mpi(ranks, common + " --pieces -o '" + dir + "/'");
+      ASSERT_EQ(m.exit_code, 0) << m.err;
+      for (const char* f : {"info", "1.index", "1", "segment_properties/info"})
+        EXPECT_TRUE(test::read_file(tmp.file("ref/") + f) == test::read_file(dir + "/" + f)) << f;
+      EXPECT_EQ(test::list_dir(dir).size(), 4u);  // no temporary left behind
+      const std::vector<test::DecodedFragment> fragments = test::read_pieces(dir);
+      EXPECT_GT(fragments.size(), 20u);
+      test::compare_pieces(fragments, read_mesh(tmp.file("whole.ply")), 8.0 / 65535 * 1.5 * std::sqrt(3.0));
+    }
+  }
 }
 
 // Failures: a non-zero exit code on every rank (mpirun passes it on; 2 for usage and

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "accel/extract_pieces.h"
 #include "edgegroups/edgegroups.h"
 #include "io/atomic_file.h"
 #include "tools/cli.h"
@@ -61,7 +62,7 @@ void run_extract(const ExtractArgs& a, const OutputArgs& out, const CLI::App& cm
   job.out_of_core = cmd.count("--memory-limit") > 0 || cmd.count("--brick") > 0;
   job.memory_limit = a.memory_limit.empty() ? 0 : parse_byte_size(a.memory_limit);
   if (cmd.count("--brick")) job.brick = a.brick;
-  for (const ExtractReport& report : extract_files(job)) {
+  for (const ExtractReport& report : a.pieces ? extract_pieces_files(job) : extract_files(job)) {
     const double iso = report.options.isovalue;
     for (const std::string& w : report.warnings) std::cerr << "edgegroups: warning: " << w << "\n";
     if (!a.stats.empty()) write_text_file(isovalue_path(a.stats, iso), report_json(report));

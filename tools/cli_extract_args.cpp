@@ -97,6 +97,10 @@ void add_extract_flags(CLI::App* cmd, ExtractArgs& args) {
   cmd->add_option("--draco-bits", args.draco_bits, "Position quantization bits of .drc and Draco .glb output")
       ->check(CLI::Range(1, 30))
       ->capture_default_str();
+  cmd->add_flag("--pieces", args.pieces,
+                "OUT is a directory for neuroglancer (precomputed multi-resolution mesh, created when\n"
+                "missing): one Draco fragment per brick, positions only (--draco-bits 10 or 16), out of\n"
+                "core; needs --no-repair or --plain (docs/neuroglancer_pieces.md)");
   cmd->add_flag("--repair,!--no-repair", args.repair,
                 "The repair pass (default on for cube cells): vertices near triangles with radius\n"
                 "ratio below --repair-threshold move to the best of a few positions on their edge");

@@ -36,6 +36,7 @@ struct ExtractArgs {
   std::string memory_limit;  // "512M", "2G", ... (empty: none)
   std::int64_t brick = 0;
   int draco_bits = 0;
+  bool pieces = false;  // OUT is a neuroglancer pieces directory
 
   ExtractArgs();  // the library's defaults (ExtractOptions, BrickOptions, MeshWriteOptions)
 };

@@ -79,6 +79,7 @@ int run_extract(const ExtractArgs& a, const CLI::App& cmd, int rank) {
   job.read = read_options(a.volume);
   job.options = extract_options(a, cmd);
   job.write.draco_bits = a.draco_bits;
+  job.pieces = a.pieces;
   job.memory_limit = a.memory_limit.empty() ? 0 : parse_byte_size(a.memory_limit);
   if (cmd.count("--brick")) job.brick = a.brick;
   if (!a.stats.empty()) job.rank0_files.push_back(a.stats);
@@ -116,6 +117,8 @@ int main(int argc, char** argv) {
       "neighbouring ranks. The file equals `edgegroups extract --memory-limit ...` byte for\n"
       "byte (same flags). .ply is written collectively with MPI-IO; .drc, .obj and .stl are\n"
       "gathered to rank 0. Plain and --no-repair quality modes (the repair pass is refused).\n"
+      "--pieces: OUT is a neuroglancer directory, each rank encoding its own bricks' fragments\n"
+      "(the same bytes as `edgegroups extract --pieces`).\n"
       "--memory-limit is per rank. --stats: counts, bricks and per-rank figures (no quality\n"
       "report: run `edgegroups quality OUT`).\n"
       "Exit codes: 0 success, 2 usage or input error, 1 internal error, on every rank.");

@@ -7,20 +7,22 @@
 
 namespace eg {
 
-BrickFragments encode_brick_fragments(const Mesh& mesh, const std::vector<BrickTriangles>& bricks,
-                                      const BrickGrid& grid, const io::PrecomputedGrid& target, int threads,
+BrickFragments encode_brick_fragments(const Mesh& mesh, const Buffer<std::uint64_t>& vertex_edges,
+                                      const std::vector<BrickTriangles>& bricks, const BrickGrid& grid, const io::PrecomputedGrid& target, int threads,
                                       const std::string& path) {
   std::vector<std::uint64_t> first(bricks.size() + 1, 0);  // each brick's first triangle
   for (std::size_t i = 0; i < bricks.size(); ++i) first[i + 1] = first[i] + bricks[i].triangles;
   if (first.back() != mesh.triangle_count())
     throw Error(ErrorCode::Internal, "the bricks' triangle counts do not add up to the mesh's");
+  if (vertex_edges.size() != mesh.vertex_count())
+    throw Error(ErrorCode::Internal, "a grid edge is needed for every vertex of the mesh");
   std::vector<std::string> encoded(bricks.size());
   tbb::task_arena arena(std::max(1, threads));
   arena.execute([&] {
     tbb::parallel_for(std::size_t(0), bricks.size(), [&](std::size_t i) {
       if (bricks[i].triangles == 0) return;
       encoded[i] = io::encode_fragment(target, grid.coords(bricks[i].brick), mesh.positions.data(),
-                                       mesh.triangles.data() + 3 * first[i], bricks[i].triangles, path);
+                                       vertex_edges.data(), mesh.triangles.data() + 3 * first[i], bricks[i].triangles, path);
     });
   });
   BrickFragments out;

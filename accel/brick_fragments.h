@@ -20,11 +20,12 @@ struct BrickFragments {
 };
 
 // The fragments of `mesh`, whose triangles come brick after brick as `bricks` says
-// (BrickRun::brick_triangles; `grid`: the whole grid's bricks), encoded on `threads`
+// (BrickRun::brick_triangles; `grid`: the whole grid's bricks) and whose vertices lie on
+// the grid edges `vertex_edges` (BrickRun::vertex_edges), encoded on `threads`
 // threads; the result does not depend on their number. Bricks without triangles have
 // no fragment. `path` names the output in errors.
-BrickFragments encode_brick_fragments(const Mesh& mesh, const std::vector<BrickTriangles>& bricks,
-                                      const BrickGrid& grid, const io::PrecomputedGrid& target, int threads,
+BrickFragments encode_brick_fragments(const Mesh& mesh, const Buffer<std::uint64_t>& vertex_edges,
+                                      const std::vector<BrickTriangles>& bricks, const BrickGrid& grid, const io::PrecomputedGrid& target, int threads,
                                       const std::string& path);
 
 // The label of the mesh's segment: "isosurface V of INPUT".

@@ -106,14 +106,15 @@ void check_pieces(const FileExtraction& job) {
 void extract_pieces(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,
                     const FileExtraction& job, const std::string& dir, ExtractReport& report) {
   Mesh mesh;
+  Buffer<std::uint64_t> vertex_edges;
   std::vector<BrickTriangles> per_brick;
   {
     const std::unique_ptr<MeshSink> sink = mesh_memory_sink(mesh);
-    extract_brick_run(source, options, bricks, BrickRun{nullptr, nullptr, &per_brick}, *sink, nullptr, &report);
+    extract_brick_run(source, options, bricks, BrickRun{nullptr, &vertex_edges, &per_brick}, *sink, nullptr, &report);
   }
   const VolumeInfo& info = source.info();
   const io::PrecomputedGrid target = io::precomputed_grid(info, bricks.brick, job.write.draco_bits);
-  const BrickFragments fragments = encode_brick_fragments(mesh, per_brick, BrickGrid(info.dims, bricks.brick), target,
+  const BrickFragments fragments = encode_brick_fragments(mesh, vertex_edges, per_brick, BrickGrid(info.dims, bricks.brick), target,
                                                           resolved_threads(options.threads), dir);
   io::AtomicFile data(io::prepare_precomputed_dir(dir));
   data.write(fragments.bytes);

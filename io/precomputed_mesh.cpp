@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/brick_grid.h"
+#include "engine/grid_keys.h"
 #include "engine/orientation.h"
 #include "io/atomic_file.h"
 #include "io/mesh_draco.h"
@@ -64,6 +65,7 @@ PrecomputedGrid precomputed_grid(const VolumeInfo& info, std::int64_t brick, int
     throw Error(ErrorCode::InvalidArgument,
                 "neuroglancer meshes take 10 or 16 position bits (--draco-bits), not " + std::to_string(bits));
   PrecomputedGrid grid;
+  grid.dims = info.dims;
   grid.brick = brick;
   grid.bits = bits;
   grid.spacing = info.spacing;
@@ -73,7 +75,8 @@ PrecomputedGrid precomputed_grid(const VolumeInfo& info, std::int64_t brick, int
 }
 
 std::string encode_fragment(const PrecomputedGrid& grid, const Dims& coords, const float* positions,
-                            const std::uint32_t* triangles, std::size_t triangle_count, const std::string& path) {
+                            const std::uint64_t* vertex_edges, const std::uint32_t* triangles,
+                            std::size_t triangle_count, const std::string& path) {
   VolumeView frame;
   frame.spacing = grid.spacing;
   frame.origin = grid.origin;
@@ -91,8 +94,10 @@ std::string encode_fragment(const PrecomputedGrid& grid, const Dims& coords, con
     const auto [it, added] = local.emplace(triangles[i], std::uint32_t(local.size()));
     fragment.triangles[i] = it->second;
     if (!added) continue;
-    const Vec3 u = to_index(positions + 3 * std::size_t(triangles[i]));
+    Vec3 u = to_index(positions + 3 * std::size_t(triangles[i]));
+    const GridEdge e = decode_edge(vertex_edges[triangles[i]], grid.dims);
     for (int a = 0; a < 3; ++a) {
+      if (a != e.axis && e.p[a] % grid.brick == 0) u[std::size_t(a)] = double(e.p[a]);  // on a brick face
       const double lo = box.origin[std::size_t(a)], hi = lo + box.range;
       fragment.positions.push_back(float(std::clamp(u[std::size_t(a)], lo, hi)));
     }

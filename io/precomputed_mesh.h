@@ -27,6 +27,7 @@ namespace eg::io {
 
 // Where the fragments live: the bricks and the index-to-world map of the volume.
 struct PrecomputedGrid {
+  Dims dims{0, 0, 0};       // samples of the volume (for the vertices' grid edges)
   std::int64_t brick = 64;  // cells per brick edge: the chunk shape
   int bits = 16;            // vertex_quantization_bits: 10 or 16
   Vec3 spacing{1.0, 1.0, 1.0};
@@ -42,12 +43,18 @@ inline constexpr std::uint64_t kPrecomputedSegment = 1;
 PrecomputedGrid precomputed_grid(const VolumeInfo& info, std::int64_t brick, int bits);
 
 // One fragment: the Draco mesh of `triangle_count` triangles (ids into `positions`,
-// world coordinates as the extraction gives them) of brick `coords`. Its vertices are
-// the ones the triangles use, in order of first use; they go to index space, are clamped
-// into the brick's box (only vertices moved off their cell by the quality mode can leave
-// it) and quantized over it. The same triangles give the same bytes.
+// world coordinates as the extraction gives them, and `vertex_edges`, each vertex's grid
+// edge, engine/grid_keys.h) of brick `coords`. Its vertices are the ones the triangles
+// use, in order of first use; they go to index space and are quantized over the brick's
+// box, which must hold them. The quality mode's vertex moves can push a vertex a little
+// out of its brick, so before quantizing, a vertex on a grid edge that lies in a brick
+// face (or a brick edge line) is put back onto that face (line): it then has one
+// position in every fragment that holds it, and the fragments meet without cracks;
+// after that any vertex still outside the box is clamped into it. In plain mode neither
+// changes a vertex (but for float rounding). The same triangles give the same bytes.
 std::string encode_fragment(const PrecomputedGrid& grid, const Dims& coords, const float* positions,
-                            const std::uint32_t* triangles, std::size_t triangle_count, const std::string& path);
+                            const std::uint64_t* vertex_edges, const std::uint32_t* triangles,
+                            std::size_t triangle_count, const std::string& path);
 
 struct FragmentEntry {
   Dims coords{0, 0, 0};     // brick coordinates: the octree node at lod 0

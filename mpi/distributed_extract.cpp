@@ -66,10 +66,11 @@ BrickRanges job_ranges(MPI_Comm comm, int rank, int size, const VolumeSource& so
 // 0 renames it into place and writes the manifest of every rank's fragments.
 void write_pieces(MPI_Comm comm, int rank, const DistributedJob& job, const VolumeSource& source,
                   const BrickGrid& grid, const ExtractOptions& options, const Mesh& local,
-                  const std::vector<BrickTriangles>& per_brick, OutputReservation& output) {
+                  const Buffer<std::uint64_t>& vertex_edges, const std::vector<BrickTriangles>& per_brick,
+                  OutputReservation& output) {
   const io::PrecomputedGrid target = io::precomputed_grid(source.info(), grid.brick(), job.write.draco_bits);
   BrickFragments fragments;
-  agree(comm, [&] { fragments = encode_brick_fragments(local, per_brick, grid, target, options.threads, job.output); });
+  agree(comm, [&] { fragments = encode_brick_fragments(local, vertex_edges, per_brick, grid, target, options.threads, job.output); });
   agree(comm, [&] { write_bytes_collective(comm, output.temporary(), fragments.bytes); });
   const std::vector<io::FragmentEntry> entries = gather_fragment_entries(comm, fragments.entries);
   agree(comm, [&] {
@@ -165,7 +166,7 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
     // Each brick's fragment is its own triangles: no seam ids to exchange.
     me.weld_seconds = seconds_since(t);
     t = Clock::now();
-    write_pieces(comm, rank, job, *source, grid, options, local, per_brick, output);
+    write_pieces(comm, rank, job, *source, grid, options, local, vertex_edges, per_brick, output);
     me.write_seconds = seconds_since(t);
   } else {
     agree(comm, [&] { weld->exchange(comm, firsts[0]); });

@@ -6,6 +6,7 @@
 // cannot carry refused before any work.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -34,9 +35,11 @@ const Volume& volume() {
 
 const char* kGrid = " --spacing 1 1.5 2 --origin 3 -2 1 --brick 8";
 
-// Extracts into a pieces directory and into one PLY with `flags`, and compares them.
-// Returns the largest vertex distance (world units).
-double check_against_single_file(const std::string& flags, int bits) {
+// Extracts into a pieces directory and into one PLY with `flags`, and compares them:
+// every vertex within one quantization step, or within `moved` cells (the quality
+// mode's vertices put back onto their brick faces). Returns the largest vertex distance
+// (world units).
+double check_against_single_file(const std::string& flags, int bits, double moved = 0.0) {
   TempDir out;
   const std::string common = "extract '" + volume().path + "' -q --iso 0" + kGrid + " " + flags;
   const auto a = test::run_cli(common + " --pieces --draco-bits " + std::to_string(bits) + " -o '" + out.file("ng") + "/'");
@@ -49,17 +52,21 @@ double check_against_single_file(const std::string& flags, int bits) {
   EXPECT_GT(fragments.size(), 20u);
   // One quantization step of a brick on every axis, in world units (spacing 2 at most).
   const double step = 8.0 / double((1 << bits) - 1) * 2.0;
-  return test::compare_pieces(fragments, whole, step * std::sqrt(3.0));
+  const double seam = step * std::sqrt(3.0);
+  return test::compare_pieces(fragments, whole, std::max(seam, moved * 2.0 * std::sqrt(3.0)), seam);
 }
 
 TEST(Pieces, PlainModeCoversTheSingleFileMesh) {
   const double worst = check_against_single_file("--plain", 16);
   EXPECT_GT(worst, 0.0);  // quantized, so not exact
+  check_against_single_file("--plain", 10);
 }
 
-TEST(Pieces, QualityModeWithoutRepairAndTenBits) {
-  check_against_single_file("--no-repair", 16);
-  check_against_single_file("--plain", 10);
+// Macet's projection moves vertices up to --macet-max-move (0.5 cells): some cross their
+// brick's faces and are put back (onto the face, or clamped), the same in every fragment.
+TEST(Pieces, QualityModeWithoutRepairMeetsWithoutCracks) {
+  const double worst = check_against_single_file("--no-repair", 16, 0.5);
+  EXPECT_GT(worst, 8.0 / 65535 * 2.0 * std::sqrt(3.0));  // some vertices were put back (else the rule is untested)
 }
 
 TEST(Pieces, SameBytesForAnyThreadCount) {

@@ -106,10 +106,15 @@ inline std::vector<DecodedFragment> read_pieces(const std::string& dir) {
 // The fragments cover `whole` (the single-file mesh of the same extraction, whose
 // triangles come brick after brick in the same order): fragment after fragment, its
 // triangles are the next ones of `whole`, each vertex within `tolerance` (world units)
-// of the matching vertex, the winding kept. Returns the largest vertex distance.
-inline double compare_pieces(const std::vector<DecodedFragment>& fragments, const Mesh& whole, double tolerance) {
+// of the matching vertex, the winding kept; and the fragments meet without cracks: the
+// copies of one vertex of `whole` in several fragments lie within `seam_tolerance` of
+// each other. Returns the largest vertex distance.
+inline double compare_pieces(const std::vector<DecodedFragment>& fragments, const Mesh& whole, double tolerance,
+                             double seam_tolerance) {
   std::size_t next = 0;  // first triangle of `whole` not matched yet
-  double worst = 0;
+  double worst = 0, widest_seam = 0;
+  std::vector<std::array<double, 3>> first_copy(whole.vertex_count());
+  std::vector<bool> seen(whole.vertex_count(), false);
   for (std::size_t i = 0; i < fragments.size(); ++i) {
     const DecodedFragment& f = fragments[i];
     const std::size_t n = f.triangles.size();
@@ -133,12 +138,13 @@ inline double compare_pieces(const std::vector<DecodedFragment>& fragments, cons
       // winding must be kept: no reflections).
       double best = INFINITY;
       std::size_t best_k = n;
+      int best_r = 0;
       for (std::size_t k = 0; k < n; ++k) {
         if (used[k]) continue;
         for (int r = 0; r < 3; ++r) {
           double d = 0;
           for (int c = 0; c < 3; ++c) d = std::max(d, distance(f.world[tri[std::size_t(c)]], ref[k][std::size_t((c + r) % 3)]));
-          if (d < best) best = d, best_k = k;
+          if (d < best) best = d, best_k = k, best_r = r;
         }
       }
       if (best_k == n || best > tolerance) {
@@ -147,11 +153,18 @@ inline double compare_pieces(const std::vector<DecodedFragment>& fragments, cons
       }
       used[best_k] = true;
       worst = std::max(worst, best);
+      for (int c = 0; c < 3; ++c) {
+        const std::uint32_t v = whole.triangles[3 * (next + best_k) + std::size_t((c + best_r) % 3)];
+        const std::array<double, 3>& p = f.world[tri[std::size_t(c)]];
+        if (!seen[v]) seen[v] = true, first_copy[v] = p;
+        widest_seam = std::max(widest_seam, distance(first_copy[v], p));
+      }
     }
     EXPECT_EQ(unmatched, 0u) << "fragment " << i << " at " << f.coords[0] << " " << f.coords[1] << " " << f.coords[2];
     next += n;
   }
   EXPECT_EQ(next, whole.triangle_count()) << "triangles of the mesh in no fragment";
+  EXPECT_LE(widest_seam, seam_tolerance) << "fragments give one vertex different positions";
   return worst;
 }
 

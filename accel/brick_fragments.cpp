@@ -8,7 +8,8 @@
 namespace eg {
 
 BrickFragments encode_brick_fragments(const Mesh& mesh, const Buffer<std::uint64_t>& vertex_edges,
-                                      const std::vector<BrickTriangles>& bricks, const BrickGrid& grid, const io::PrecomputedGrid& target, int threads,
+                                      const std::vector<BrickTriangles>& bricks, const BrickGrid& grid,
+                                      const io::PrecomputedGrid& target, int threads,
                                       const std::string& path) {
   std::vector<std::uint64_t> first(bricks.size() + 1, 0);  // each brick's first triangle
   for (std::size_t i = 0; i < bricks.size(); ++i) first[i + 1] = first[i] + bricks[i].triangles;

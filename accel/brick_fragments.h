@@ -25,7 +25,8 @@ struct BrickFragments {
 // threads; the result does not depend on their number. Bricks without triangles have
 // no fragment. `path` names the output in errors.
 BrickFragments encode_brick_fragments(const Mesh& mesh, const Buffer<std::uint64_t>& vertex_edges,
-                                      const std::vector<BrickTriangles>& bricks, const BrickGrid& grid, const io::PrecomputedGrid& target, int threads,
+                                      const std::vector<BrickTriangles>& bricks, const BrickGrid& grid,
+                                      const io::PrecomputedGrid& target, int threads,
                                       const std::string& path);
 
 // The label of the mesh's segment: "isosurface V of INPUT".

@@ -114,8 +114,8 @@ void extract_pieces(const VolumeSource& source, const ExtractOptions& options, c
   }
   const VolumeInfo& info = source.info();
   const io::PrecomputedGrid target = io::precomputed_grid(info, bricks.brick, job.write.draco_bits);
-  const BrickFragments fragments = encode_brick_fragments(mesh, vertex_edges, per_brick, BrickGrid(info.dims, bricks.brick), target,
-                                                          resolved_threads(options.threads), dir);
+  const BrickFragments fragments = encode_brick_fragments(mesh, vertex_edges, per_brick, BrickGrid(info.dims, bricks.brick),
+                                                          target, resolved_threads(options.threads), dir);
   io::AtomicFile data(io::prepare_precomputed_dir(dir));
   data.write(fragments.bytes);
   data.commit();

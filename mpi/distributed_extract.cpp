@@ -70,7 +70,9 @@ void write_pieces(MPI_Comm comm, int rank, const DistributedJob& job, const Volu
                   OutputReservation& output) {
   const io::PrecomputedGrid target = io::precomputed_grid(source.info(), grid.brick(), job.write.draco_bits);
   BrickFragments fragments;
-  agree(comm, [&] { fragments = encode_brick_fragments(local, vertex_edges, per_brick, grid, target, options.threads, job.output); });
+  agree(comm, [&] {
+    fragments = encode_brick_fragments(local, vertex_edges, per_brick, grid, target, options.threads, job.output);
+  });
   agree(comm, [&] { write_bytes_collective(comm, output.temporary(), fragments.bytes); });
   const std::vector<io::FragmentEntry> entries = gather_fragment_entries(comm, fragments.entries);
   agree(comm, [&] {

@@ -159,7 +159,8 @@ TEST(Mpi, PiecesSameBytesForOneTwoThreeRanks) {
       const std::vector<test::DecodedFragment> fragments = test::read_pieces(dir);
       EXPECT_GT(fragments.size(), 20u);
       const double step = 8.0 / 65535 * 1.5 * std::sqrt(3.0);
-      test::compare_pieces(fragments, read_mesh(tmp.file("whole.ply")), std::string(mode) == "--plain" ? step : 0.75 * std::sqrt(3.0), step);
+      const double moved = std::string(mode) == "--plain" ? step : 0.5 * 1.5 * std::sqrt(3.0);  // --macet-max-move
+      test::compare_pieces(fragments, read_mesh(tmp.file("whole.ply")), moved, step);
     }
   }
 }

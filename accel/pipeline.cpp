@@ -37,12 +37,14 @@
 #include "engine/extract_options.h"
 #include "engine/isovalue_error.h"
 #include "engine/marching_cubes.h"
+#include "engine/marching_tetrahedra.h"
 #include "engine/mesh_crop.h"
 #include "engine/orientation.h"
 #include "engine/progress.h"
 #include "engine/quality_tally.h"
 #include "engine/repair.h"
 #include "engine/staged_progress.h"
+#include "engine/tet_lattice.h"
 #include "engine/topology.h"
 
 namespace eg {
@@ -95,6 +97,7 @@ class Pipeline {
       : source_(source), run_(run), info_(source.info()), options_(options), values_(bricks.values),
         box_(plan_box(options, info_.dims)),
         grid_(info_.dims, bricks.brick, box_.lo, box_.hi), plan_(plan_extraction(options)), base_(plan_.cubes),
+        tets_(plan_.tets),
         measure_(measure), quality_(edge_group_count(options.cell)), sink_(sink),
         whole_repair_(options.repair && options.box.has_value()) {
     if (options.repair) field_ = source_sample_field(source_);
@@ -106,14 +109,17 @@ class Pipeline {
     }
     if (whole_repair_) whole_sink_ = mesh_memory_sink(whole_);
     MeshSink& stitched = whole_repair_ ? *whole_sink_ : options.repair ? static_cast<MeshSink&>(*window_) : sink;
+    // Marching Tetrahedra: their vertices lie on lattice edges (engine/lattice_bricks.h).
+    lattice_ = options.cell == Cell::Cube ? nullptr : &tet::lattice(options.cell);
     stitcher_ = std::make_unique<Stitcher>(grid_, stitched, options.face_groups || options.repair,
-                                           measure && !options.repair ? &topology_ : nullptr, brick_order());
-    if (options.cell != Cell::Cube)
-      throw Error(ErrorCode::Unsupported, "bricked extraction supports cube cells only (not Kuhn or BCC tetrahedra)");
+                                           measure && !options.repair ? &topology_ : nullptr, brick_order(), lattice_);
     if (run.bricks && options.repair)
       throw Error(ErrorCode::Unsupported, "the repair pass needs the whole welded mesh, not a run of its bricks");
     base_.face_groups = options.face_groups || measure;  // the report counts edge groups
-    halo_ = placement_halo(base_.cut, base_.normals);  // the stencil, declared once (engine/cut_policy.h)
+    tets_.face_groups = base_.face_groups;
+    // The stencil, declared once (engine/cut_policy.h).
+    halo_ = placement_halo(base_.cut, base_.normals, options.cell);
+    surface_halo_ = surface_halo(options.cell);
     const std::size_t budget = brick_budget(bricks.brick, halo_, info_.type);
     in_flight_ = std::size_t(2 * plan_.threads + 2);
     if (bricks.memory_limit > 0) {
@@ -149,6 +155,7 @@ class Pipeline {
       } else {
         ranges = compute_brick_ranges(source_, grid_, stages.stage(0));
       }
+      ranges = grown_ranges(*ranges, surface_halo_);  // cells reading past their brick (BCC)
       active_ = ordered_active_bricks(grid_, *ranges, options_.isovalue, brick_order());
     }
     const ProgressCallback bricks_progress = stages.stage(1);
@@ -277,20 +284,11 @@ class Pipeline {
       VolumeView view{samples.data(),
                       {read.hi[0] - read.lo[0] + 1, read.hi[1] - read.lo[1] + 1, read.hi[2] - read.lo[2] + 1},
                       info_.type, info_.spacing, info_.origin};
-      MarchingCubesParams params = base_;  // rows inside a brick nest in the pipeline's arena
-      params.progress = nullptr;
-      params.stats = &piece->stats;
-      params.offset = read.lo;
-      params.grid = info_.dims;
-      params.box_lo = box.lo;
-      params.box_hi = box.hi;
-      params.vertex_edges = &piece->vertex_edges;
-      if (options_.repair) {
-        params.triangle_cells = &piece->triangle_cells;
-        params.bad_cells = &piece->bad_cells;
-        params.bad_threshold = plan_.repair_params.threshold;
+      if (lattice_) {
+        extract_tetrahedra(view, box, read, *piece);
+      } else {
+        extract_cubes(view, box, read, *piece);
       }
-      piece->mesh = marching_cubes(view, params);
       if (measure_ && !options_.repair) {
         const Mesh& m = piece->mesh;
         piece->measures = measure_triangles(m.positions.data(), m.triangles.data(), m.triangle_count());
@@ -302,6 +300,37 @@ class Pipeline {
       piece->failed = true;
     }
     return piece;
+  }
+
+  // The kernels on one brick's samples (`read`: its box with the halo), as the whole grid
+  // would extract the brick's cells. Rows inside a brick nest in the pipeline's arena.
+  void extract_tetrahedra(const VolumeView& view, const BrickBox& box, const BrickBox& read, Piece& piece) const {
+    MarchingTetrahedraParams params = tets_;
+    params.progress = nullptr;
+    params.stats = &piece.stats;
+    params.offset = read.lo;
+    params.grid = info_.dims;
+    params.box_lo = box.lo;
+    params.box_hi = box.hi;
+    params.vertex_edges = &piece.vertex_edges;
+    piece.mesh = marching_tetrahedra(view, params);
+  }
+
+  void extract_cubes(const VolumeView& view, const BrickBox& box, const BrickBox& read, Piece& piece) const {
+    MarchingCubesParams params = base_;
+    params.progress = nullptr;
+    params.stats = &piece.stats;
+    params.offset = read.lo;
+    params.grid = info_.dims;
+    params.box_lo = box.lo;
+    params.box_hi = box.hi;
+    params.vertex_edges = &piece.vertex_edges;
+    if (options_.repair) {
+      params.triangle_cells = &piece.triangle_cells;
+      params.bad_cells = &piece.bad_cells;
+      params.bad_threshold = plan_.repair_params.threshold;
+    }
+    piece.mesh = marching_cubes(view, params);
   }
 
   void stitch_piece(Piece& piece) {
@@ -346,6 +375,8 @@ class Pipeline {
   const BrickGrid grid_;
   const ExtractionPlan plan_;
   MarchingCubesParams base_;
+  MarchingTetrahedraParams tets_;       // with Kuhn or BCC cells
+  const tet::TetLattice* lattice_ = nullptr;  // likewise
   const bool measure_;  // fill the report's quality, topology, edge groups and isovalue error
   QualityTally quality_;
   TopologyTally topology_;
@@ -362,7 +393,7 @@ class Pipeline {
   std::unique_ptr<MeshSink> whole_sink_;
   Buffer<std::uint64_t> vertex_edges_, triangle_cells_;
   std::vector<std::uint64_t> bad_cells_;
-  std::int64_t halo_ = 0;
+  std::int64_t halo_ = 0, surface_halo_ = 0;
   std::size_t in_flight_ = 1;
   std::vector<std::uint32_t> active_;
   ProgressReporter* progress_ = nullptr;

@@ -1,12 +1,17 @@
 #include "accel/stitcher.h"
 
 #include "engine/grid_keys.h"
+#include "engine/lattice_bricks.h"
 
 #include <limits>
 
 namespace eg {
 
 std::uint32_t Stitcher::sharers(std::uint64_t key) const {
+  if (lattice_) {
+    std::int64_t bricks[kMaxLatticeEdgeBricks];
+    return std::uint32_t(lattice_edge_bricks(grid_, *lattice_, key, bricks));
+  }
   std::int64_t bricks[4];
   return std::uint32_t(grid_.edge_bricks(decode_edge(key, grid_.dims()), bricks));
 }

@@ -13,6 +13,7 @@
 #include "accel/brick_order.h"
 #include "edgegroups/edgegroups.h"
 #include "engine/brick_grid.h"
+#include "engine/tet_lattice.h"
 #include "engine/topology.h"
 
 namespace eg {
@@ -22,13 +23,15 @@ class Stitcher {
   // `topology`, when given, receives every piece with the seam vertices that stay open
   // and those that close (engine/topology.h), so the mesh's topology is counted as it
   // streams. Face groups go to the sink only when `face_groups` is set.
-  // Bricks come in `order` (accel/brick_order.h).
+  // Bricks come in `order` (accel/brick_order.h). With `lattice` (Marching Tetrahedra),
+  // the vertices' keys are lattice edge keys and a key's bricks those of
+  // engine/lattice_bricks.h; without, grid edge keys of cube cells.
   Stitcher(const BrickGrid& grid, MeshSink& sink, bool face_groups, TopologyTally* topology = nullptr,
-           BrickOrder order = BrickOrder::Morton)
-      : grid_(grid), sink_(sink), face_groups_(face_groups), topology_(topology), order_(order) {}
+           BrickOrder order = BrickOrder::Morton, const tet::TetLattice* lattice = nullptr)
+      : grid_(grid), sink_(sink), face_groups_(face_groups), topology_(topology), order_(order), lattice_(lattice) {}
 
   // Adds the mesh of one brick (with values when it has them), whose vertex i lies on
-  // grid edge vertex_edges[i] (engine/grid_keys.h). Bricks must come in the constructor's
+  // grid (or lattice) edge vertex_edges[i] (engine/grid_keys.h). Bricks must come in the constructor's
   // order (accel/brick_order.h), possibly with gaps (a run of it). Passes the brick's
   // new vertices and its triangles, in global ids, to the sink, and appends the new
   // vertices' edge keys to new_vertex_edges when given.
@@ -44,7 +47,7 @@ class Stitcher {
     std::uint32_t id;
     std::uint32_t sharers_left;  // bricks still to stitch that contain the edge
   };
-  // How many bricks contain the grid edge `key` (1, 2 or 4).
+  // How many bricks contain the edge `key` (for grid edges 1, 2 or 4).
   std::uint32_t sharers(std::uint64_t key) const;
 
   BrickGrid grid_;
@@ -55,6 +58,7 @@ class Stitcher {
   std::uint64_t next_id_ = 0;
   std::uint64_t triangles_ = 0;
   BrickOrder order_;
+  const tet::TetLattice* lattice_;
   std::uint64_t last_code_ = 0;  // position in the order of the last brick stitched
   bool stitched_any_ = false;
   // Scratch reused across bricks.

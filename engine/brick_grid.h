@@ -81,6 +81,17 @@ class BrickGrid {
     return n;
   }
 
+  // The brick owning cell `c` (its corner 0), or -1 when none of the grid's bricks does
+  // (outside the grid or the box).
+  std::int64_t cell_brick(const std::int64_t c[3]) const {
+    Dims b;
+    for (int a = 0; a < 3; ++a) {
+      if (c[a] < lo_[a] || c[a] + 1 > hi_[a]) return -1;
+      b[a] = std::min(c[a] / brick_ - first_[a], counts_[a] - 1);
+    }
+    return index(b);
+  }
+
   // The box grown by `halo` samples on every side, clipped to the grid.
   BrickBox with_halo(const BrickBox& b, std::int64_t halo) const {
     BrickBox h;

@@ -92,4 +92,28 @@ BrickRanges compute_brick_ranges(const VolumeSource& source, const BrickGrid& gr
   return out;
 }
 
+BrickRanges grown_ranges(const BrickRanges& ranges, std::int64_t halo) {
+  if (halo == 0) return ranges;
+  if (halo < 0 || halo > ranges.brick) throw Error(ErrorCode::Internal, "a brick halo past the next brick");
+  BrickRanges out = ranges;
+  const Dims& c = ranges.counts;
+  for (std::int64_t k = 0; k < c[2]; ++k)
+    for (std::int64_t j = 0; j < c[1]; ++j)
+      for (std::int64_t i = 0; i < c[0]; ++i) {
+        double lo = std::nan(""), hi = std::nan("");
+        for (std::int64_t dk = 0; dk < 2 && k + dk < c[2]; ++dk)
+          for (std::int64_t dj = 0; dj < 2 && j + dj < c[1]; ++dj)
+            for (std::int64_t di = 0; di < 2 && i + di < c[0]; ++di) {
+              const std::size_t n = std::size_t((i + di) + c[0] * ((j + dj) + c[1] * (k + dk)));
+              if (!(ranges.min[n] == ranges.min[n])) continue;  // no finite sample
+              lo = lo == lo ? std::min(lo, ranges.min[n]) : ranges.min[n];
+              hi = hi == hi ? std::max(hi, ranges.max[n]) : ranges.max[n];
+            }
+        const std::size_t n = std::size_t(i + c[0] * (j + c[1] * k));
+        out.min[n] = lo;
+        out.max[n] = hi;
+      }
+  return out;
+}
+
 }  // namespace eg

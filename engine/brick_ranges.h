@@ -26,4 +26,11 @@ BrickRanges compute_brick_ranges(const VolumeSource& source, std::int64_t brick,
 BrickRanges compute_brick_ranges(const VolumeSource& source, const BrickGrid& grid, std::int64_t row_begin,
                                  std::int64_t row_end, const ProgressCallback& progress = {});
 
+// The ranges of the bricks' boxes grown by `halo` samples (0 <= halo <= brick) past
+// their high sides, what decides their activity when the cells read that far
+// (surface_halo, engine/cut_policy.h): each brick's range joined with those of the
+// bricks after it along any of the axes. Bricks without a finite sample (NaN, NaN)
+// add nothing.
+BrickRanges grown_ranges(const BrickRanges& ranges, std::int64_t halo);
+
 }  // namespace eg

@@ -60,13 +60,23 @@ struct CutPolicy {
   double warp_distance = 0.4;
 };
 
-// The samples of halo a box needs around its own so that its edges' vertices are the
-// whole grid's (one declaration for the kernel's boxes and the bricks of accel/): the
-// central-difference neighbours of each edge's ends, read by the normals and by every
-// Macet (the warp's per-point move reads the same neighbours: its gradient and the cuts
-// of the point's other edges).
-inline int placement_halo(const CutPolicy& cut, bool normals) noexcept {
-  return normals || cut.macet != Macet::None ? 1 : 0;
+// The stencil of a box of cells: what it reads beyond its own samples (one declaration
+// for the kernels' boxes and the bricks of accel/).
+//
+// surface_halo: the samples past the box's high side whose values decide which of the
+// box's cells have a surface. Cube and Kuhn cells read their own corners only (0); a
+// BCC tetrahedron of a cell joins its centre to the next cell's, the mean of corners one
+// sample past the box (1). A brick whose own samples are all on one side may then still
+// have a surface, so its activity is decided on its box grown by this much.
+inline int surface_halo(Cell cell) noexcept { return cell == Cell::Bcc ? 1 : 0; }
+
+// placement_halo: the samples a box needs around its own so that its cells and its
+// edges' vertices are the whole grid's: the surface halo, and the central-difference
+// neighbours of each edge's ends, read by the normals and by every Macet (the warp's
+// per-point move reads the same neighbours: its gradient and the cuts of the point's
+// other edges).
+inline int placement_halo(const CutPolicy& cut, bool normals, Cell cell = Cell::Cube) noexcept {
+  return std::max(surface_halo(cell), normals || cut.macet != Macet::None ? 1 : 0);
 }
 
 // Macet as a projection (the paper's Section 4.2): the edge midpoint m projected onto

@@ -3,6 +3,9 @@
 // pass's cells. For a grid of X x Y x Z samples:
 //   edge key  3 * (x + X * (y + Y * z)) + axis   for the edge from sample (x, y, z) along axis
 //   cell id   x + X * (y + Y * z)                for the cell with corner 0 at (x, y, z)
+//   lattice edge key  T * (x + X * (y + Y * z)) + type
+//                     for the Marching Tetrahedra lattice edge of `type` (of the lattice's
+//                     T types, engine/tet_lattice.h) based at (x, y, z)
 #pragma once
 
 #include <cstdint>
@@ -36,6 +39,24 @@ inline GridEdge decode_edge(std::uint64_t key, const Dims& grid) {
   GridEdge e;
   e.axis = int(key % 3);
   decode_linear(key / 3, grid, e.p);
+  return e;
+}
+
+// A lattice edge (engine/tet_lattice.h): of `type`, based at p.
+struct LatticeEdge {
+  std::int64_t p[3];
+  int type;
+};
+
+inline std::uint64_t lattice_edge_key(const Dims& grid, int types, std::int64_t x, std::int64_t y, std::int64_t z,
+                                      int type) {
+  return std::uint64_t(types) * linear_index(grid, x, y, z) + std::uint64_t(type);
+}
+
+inline LatticeEdge decode_lattice_edge(std::uint64_t key, const Dims& grid, int types) {
+  LatticeEdge e;
+  e.type = int(key % std::uint64_t(types));
+  decode_linear(key / std::uint64_t(types), grid, e.p);
   return e;
 }
 

@@ -31,6 +31,7 @@
 #include <limits>
 #include <vector>
 
+#include "engine/grid_keys.h"
 #include "engine/progress.h"
 #include "engine/quality.h"
 #include "engine/row_passes.h"
@@ -82,7 +83,14 @@ class Kernel {
         iso_(p.isovalue), gain_(p.cut.gain), rule_(p.cut), normals_(p.normals), face_groups_(p.face_groups),
         types_(lat_.edges.size()),
         progress_(p.progress, 4.0 * double(v.dims[1] * v.dims[2])),
-        stats_(p.stats) {}
+        stats_(p.stats), vertex_edges_(p.vertex_edges) {
+    for (int a = 0; a < 3; ++a) {
+      O_[a] = p.offset[a];
+      G_[a] = p.grid[a];
+      cell_lo_[a] = p.box_lo[a] - p.offset[a];
+      cell_end_[a] = p.box_hi[a] - p.offset[a];
+    }
+  }
 
   Mesh run() {
     const std::int64_t rows = Y_ * Z_;
@@ -94,6 +102,7 @@ class Kernel {
     for_rows(rows, [&](std::int64_t r, Scratch& s) { count_row(r, s); });
     const auto [vertices, triangles] = prefix_sums();
     Mesh mesh = allocate_mesh(vertices, triangles, normals_, face_groups_);
+    if (vertex_edges_) vertex_edges_->resize(vertices);
     for_rows(rows, [&](std::int64_t r, Scratch& s) { place_vertices(r, s, mesh); });
     for_rows(rows, [&](std::int64_t r, Scratch& s) { emit_triangles(r, s, mesh); });
     progress_.finish();
@@ -212,8 +221,12 @@ class Kernel {
   }
 
   // ---- lattice edges -----------------------------------------------------------------
+  // The cell (x, y, z) is the box's and its tetrahedron t lies inside the grid.
+  bool in_box(int axis, std::int64_t c) const { return c >= cell_lo_[axis] && c < cell_end_[axis]; }
+  bool tet_inside(const LatticeTet& t, int axis, std::int64_t c) const { return c + O_[axis] + t.lim[axis] < G_[axis]; }
   bool tet_exists(const LatticeTet& t, std::int64_t x, std::int64_t y, std::int64_t z) const {
-    return x >= 0 && y >= 0 && z >= 0 && x + t.lim[0] < X_ && y + t.lim[1] < Y_ && z + t.lim[2] < Z_;
+    return in_box(0, x) && in_box(1, y) && in_box(2, z) && tet_inside(t, 0, x) && tet_inside(t, 1, y) &&
+           tet_inside(t, 2, z);
   }
   bool tet_has_nan(const LatticeTet& t, std::int64_t x, std::int64_t y, std::int64_t z) const {
     for (const PointRef& p : t.v)
@@ -262,11 +275,11 @@ class Kernel {
     const std::size_t nt = lat_.tets.size();
     for (std::size_t k = 0; k < nt; ++k) {
       const LatticeTet& t = lat_.tets[k];
-      row_ok[k] = y + t.lim[1] < Y_ && z + t.lim[2] < Z_;
+      row_ok[k] = in_box(1, y) && in_box(2, z) && tet_inside(t, 1, y) && tet_inside(t, 2, z);
       for (int i = 0; i < 4; ++i) trow[k][i] = s.row(t.v[i].kind, t.v[i].d[1], t.v[i].d[2], X_) + t.v[i].d[0];
     }
     for (const auto& [first, last] : work)
-    for (std::int64_t x = first, stop = std::min(last, X_ - 1); x < stop; ++x) {
+    for (std::int64_t x = std::max(first, cell_lo_[0]), stop = std::min(last, cell_end_[0]); x < stop; ++x) {
       std::uint8_t any = 0, all = 0xff;
       for (std::size_t i = 0; i < np; ++i) {
         any |= prow[i][x];
@@ -275,7 +288,7 @@ class Kernel {
       if (any == all) continue;  // every point on one side (or all NaN): nothing here
       for (std::size_t k = 0; k < nt; ++k) {
         const LatticeTet& t = lat_.tets[k];
-        if (!row_ok[k] || x + t.lim[0] >= X_) continue;
+        if (!row_ok[k] || !tet_inside(t, 0, x)) continue;
         const std::uint8_t s0 = trow[k][0][x], s1 = trow[k][1][x], s2 = trow[k][2][x], s3 = trow[k][3][x];
         if ((s0 | s1 | s2 | s3) & kNaN) continue;
         const int mask = s0 | (s1 << 1) | (s2 << 2) | (s3 << 3);
@@ -324,9 +337,10 @@ class Kernel {
     return b;
   }
 
-  // Central differences in world units (one-sided at the volume boundary).
+  // Central differences in world units (one-sided at the grid boundary).
   void grid_gradient(std::int64_t x, std::int64_t y, std::int64_t z, double g[3]) const {
-    const std::int64_t p[3] = {x, y, z}, n[3] = {X_, Y_, Z_}, stride[3] = {1, X_, X_ * Y_};
+    const std::int64_t p[3] = {x + O_[0], y + O_[1], z + O_[2]}, stride[3] = {1, X_, X_ * Y_};
+    const std::int64_t* n = G_;
     const std::int64_t i = index(x, y, z);
     for (int a = 0; a < 3; ++a) {
       const std::int64_t lo = p[a] > 0 ? i - stride[a] : i, hi = p[a] + 1 < n[a] ? i + stride[a] : i;
@@ -356,8 +370,11 @@ class Kernel {
     // the cube's vertices bit for bit.
     const Real t_plain = plain_cut(Real(f0), Real(f1), Real(iso_));
     const Real t = cut_parameter(t_plain, rule_);
-    const double ia[3] = {x + 0.5 * e.from_kind, y + 0.5 * e.from_kind, z + 0.5 * e.from_kind};
-    const double ib[3] = {b[0] + 0.5 * e.to.kind, b[1] + 0.5 * e.to.kind, b[2] + 0.5 * e.to.kind};
+    // Global grid coordinates, so that a brick places its vertices as the whole grid does.
+    const double ia[3] = {double(x + O_[0]) + 0.5 * e.from_kind, double(y + O_[1]) + 0.5 * e.from_kind,
+                          double(z + O_[2]) + 0.5 * e.from_kind};
+    const double ib[3] = {double(b[0] + O_[0]) + 0.5 * e.to.kind, double(b[1] + O_[1]) + 0.5 * e.to.kind,
+                          double(b[2] + O_[2]) + 0.5 * e.to.kind};
     float* out = mesh.positions.data() + 3 * id;
     double len2 = 0;
     for (int a = 0; a < 3; ++a) {
@@ -400,8 +417,12 @@ class Kernel {
     const std::int64_t y = r % Y_, z = r / Y_;
     std::size_t id = vertex_base_[std::size_t(r)];
     for (std::size_t t = 0; t < types_; ++t)
-      for_each_edge(s, s.spans, int(t), 0, 0, y, z,
-                    [&](std::int64_t x) { write_vertex(mesh, id++, int(t), x, y, z, s.tally); });
+      for_each_edge(s, s.spans, int(t), 0, 0, y, z, [&](std::int64_t x) {
+        if (vertex_edges_)
+          (*vertex_edges_)[id] = lattice_edge_key(Dims{G_[0], G_[1], G_[2]}, int(types_), x + O_[0], y + O_[1],
+                                                  z + O_[2], int(t));
+        write_vertex(mesh, id++, int(t), x, y, z, s.tally);
+      });
   }
 
   struct TriangleWriter {
@@ -484,6 +505,10 @@ class Kernel {
   const std::size_t types_;
   ProgressReporter progress_;
   ExtractStats* stats_;
+  Buffer<std::uint64_t>* vertex_edges_;
+  // The brick's place in the grid (engine/marching_tetrahedra.h): the global index of the
+  // view's sample 0, the grid's samples, and the box's cells in view indices [lo, end).
+  std::int64_t O_[3], G_[3], cell_lo_[3], cell_end_[3];
   StatsTally tally_;
   std::atomic<bool> has_nan_{false};
   Buffer<RowInfo> rows_;
@@ -498,6 +523,28 @@ Mesh run_kernel(const VolumeView& v, const MarchingTetrahedraParams& p) {
   return Kernel<T>(v, p).run();
 }
 
+// Fills in the whole-grid defaults and checks that a brick's view holds its box and halo.
+MarchingTetrahedraParams resolve_box(const VolumeView& volume, const MarchingTetrahedraParams& in) {
+  MarchingTetrahedraParams p = in;
+  if (p.grid == Dims{0, 0, 0}) {
+    p.grid = volume.dims;
+    p.offset = {0, 0, 0};
+    p.box_lo = {0, 0, 0};
+    p.box_hi = {volume.dims[0] - 1, volume.dims[1] - 1, volume.dims[2] - 1};
+    return p;
+  }
+  const std::int64_t halo = placement_halo(p.cut, p.normals, p.cell);
+  for (int a = 0; a < 3; ++a) {
+    const std::int64_t need_lo = std::max<std::int64_t>(0, p.box_lo[a] - halo);
+    const std::int64_t need_hi = std::min(p.grid[a] - 1, p.box_hi[a] + halo);
+    if (p.box_lo[a] < 0 || p.box_hi[a] >= p.grid[a] || p.box_lo[a] > p.box_hi[a])
+      throw Error(ErrorCode::InvalidArgument, "the brick's box lies outside its grid");
+    if (need_lo < p.offset[a] || need_hi >= p.offset[a] + volume.dims[a])
+      throw Error(ErrorCode::InvalidArgument, "the brick's samples do not cover its box and halo");
+  }
+  return p;
+}
+
 }  // namespace
 
 Mesh marching_tetrahedra(const VolumeView& volume, const MarchingTetrahedraParams& params) {
@@ -505,7 +552,8 @@ Mesh marching_tetrahedra(const VolumeView& volume, const MarchingTetrahedraParam
   if (volume.dims[0] < 2 || volume.dims[1] < 2 || volume.dims[2] < 2) return Mesh{};  // no cells
   if (volume.dims[0] > std::numeric_limits<std::int32_t>::max())
     throw Error(ErrorCode::Unsupported, "volumes wider than 2^31 samples in x are not supported");
-  return with_voxel_type(volume.type, [&](auto tag) { return run_kernel<voxel_of<decltype(tag)>>(volume, params); });
+  const MarchingTetrahedraParams resolved = resolve_box(volume, params);
+  return with_voxel_type(volume.type, [&](auto tag) { return run_kernel<voxel_of<decltype(tag)>>(volume, resolved); });
 }
 
 }  // namespace eg

@@ -55,11 +55,26 @@ struct MarchingTetrahedraParams {
   CutPolicy cut;             // gain only (Macet is for cube cells)
   ProgressCallback progress;
   ExtractStats* stats = nullptr;  // vertices_moved / max_displacement of the gain, flat_gradients
+
+  // A brick of a larger grid (out of core; accel/), as for the cube kernel
+  // (engine/marching_cubes.h): the view holds the samples from `offset` (the global
+  // index of its sample (0,0,0)) on, the whole grid has `grid` samples, and only the
+  // tetrahedra of the cells whose corners lie in the global sample box [box_lo, box_hi]
+  // (inclusive) are extracted, with the vertices of their edges. Positions and the
+  // boundary rules use global indices, so a brick gives its vertices bit for bit as the
+  // whole grid would. The view must hold the box grown by placement_halo
+  // (engine/cut_policy.h) where the grid does. Default (grid all zero): the whole view.
+  Dims offset{0, 0, 0};
+  Dims grid{0, 0, 0};
+  Dims box_lo{0, 0, 0}, box_hi{0, 0, 0};
+  // When given, receives the global lattice edge key (engine/grid_keys.h) of every vertex.
+  Buffer<std::uint64_t>* vertex_edges = nullptr;
 };
 
 // The parameters come from plan_extraction (engine/extract_options.h), which validated
-// them. Runs in the caller's oneTBB arena. Throws Error(Unsupported) for more than
-// 2^32 - 1 vertices and Error(Cancelled) when progress returns false.
+// them. Runs in the caller's oneTBB arena. Throws Error(InvalidArgument) when a brick's
+// view does not hold its box and halo, Error(Unsupported) for more than 2^32 - 1
+// vertices and Error(Cancelled) when progress returns false.
 Mesh marching_tetrahedra(const VolumeView& volume, const MarchingTetrahedraParams& params);
 
 }  // namespace eg

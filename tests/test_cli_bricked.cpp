@@ -38,7 +38,7 @@ void expect_same_counts(const Mesh& a, const Mesh& b) {
 TEST(CliBricked, RawWithAMemoryLimitGivesTheInCoreMesh) {
   TempDir tmp;
   const std::string raw = demo_raw(tmp);
-  for (const char* mode : {"--plain", ""}) {
+  for (const char* mode : {"--plain", "", "--cell kuhn", "--cell bcc --normals"}) {
     SCOPED_TRACE(mode);
     const std::string common = "extract '" + raw + "' --iso 140.5 -q " + mode;
     ASSERT_EQ(run_cli(common + " -o '" + tmp.file("in.ply") + "'").exit_code, 0);
@@ -108,7 +108,6 @@ TEST(CliBricked, BadInputsAreRefusedAndLeaveNothing) {
   expect_refused("extract '" + raw + "' --iso 140.5 --memory-limit 4K -o '" + out + "'", out, "memory limit");
   expect_refused("extract '" + raw + "' --iso 140.5 --memory-limit lots -o '" + out + "'", out, "memory-limit");
   expect_refused("extract '" + kDemo + "' --iso 140.5 --memory-limit 64M -o '" + out + "'", out, "edgegroups brick");
-  expect_refused("extract '" + raw + "' --iso 140.5 --brick 16 --cell kuhn -o '" + out + "'", out, "cube");
   expect_refused("extract '" + raw + "' --iso 140.5 --brick 16 -o '" + tmp.file("no/such/dir/m.ply") + "'",
                  tmp.file("no/such/dir/m.ply"), "m.ply");
   test::write_file(tmp.file("short_98x34x34_uint8.raw"), std::string(1000, '\0'));

@@ -98,23 +98,73 @@ class GridStreamWriter : public openvdb::io::Archive {
     openvdb::io::setDataCompression(os_, compression);
     openvdb::io::setWriteGridStatsMetadata(os_, isGridStatsMetadataEnabled());
     writeHeader(os_, /*seekable=*/true);
+    uuid_at_ = std::int64_t(os_.tellp()) - kUuidChars;  // the header ends with the file's UUID
     openvdb::MetaMap().writeMeta(os_);
     os_.write(reinterpret_cast<const char*>(&grid_count), sizeof grid_count);
   }
 
+  // Archive::writeGrid into memory, without its "__delayedload" metadata: that stores
+  // every leaf's compressed size, found by compressing the leaf (so every grid was
+  // compressed twice, a third of the conversion's time), for OpenVDB's delayed loading,
+  // which our reader does not use (io/vdb_tiled_source.cpp reads a tile whole, and
+  // vdb::initialize drops that metadata on reading) and which OpenVDB does without, as
+  // for files older than it. Every other byte is what writeGrid writes.
   std::string serialize(const openvdb::GridBase::ConstPtr& grid) const {
     std::ostringstream os(std::ios::binary);
     auto metadata = std::make_shared<openvdb::io::StreamMetadata>(*stream_metadata_);
+    metadata->setHalfFloat(grid->saveFloatAsHalf());
+    metadata->gridMetadata() = static_cast<const openvdb::MetaMap&>(*grid);
     openvdb::io::setStreamMetadataPtr(os, metadata, /*transfer=*/false);
     openvdb::io::setVersion(os, openvdb::io::getLibraryVersion(os_), openvdb::io::getFormatVersion(os_));
     openvdb::io::setDataCompression(os, compression());
     openvdb::io::setWriteGridStatsMetadata(os, isGridStatsMetadataEnabled());
     openvdb::io::GridDescriptor descriptor(grid->getName(), grid->type(), grid->saveFloatAsHalf());
-    writeGrid(descriptor, grid, os, /*seekable=*/true);
+    descriptor.writeHeader(os);
+    const std::streamoff offsets_at = os.tellp();
+    descriptor.writeStreamPos(os);  // patched below, once the offsets are known
+    descriptor.setGridPos(os.tellp());
+    setGridCompression(os, *grid);
+    if (openvdb::io::getWriteGridStatsMetadata(os)) {
+      const openvdb::GridBase::Ptr copy = openvdb::ConstPtrCast<openvdb::GridBase>(grid->copyGrid());  // shallow
+      copy->addStatsMetadata();
+      copy->insertMeta(openvdb::GridBase::META_FILE_COMPRESSION,
+                       openvdb::StringMetadata(openvdb::io::compressionToString(compression())));
+      copy->writeMeta(os);
+    } else {
+      grid->writeMeta(os);
+    }
+    grid->writeTransform(os);
+    grid->writeTopology(os);
+    descriptor.setBlockPos(os.tellp());
+    grid->writeBuffers(os);
+    descriptor.setEndPos(os.tellp());
+    os.seekp(offsets_at, std::ios_base::beg);
+    descriptor.writeStreamPos(os);
+    descriptor.seekToEnd(os);
     return std::move(os).str();
   }
 
-  void append(std::string bytes) {
+  // A hash of one grid's serialized bytes, to derive the file's UUID from its content
+  // (finish): computed where the grids are serialized, in parallel.
+  static std::uint64_t content_hash(const std::string& bytes) {
+    // Four independent lanes of 8-byte words (fast: the hash is no cost next to
+    // compression), mixed at the end.
+    std::uint64_t lane[4] = {0x9e3779b97f4a7c15ULL ^ bytes.size(), 1, 2, 3};
+    constexpr std::uint64_t kPrime = 0x100000001b3ULL;
+    std::size_t i = 0;
+    for (; i + 32 <= bytes.size(); i += 32)
+      for (int k = 0; k < 4; ++k) {
+        std::uint64_t w;
+        std::memcpy(&w, bytes.data() + i + 8 * k, 8);
+        lane[k] = (lane[k] ^ w) * kPrime;
+      }
+    std::uint64_t h = mix(lane[0]) ^ mix(lane[1] + 1) ^ mix(lane[2] + 2) ^ mix(lane[3] + 3);
+    for (; i < bytes.size(); ++i) h = (h ^ std::uint8_t(bytes[i])) * kPrime;
+    return mix(h);
+  }
+
+  void append(std::string bytes, std::uint64_t hash) {
+    hash_ = mix(hash_ ^ hash) + std::uint64_t(written_);
     // The descriptor: three length-prefixed strings (name, type, instance parent), then
     // the grid, block and end offsets, here relative to the start of `bytes`.
     std::size_t at = 0;
@@ -134,9 +184,21 @@ class GridStreamWriter : public openvdb::io::Archive {
     ++written_;
   }
 
+  // The UUID OpenVDB's header gives the file is random; ours is a hash of the grids, so
+  // that the same input and options give the same bytes, whatever the threads.
   void finish() {
     if (written_ != expected_)
       throw Error(ErrorCode::Internal, "wrote " + std::to_string(written_) + " of " + std::to_string(expected_) + " grids");
+    char uuid[kUuidChars + 1];
+    const std::uint64_t a = mix(hash_), b = mix(hash_ ^ 0x2545f4914f6cdd1dULL);
+    // 8-4-4-4-12 hex digits, version 8 (custom) and the RFC 4122 variant.
+    std::snprintf(uuid, sizeof uuid, "%08x-%04x-8%03x-%04x-%012llx", unsigned(a >> 32), unsigned(a >> 16 & 0xffff),
+                  unsigned(a & 0xfff), unsigned(0x8000 | (b >> 48 & 0x3fff)),
+                  static_cast<unsigned long long>(b & 0xffffffffffffULL));
+    const std::streampos end = os_.tellp();
+    os_.seekp(uuid_at_);
+    os_.write(uuid, kUuidChars);
+    os_.seekp(end);
     os_.flush();
   }
 
@@ -144,6 +206,14 @@ class GridStreamWriter : public openvdb::io::Archive {
   std::ostream& os_;
   std::int32_t expected_;
   std::int32_t written_ = 0;
+  static constexpr int kUuidChars = 36;
+  std::int64_t uuid_at_ = 0;
+  std::uint64_t hash_ = 0;
+  static std::uint64_t mix(std::uint64_t x) {  // splitmix64's finalizer
+    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+    return x ^ (x >> 31);
+  }
   openvdb::io::StreamMetadata::Ptr stream_metadata_;
 };
 
@@ -216,7 +286,9 @@ typename GridT::Ptr build_tile(const T* slices, const Dims& dims, std::int64_t z
                 continue;
               }
               all_tiles_equal = false;
-              auto* leaf = new LeafT(c, ValueT(0), /*active=*/false);
+              // Without a buffer (data() allocates it unfilled): filling it first was a
+              // tenth of the conversion.
+              auto* leaf = new LeafT(openvdb::PartialCreate(), c, ValueT(0), /*active=*/false);
               std::memcpy(leaf->buffer().data(), block, sizeof block);
               if (full) {
                 leaf->setValuesOn();
@@ -362,6 +434,7 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
     for (std::int64_t first = 0; first < layer_tiles; first += std::int64_t(batch)) {
       const std::size_t n = std::size_t(std::min<std::int64_t>(std::int64_t(batch), layer_tiles - first));
       std::vector<std::string> bytes(n);
+      std::vector<std::uint64_t> hashes(n);
       std::vector<TileCounts> counts(n);
       tbb::parallel_for(std::size_t(0), n, [&](std::size_t t) {
         const std::int64_t i = (first + std::int64_t(t)) % tiles[0], j = (first + std::int64_t(t)) / tiles[0];
@@ -379,9 +452,10 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
         if (index + 1 == grid_count)
           grid->insertMeta(vdb::kRangesKey, openvdb::StringMetadata(ranges_text(ranges, 0, ranges.min.size())));
         bytes[t] = writer.serialize(grid);
+        hashes[t] = GridStreamWriter::content_hash(bytes[t]);
       });
       for (std::size_t t = 0; t < n; ++t) {
-        writer.append(std::move(bytes[t]));
+        writer.append(std::move(bytes[t]), hashes[t]);
         report.leaves += counts[t].leaves;
         report.tiles += counts[t].tiles;
       }

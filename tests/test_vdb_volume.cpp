@@ -4,6 +4,7 @@
 // OpenVDB itself open, bad files fail with one line, and the `edgegroups brick` command.
 #include <gtest/gtest.h>
 #include <openvdb/openvdb.h>
+#include <tbb/task_arena.h>
 
 #include <thread>
 
@@ -209,6 +210,30 @@ TEST(VdbVolume, EveryCompressionRoundTrips) {
     options.compression = compression;
     const Converted c = convert(dir, {20, 30, 10}, VoxelType::Float32, options);
     expect_boxes_match(*open_volume_source(c.vdb), c.bytes, 10);
+  }
+}
+
+TEST(VdbVolume, SameBytesForAnyThreadCount) {
+  // Tiles are built and compressed in parallel and written in file order: the file must
+  // not depend on the threads. Several tile layers, partial tiles, every compression.
+  for (auto compression : {io::VdbCompression::Blosc, io::VdbCompression::Zip, io::VdbCompression::None}) {
+    SCOPED_TRACE(io::vdb_compression_name(compression));
+    TempDir dir;
+    const Dims d{150, 70, 140};
+    const std::string raw = dir.file(raw_name(d, VoxelType::UInt8));
+    write_file(raw, random_volume(d, VoxelType::UInt8, 7));
+    io::VdbWriteOptions options;
+    options.compression = compression;
+    std::string first;
+    for (int threads : {1, 2, 3}) {
+      const std::string out = dir.file("t" + std::to_string(threads) + ".vdb");
+      tbb::task_arena(threads).execute([&] { io::convert_to_vdb(raw, {}, out, options); });
+      const std::string bytes = read_file(out);
+      ASSERT_GT(bytes.size(), 1000u);
+      if (first.empty()) first = bytes;
+      EXPECT_TRUE(bytes == first) << threads << " threads";
+    }
+    expect_boxes_match(*open_volume_source(dir.file("t2.vdb")), read_file(raw), 10);
   }
 }
 

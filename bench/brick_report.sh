@@ -4,7 +4,8 @@
 #
 # Usage: bench/brick_report.sh [BUILD_DIR]         (default: build)
 # Environment: EG_DATA_DIR (bench/lib.sh), COMPRESSIONS (default "blosc zip none"),
-#   BRICK (default 64), ONLY (datasets whose name or label contains this string).
+#   BRICK (default 64), TILE (samples per tile grid, `brick --tile`; default the CLI's),
+#   ONLY (datasets whose name or label contains this string).
 # Datasets: the "paper" and "more" sets of bench/datasets.tsv (every file once).
 # Prints a Markdown table on stdout. MB/s is decompressed voxel bytes per second of the
 # whole conversion (gunzip of the .raw.gz input, ranges, tree building, compression,
@@ -14,6 +15,8 @@ bench_build "${1:-}"
 bench_require_cli
 bench_require_data
 brick=${BRICK:-64}
+tile_args=()
+[ -n "${TILE:-}" ] && tile_args=(--tile "$TILE")
 bench_cases paper more
 
 echo "| dataset | voxels | compression | tiles | raw MB | vdb MB | ratio | seconds | MB/s |"
@@ -21,7 +24,7 @@ echo "|---|---|---|---|---|---|---|---|---|"
 for c in "${cases[@]}"; do
   IFS=$'\t' read -r name _ file _ <<<"$c"
   for compression in ${COMPRESSIONS:-blosc zip none}; do
-    line=$("$cli" brick "$data/$file" -o "$tmp/$name.vdb" --brick "$brick" --compression "$compression")
+    line=$("$cli" brick "$data/$file" -o "$tmp/$name.vdb" --brick "$brick" "${tile_args[@]}" --compression "$compression")
     # "wrote P: X x Y x Z T (N voxels), B bricks of S, L leaves, T tiles, G tile grids of E, I MB in, O MB out, S s, R MB/s"
     echo "$line" | awk -v name="$name" -v c="$compression" '{
       gsub(/[(),]/, "");

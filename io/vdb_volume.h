@@ -25,6 +25,10 @@
 //   reads one tile instead of up to eight. Neighbouring grids so overlap by one sample,
 //   with equal values. Every grid is an ordinary grid in the same index space, so
 //   another tool can read any of them, or all of them as parts of one volume.
+// - No "__delayedload" metadata (OpenVDB's per-leaf index for delayed loading: it costs a
+//   second compression of every leaf, and our reader reads tiles whole), and the header's
+//   UUID is a hash of the grids instead of random: the same input and options give the
+//   same file, byte for byte, whatever the thread count.
 // - Grid metadata. Every grid: edgegroups_format (int 2), edgegroups_box_min and
 //   edgegroups_box_max (vec3i: the samples it holds, apron included, inclusive). The first grid also:
 //   edgegroups_dims (vec3i), edgegroups_voxel_type ("uint16", ...), edgegroups_spacing

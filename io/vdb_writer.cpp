@@ -5,7 +5,7 @@
 #include <openvdb/io/GridDescriptor.h>
 #include <openvdb/io/io.h>
 #include <tbb/info.h>
-#include <tbb/parallel_for.h>
+#include <tbb/parallel_pipeline.h>
 
 #include <algorithm>
 #include <chrono>
@@ -402,9 +402,9 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
   const std::int64_t layer_bricks = bricks.counts()[0] * bricks.counts()[1];
   const std::size_t slice = std::size_t(reader.slice_bytes());
   const auto transform = index_to_world(info);
-  // Tiles built and compressed at once: enough to keep every thread busy, few enough
-  // that their trees and bytes stay small next to the slab of input.
-  const std::size_t batch = std::size_t(4 * tbb::info::default_concurrency());
+  // Tiles in flight: enough to keep every thread busy, few enough that their trees and
+  // bytes stay small next to the slab of input.
+  const std::size_t tokens = std::size_t(4 * tbb::info::default_concurrency());
 
   // Slices [z0, z1] of a tile layer: its own and the next layer's first, which the
   // ranges of its last brick layer include. That slice stays for the next layer.
@@ -431,36 +431,55 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
     }
 
     const std::int64_t layer_tiles = tiles[0] * tiles[1];
-    for (std::int64_t first = 0; first < layer_tiles; first += std::int64_t(batch)) {
-      const std::size_t n = std::size_t(std::min<std::int64_t>(std::int64_t(batch), layer_tiles - first));
-      std::vector<std::string> bytes(n);
-      std::vector<std::uint64_t> hashes(n);
-      std::vector<TileCounts> counts(n);
-      tbb::parallel_for(std::size_t(0), n, [&](std::size_t t) {
-        const std::int64_t i = (first + std::int64_t(t)) % tiles[0], j = (first + std::int64_t(t)) / tiles[0];
-        // The tile and its apron: the first sample past it on each axis, so that a brick
-        // of cells inside the tile (which needs one sample past its last cell) reads one
-        // tile. The slab holds that slice in z already, for the ranges.
-        const Box box{{i * tile, j * tile, z0},
-                      {std::min(i * tile + tile + 1, d[0]), std::min(j * tile + tile + 1, d[1]), z0 + have}};
-        typename GridT::Ptr grid = build_tile<T, GridT>(samples, d, z0, box, counts[t]);
-        const std::int64_t index = written + std::int64_t(t);
-        grid->setName(vdb::tile_grid_name(grid_count, i, j, k));
-        grid->setTransform(transform->copy());
-        set_metadata(*grid, box);
-        if (index == 0) set_volume_metadata(*grid, info, options, tile, grid_count);
-        if (index + 1 == grid_count)
-          grid->insertMeta(vdb::kRangesKey, openvdb::StringMetadata(ranges_text(ranges, 0, ranges.min.size())));
-        bytes[t] = writer.serialize(grid);
-        hashes[t] = GridStreamWriter::content_hash(bytes[t]);
-      });
-      for (std::size_t t = 0; t < n; ++t) {
-        writer.append(std::move(bytes[t]), hashes[t]);
-        report.leaves += counts[t].leaves;
-        report.tiles += counts[t].tiles;
-      }
-      written += std::int64_t(n);
-    }
+    // Tiles go through a pipeline: built and compressed in parallel, appended in file
+    // order as soon as each is ready, so that appending overlaps the other tiles' work
+    // (batches with a barrier left a core idle at every batch's end).
+    struct Serialized {
+      std::string bytes;
+      std::uint64_t hash = 0;
+      TileCounts counts;
+    };
+    std::int64_t next = 0;
+    tbb::parallel_pipeline(
+        tokens,
+        tbb::make_filter<void, std::int64_t>(tbb::filter_mode::serial_in_order,
+                                             [&](tbb::flow_control& fc) -> std::int64_t {
+                                               if (next == layer_tiles) {
+                                                 fc.stop();
+                                                 return 0;
+                                               }
+                                               return next++;
+                                             }) &
+            tbb::make_filter<std::int64_t, std::shared_ptr<Serialized>>(
+                tbb::filter_mode::parallel,
+                [&](std::int64_t t) {
+                  auto out = std::make_shared<Serialized>();
+                  const std::int64_t i = t % tiles[0], j = t / tiles[0];
+                  // The tile and its apron: the first sample past it on each axis, so that
+                  // a brick of cells inside the tile (which needs one sample past its last
+                  // cell) reads one tile. The slab holds that slice in z already, for the
+                  // ranges.
+                  const Box box{{i * tile, j * tile, z0},
+                                {std::min(i * tile + tile + 1, d[0]), std::min(j * tile + tile + 1, d[1]), z0 + have}};
+                  typename GridT::Ptr grid = build_tile<T, GridT>(samples, d, z0, box, out->counts);
+                  const std::int64_t index = written + t;
+                  grid->setName(vdb::tile_grid_name(grid_count, i, j, k));
+                  grid->setTransform(transform->copy());
+                  set_metadata(*grid, box);
+                  if (index == 0) set_volume_metadata(*grid, info, options, tile, grid_count);
+                  if (index + 1 == grid_count)
+                    grid->insertMeta(vdb::kRangesKey, openvdb::StringMetadata(ranges_text(ranges, 0, ranges.min.size())));
+                  out->bytes = writer.serialize(grid);
+                  out->hash = GridStreamWriter::content_hash(out->bytes);
+                  return out;
+                }) &
+            tbb::make_filter<std::shared_ptr<Serialized>, void>(tbb::filter_mode::serial_in_order,
+                                                                [&](const std::shared_ptr<Serialized>& tile_out) {
+                                                                  writer.append(std::move(tile_out->bytes), tile_out->hash);
+                                                                  report.leaves += tile_out->counts.leaves;
+                                                                  report.tiles += tile_out->counts.tiles;
+                                                                }));
+    written += layer_tiles;
 
     if (have > z1 - z0) std::memmove(slab.data(), slab.data() + std::size_t(z1 - z0) * slice, slice);
     carried = have - (z1 - z0);

@@ -100,7 +100,14 @@ void put_u32(std::string& bytes, std::size_t at, std::uint32_t v) { std::memcpy(
 
 TEST(VdbCheck, DelayedLoadMetadataIsIgnored) {
   TempDir dir;
-  const std::string path = ball_vdb(dir, "blosc");
+  // `edgegroups brick` writes none (io/vdb_writer.cpp); OpenVDB's own writer does.
+  EXPECT_EQ(read_file(ball_vdb(dir, "blosc")).find("__delayedload"), std::string::npos);
+  openvdb::initialize();
+  auto grid = openvdb::FloatGrid::create(0.0f);
+  grid->tree().fill(openvdb::CoordBBox({0, 0, 0}, {11, 11, 11}), 1.0f, true);
+  grid->tree().setValue(openvdb::Coord(5, 6, 7), 3.0f);  // a leaf, so the metadata has an entry
+  const std::string path = dir.file("plain.vdb");
+  openvdb::io::File(path).write({grid});
   const std::string good = read_file(path);
   // "__delayedload" (type name), then its size, then its leaf count: made absurd.
   std::string bad = good;

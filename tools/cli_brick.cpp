@@ -17,6 +17,7 @@ struct BrickArgs {
   std::string input, output;
   VolumeArgs volume;  // --dims, --type, --spacing, --origin (tools/cli_volume_args.h)
   int brick = 64;
+  int tile = 0;  // 0: the library's default (io::VdbWriteOptions::tile)
   std::string compression = "blosc";
   bool quiet = false;
 };
@@ -25,6 +26,7 @@ void run_brick(const BrickArgs& a) {
   check_distinct_files({{"the input", a.input, false}, {"-o", a.output, true}});
   io::VdbWriteOptions options;
   options.brick = a.brick;
+  options.tile = a.tile;
   options.compression = *io::parse_vdb_compression(a.compression);  // checked by CLI11
   const io::VdbWriteReport r =
       io::convert_to_vdb(a.input, read_options(a.volume), a.output, options, progress_bar(progress_enabled(a.quiet), "bricking"));
@@ -58,6 +60,10 @@ void add_brick_command(CLI::App& app) {
   cmd->add_option("--brick", args->brick, "Cells per brick edge for the stored value ranges")
       ->check(CLI::IsMember({32, 64}))
       ->capture_default_str();
+  cmd->add_option("--tile", args->tile,
+                  "Samples per tile edge (one grid per tile): a multiple of --brick up to 4096; larger tiles "
+                  "make a smaller file (the one-sample apron of each tile costs less), and each read a larger "
+                  "one. Default: 64 (one brick of 64, two of 32)");
   cmd->add_option("--compression", args->compression, "Compression of the voxel data: blosc, zip or none")
       ->check(CLI::IsMember({"blosc", "zip", "none"}))
       ->capture_default_str();

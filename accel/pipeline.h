@@ -13,7 +13,9 @@ namespace eg {
 struct BrickRun {
   // The bricks to extract: a run of the global order (accel/brick_order.h), whose
   // vertices are welded among themselves only. Null: every active brick (from the
-  // source's stored ranges, or a pass that computes them).
+  // source's stored ranges, or a pass that computes them; for BCC cells, ranges grown
+  // by surface_halo, engine/cut_policy.h: a caller choosing the run must include the
+  // bricks active that way).
   const std::vector<std::uint32_t>* bricks = nullptr;
   // When given, receives the grid edge (engine/grid_keys.h) of every vertex passed to the
   // sink, in vertex id order.

@@ -5,8 +5,12 @@
 
 namespace eg {
 
+// A quarter: in the default mode the repair pass's samples and its window of mesh slabs
+// share the rest with the bricks in flight. On 1024^3 from .vdb with a 512M limit the
+// default mode peaked at 609 MiB with half, 455 MiB with a quarter; plain mode read the
+// same file bytes (326 MB) with either, and peaked at 203 instead of 319 MiB.
 std::size_t BrickOptions::tile_cache_bytes(std::size_t memory_limit, int sources) noexcept {
-  return memory_limit / 2 / std::size_t(sources > 1 ? sources : 1);
+  return memory_limit / 4 / std::size_t(sources > 1 ? sources : 1);
 }
 
 BrickOptions BrickOptions::for_source(const VolumeSource& source, std::size_t memory_limit,

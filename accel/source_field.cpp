@@ -14,14 +14,20 @@ namespace {
 class SourceField final : public SampleField {
  public:
   SourceField(const VolumeSource& source, std::size_t cache_bytes)
-      : source_(source), info_(source.info()), capacity_(std::max<std::size_t>(1, cache_bytes / kTileBytes)) {
+      : source_(source),
+        info_(source.info()),
+        capacity_(std::max<std::size_t>(1, cache_bytes / (kTileSamples * voxel_size(info_.type)))) {
     for (int a = 0; a < 3; ++a) tiles_[a] = (info_.dims[a] + kTile - 1) / kTile;
   }
 
   double value(std::int64_t x, std::int64_t y, std::int64_t z) const override {
     const std::int64_t t[3] = {x / kTile, y / kTile, z / kTile};
     const std::shared_ptr<const Tile> tile = fetch(t[0] + tiles_[0] * (t[1] + tiles_[1] * t[2]), t);
-    return tile->values[std::size_t((x - tile->lo[0]) + tile->n[0] * ((y - tile->lo[1]) + tile->n[1] * (z - tile->lo[2])))];
+    const std::size_t i = std::size_t((x - tile->lo[0]) + tile->n[0] * ((y - tile->lo[1]) + tile->n[1] * (z - tile->lo[2])));
+    return with_voxel_type(info_.type, [&](auto tag) {
+      using T = voxel_of<decltype(tag)>;
+      return double(reinterpret_cast<const T*>(tile->bytes.data())[i]);
+    });
   }
   Dims dims() const override { return info_.dims; }
   Vec3 spacing() const override { return info_.spacing; }
@@ -30,10 +36,10 @@ class SourceField final : public SampleField {
 
  private:
   static constexpr std::int64_t kTile = 32;
-  static constexpr std::size_t kTileBytes = std::size_t(kTile * kTile * kTile) * sizeof(double);
+  static constexpr std::size_t kTileSamples = std::size_t(kTile * kTile * kTile);
   struct Tile {
     Dims lo{}, n{};
-    std::vector<double> values;
+    Buffer<unsigned char> bytes;  // the samples in the volume's type: 8x more tiles than doubles for uint8
   };
   using Recency = std::list<std::int64_t>;  // tile indices, most recently used first
   struct Entry {
@@ -58,14 +64,7 @@ class SourceField final : public SampleField {
       hi[a] = std::min(info_.dims[a], tile->lo[a] + kTile) - 1;
       tile->n[a] = hi[a] - tile->lo[a] + 1;
     }
-    Buffer<unsigned char> bytes;
-    source_.read_box(tile->lo, hi, bytes);
-    tile->values.resize(std::size_t(tile->n[0] * tile->n[1] * tile->n[2]));
-    with_voxel_type(info_.type, [&](auto tag) {
-      using T = voxel_of<decltype(tag)>;
-      const T* v = reinterpret_cast<const T*>(bytes.data());
-      for (std::size_t i = 0; i < tile->values.size(); ++i) tile->values[i] = double(v[i]);
-    });
+    source_.read_box(tile->lo, hi, tile->bytes);
     if (cache_.size() >= capacity_) {
       cache_.erase(recency_.back());
       recency_.pop_back();

@@ -13,7 +13,7 @@
 namespace eg {
 
 // The source must outlive the field. Thread-safe. cache_bytes bounds the samples kept
-// (as doubles; at least one tile of 32^3 is kept): the least recently used tiles go.
+// (in the volume's type; at least one tile of 32^3 is kept): the least recently used tiles go.
 std::unique_ptr<SampleField> source_sample_field(const VolumeSource& source, std::size_t cache_bytes);
 
 }  // namespace eg

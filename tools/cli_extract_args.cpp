@@ -86,7 +86,7 @@ void add_extract_flags(CLI::App* cmd, ExtractArgs& args) {
   cmd->add_flag("-q,--quiet", args.quiet, "No progress and no report on stdout");
   cmd->add_option("--memory-limit", args.memory_limit,
                   "Extract out of core, brick by brick, keeping the bricks and mesh pieces in flight\n"
-                  "(and, for a .vdb, the tiles it caches: half of it) under this size (e.g. 512M, 2G);\n"
+                  "(and, for a .vdb, the tiles it caches: a quarter of it) under this size (e.g. 512M, 2G);\n"
                   "the mesh streams to OUT")
       ->check([](const std::string& s) { return valid_byte_size(s) ? std::string() : "expected a size like 512M or 2G"; });
   cmd->add_option("--brick", args.brick,

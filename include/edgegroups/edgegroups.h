@@ -497,10 +497,10 @@ struct BrickOptions {
   std::size_t memory_limit = 0;
 
   // The out-of-core policy for one memory limit (0: none), in one place. Open the source
-  // with ReadOptions::cache_bytes = tile_cache_bytes(limit) (half of it for a .vdb's
+  // with ReadOptions::cache_bytes = tile_cache_bytes(limit) (a quarter of it for a .vdb's
   // decoded tiles); for_source then gives the bricks in flight what the source's cache
   // leaves of the limit, and the brick size the source stored its ranges for (64, then
-  // 32; otherwise 64). With a values source (below) both caches share that half
+  // 32; otherwise 64). With a values source (below) both caches share that quarter
   // (tile_cache_bytes(limit, 2) each), and `values` is set.
   static std::size_t tile_cache_bytes(std::size_t memory_limit, int sources = 1) noexcept;
   static BrickOptions for_source(const VolumeSource& source, std::size_t memory_limit,

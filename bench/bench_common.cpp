@@ -22,7 +22,7 @@ namespace {
       "          [--iso V] [--spacing sx,sy,sz] [--threads T] [--repeat N] [--min-time S]\n"
       "          [--name NAME]"
       " [--table classic|edgegroup|dynamic] [--complement]\n"
-      "          [--mode plain|quality|quality-repair] [--displace G] [--macet none|projection|transform]\n"
+      "          [--mode plain|quality|quality-repair] [--displace G] [--macet none|projection|transform|warp]\n"
       "          [--macet-strength F] [--normals] [--repair|--no-repair] [--repair-threshold Q]\n"
       "          [--repair-passes N] [--stats] [--checksum]\n"
       "Extracts the isosurface N times (default 5) and prints one JSON line.\n"
@@ -43,7 +43,7 @@ namespace {
       "                    quality-repair (alias repair): quality + --repair (the CLI's default).\n"
       "                    --table and the options below, when given, win over the mode\n"
       "  --displace G      Perlin gain on the cut parameter (0: off)\n"
-      "  --macet M         none, projection or transform\n"
+      "  --macet M         none, projection, transform or warp\n"
       "  --macet-strength F  fraction of the Macet move made\n"
       "  --normals         also compute per-vertex normals\n"
       "  --repair, --no-repair  the repair pass (engine/repair.h) on or off\n"
@@ -184,7 +184,7 @@ Options parse_options(int argc, char** argv, const char* program) {
       if (!parse_double(value, v) || v < 0 || v >= 1) fail(program, "bad --displace '" + value + "'");
       o.displace = v;
     } else if (arg == "--macet") {
-      if (value != "none" && value != "projection" && value != "transform")
+      if (value != "none" && value != "projection" && value != "transform" && value != "warp")
         fail(program, "bad --macet '" + value + "'");
       o.macet = value;
     } else if (arg == "--macet-strength") {

@@ -26,6 +26,7 @@
 #include "engine/dynamic_triangulation.h"
 #include "engine/edge_groups.h"
 #include "engine/quality.h"
+#include "engine/row_cache.h"
 #include "engine/cut_policy.h"
 #include "engine/voxel_dispatch.h"
 #include "engine/progress.h"
@@ -83,15 +84,25 @@ struct PolygonWork {
 // cell cases of one row. Rows are padded to whole words of state bits.
 struct Scratch {
   explicit Scratch(std::int64_t X)
-      : stride(padded(X)), states(4 * stride), cases(std::size_t(X)), edges(std::size_t(X)),
-        gradients(9 * stride * sizeof(double)) {}
+      : stride(padded(X)), states(4 * stride), cases(std::size_t(X)), edges(std::size_t(X)) {}
   static std::size_t padded(std::int64_t X) { return std::size_t((X + 63) & ~std::int64_t(63)); }
   std::size_t stride;
   Buffer<std::uint8_t> states;
   Buffer<std::uint8_t> cases;
   Buffer<std::int32_t> edges;  // x of the active edges of one axis of a row
-  Buffer<char> gradients;      // 3 rows x 3 components, in the placement precision (at most double)
-  Buffer<char> warp;           // Macet::Warp: 3 rows x WarpRow's 5 arrays, made on first use
+  // The gradients (and the warp) of the sample rows the vertex pass reads
+  // (engine/row_cache.h), in the placement precision, made on first use.
+  std::unique_ptr<RowCache<float>> float_rows;
+  std::unique_ptr<RowCache<double>> double_rows;
+  template <class Real>
+  RowCache<Real>& row_cache(int arrays) {
+    auto& c = [&]() -> std::unique_ptr<RowCache<Real>>& {
+      if constexpr (std::is_same_v<Real, float>) return float_rows;
+      else return double_rows;
+    }();
+    if (!c) c = std::make_unique<RowCache<Real>>(stride, arrays);
+    return *c;
+  }
   // One batch of edges to place (engine/vertex_placement.h), made on first use.
   std::unique_ptr<EdgeBatch<float>> float_batch;
   std::unique_ptr<EdgeBatch<double>> double_batch;
@@ -168,8 +179,11 @@ class Kernel {
     Mesh mesh = allocate_mesh(vertices, triangles, normals_, face_groups_);
     if (vertex_edges_) vertex_edges_->resize(vertices);
     if (triangle_cells_) triangle_cells_->resize(triangles);
-    for_rows(rows, [&](std::int64_t r, Scratch& s) { place_vertices(r, s, mesh); },
-             [&](Scratch& s) { place_batch(s, mesh); });
+    // In tiles (engine/row_cache.h), so that each sample row's gradients and warp are
+    // made once; the vertices' ids are fixed by their rows, so the order does not matter.
+    for_rows(
+        rows, [&](std::int64_t o, Scratch& s) { place_vertices(tile_row(o, Y_, Z_), s, mesh); },
+        [&](Scratch& s) { place_batch(s, mesh); }, 8 * kTileRows);
     for_rows(rows, [&](std::int64_t r, Scratch& s) { emit_triangles(r, s, mesh); }, [&](Scratch& s) {
       flush_all_polygons(s, mesh);
       keep_bad_cells(s);
@@ -189,10 +203,11 @@ class Kernel {
 
  private:
   // Runs body over the rows in parallel tasks; finish(scratch) ends each task.
+  // At least min_grain rows per task.
   template <class F, class Finish>
-  void for_rows(std::int64_t rows, const F& body, const Finish& finish) {
+  void for_rows(std::int64_t rows, const F& body, const Finish& finish, std::int64_t min_grain = 1) {
     // Enough samples per task to amortise scheduling, few enough to balance.
-    for_each_row(rows, 16384 / X_, progress_, [&] { return Scratch(X_); }, body, [&](Scratch& s) {
+    for_each_row(rows, std::max(min_grain, 16384 / X_), progress_, [&] { return Scratch(X_); }, body, [&](Scratch& s) {
       finish(s);
       tally_.add(s.tally);
     });
@@ -361,6 +376,11 @@ class Kernel {
              x1, g[0], g[1], g[2], warp_h_, warp_, out);
   }
 
+  // The warp arrays of a cache row (engine/row_cache.h): arrays 3-7.
+  static WarpRow<Real> warp_arrays(Real* a, std::size_t stride) {
+    return WarpRow<Real>{a + 3 * stride, a + 4 * stride, {a + 5 * stride, a + 6 * stride, a + 7 * stride}};
+  }
+
   // Pass 4: one vertex per active edge whose lower end is in row r: the edges from the
   // state bits, their samples and gradients from rows of the view, into the task's batch
   // (engine/vertex_placement.h), which is placed and written whenever it fills up and
@@ -372,30 +392,29 @@ class Kernel {
     const std::int64_t y = r % Y_, z = r / Y_;
     const std::int64_t gy = box_lo_[1] + y, gz = box_lo_[2] + z;
     const bool gradients = rule_.needs_gradients(normals_);
-    Real* grad = reinterpret_cast<Real*>(scratch.gradients.data());
-    auto grad_row = [&](int k, int a) { return grad + (3 * k + a) * scratch.stride; };  // k: 0 own, 1 y+1, 2 z+1
-    if (gradients) {
-      row_gradients(gy, gz, n.first, n.last, grad_row(0, 0), grad_row(0, 1), grad_row(0, 2));
-      if (n.has_y) row_gradients(gy + 1, gz, n.first, n.last, grad_row(1, 0), grad_row(1, 1), grad_row(1, 2));
-      if (n.has_z) row_gradients(gy, gz + 1, n.first, n.last, grad_row(2, 0), grad_row(2, 1), grad_row(2, 2));
-    }
-    // Under the warp each grid point's move is made once, here, for all its edges.
+    // The gradients of the row and of its y+1 and z+1 rows (arrays 0-2 of a cache row)
+    // and, under the warp, each of their points' warp (arrays 3-7: WarpRow's), each grid
+    // point's made once for all its edges (engine/row_cache.h).
     const bool warp = cut_.macet == Macet::Warp;
-    if (warp && scratch.warp.empty()) scratch.warp.resize(15 * scratch.stride * sizeof(double));
-    Real* warp_data = reinterpret_cast<Real*>(scratch.warp.data());
-    auto warp_rows = [&](int k) {
-      Real* w = warp_data + 5 * std::size_t(k) * scratch.stride;
-      return WarpRow<Real>{w, w + scratch.stride, {w + 2 * scratch.stride, w + 3 * scratch.stride, w + 4 * scratch.stride}};
-    };
+    Real* point_rows[3] = {nullptr, nullptr, nullptr};  // k: 0 own, 1 y+1, 2 z+1
+    std::size_t stride = 0;
+    if (gradients) {
+      RowCache<Real>& cache = scratch.row_cache<Real>(warp ? 8 : 3);
+      stride = cache.stride();
+      for (int k = 0; k < 3; ++k) {
+        if (k > 0 && !(k == 1 ? n.has_y : n.has_z)) continue;
+        const std::int64_t ky = gy + (k == 1), kz = gz + (k == 2);
+        point_rows[k] = cache.row(ky, kz, n.first, n.last, [&](std::int64_t x0, std::int64_t x1, Real* a) {
+          row_gradients(ky, kz, x0, x1, a, a + stride, a + 2 * stride);
+          if (warp) row_warp(ky, kz, x0, x1, {a, a + stride, a + 2 * stride}, warp_arrays(a, stride));
+        });
+      }
+    }
+    auto grad_row = [&](int k, int a) { return point_rows[k] + std::size_t(a) * stride; };
     auto warp_at = [&](int k, std::int64_t x) {
-      const WarpRow<Real> w = warp_rows(k);
+      const WarpRow<Real> w = warp_arrays(point_rows[k], stride);
       return WarpPoint<Real>{w.sigma[x], w.gradient_length[x], {w.move[0][x], w.move[1][x], w.move[2][x]}};
     };
-    if (warp)
-      for (int k = 0; k < 3; ++k)
-        if (k == 0 || (k == 1 ? n.has_y : n.has_z))
-          row_warp(gy + (k == 1), gz + (k == 2), n.first, n.last, {grad_row(k, 0), grad_row(k, 1), grad_row(k, 2)},
-                   warp_rows(k));
     std::size_t id = vertex_base_[std::size_t(r)];
     const T* row0 = view_row(gy, gz) + box_lo_[0];
     EdgeBatch<Real>& b = scratch.batch<Real>();

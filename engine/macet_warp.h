@@ -33,9 +33,10 @@
 //
 // The value offset, not the geometric move, does most of the work: with F -> 0 the rule
 // still reaches about 0.97x the paper, a consistent warp (value offset = the move) only
-// 0.76x (docs/macet_warp.md). Every step is branch-free arithmetic (+, -, *, /, sqrt and
-// selects), so the kernel's loops over a row of points and over a batch of edges
-// vectorize and give the bits of the scalar path.
+// 0.76x (docs/macet_warp.md). Every step is +, -, *, /, sqrt and selects (warp_cut
+// without branches, so the kernel's loop over a batch of edges vectorizes and gives the
+// bits of the scalar path; warp_point, made once per point, skips the divisions whose
+// results cannot count).
 #pragma once
 
 #include <algorithm>
@@ -95,8 +96,9 @@ inline WarpPoint<Real> warp_point(Real v, const Real (&n)[6], const Real (&g)[3]
   for (int k = 0; k < 6; ++k) {
     const Real fq = n[k] - c.iso;
     const bool active = ((fq < Real(0)) != below) & (fq == fq);  // a NaN end is never active
+    if (!active) continue;  // most are not: no division for them
     const Real cut = f / (f - fq) * h[k / 2];
-    tmin = active & (cut < tmin) ? cut : tmin;
+    tmin = cut < tmin ? cut : tmin;
   }
   const Real length = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
   const bool usable = (length > Real(kWarpMinGradient)) & (length < inf);
@@ -109,7 +111,9 @@ inline WarpPoint<Real> warp_point(Real v, const Real (&n)[6], const Real (&g)[3]
   const Real s = (below ? -c.fraction : c.fraction) * sigma / safe_length;
   Real over = Real(1);  // the largest |move_k| / cap_k, when above 1
   for (int a = 0; a < 3; ++a) {
-    const Real r = std::fabs(s * g[a]) / c.cap[a];
+    const Real m = std::fabs(s * g[a]);
+    if (!(m > c.cap[a])) continue;  // then m / cap <= 1: no division (and a NaN m changes nothing)
+    const Real r = m / c.cap[a];
     over = r > over ? r : over;
   }
   const Real scale = Real(1) / over;
@@ -120,49 +124,6 @@ inline WarpPoint<Real> warp_point(Real v, const Real (&n)[6], const Real (&g)[3]
     w.move[a] = m < lo[a] ? lo[a] : (m > hi[a] ? hi[a] : m);
   }
   return w;
-}
-
-// The warp of the points [x0, x1] of one grid row, as arrays indexed by box x: the row
-// and its y and z neighbour rows (a missing one, on the grid boundary, given as the row
-// itself), indexed by box x; bx the box's first global x and nx the grid's width; the
-// row's gradients (the kernel's); y_lo / y_hi / z_lo / z_hi: the row lies on that face
-// of the grid.
-template <class Real>
-struct WarpRow {
-  Real* sigma;
-  Real* gradient_length;
-  Real* move[3];
-};
-
-template <class T, class Real>
-void warp_row(const T* row, const T* ym, const T* yp, const T* zm, const T* zp, std::int64_t bx, std::int64_t nx,
-              const bool (&on_face)[4], std::int64_t x0, std::int64_t x1, const Real* gx, const Real* gy, const Real* gz,
-              const Real (&h)[3], const WarpConstants<Real>& c, const WarpRow<Real>& out) {
-  const Real inf = std::numeric_limits<Real>::infinity();
-  const Real lo[3] = {-inf, on_face[0] ? Real(0) : -inf, on_face[2] ? Real(0) : -inf};
-  const Real hi[3] = {inf, on_face[1] ? Real(0) : inf, on_face[3] ? Real(0) : inf};
-  Real* __restrict sigma = out.sigma;
-  Real* __restrict length = out.gradient_length;
-  Real* __restrict mx = out.move[0];
-  Real* __restrict my = out.move[1];
-  Real* __restrict mz = out.move[2];
-  auto point = [&](std::int64_t x, Real xm, Real xp, const Real (&l)[3], const Real (&u)[3]) {
-    const Real n[6] = {xm, xp, Real(ym[x]), Real(yp[x]), Real(zm[x]), Real(zp[x])};
-    const Real g[3] = {gx[x], gy[x], gz[x]};
-    const WarpPoint<Real> w = warp_point(Real(row[x]), n, g, h, l, u, c);
-    sigma[x] = w.sigma, length[x] = w.gradient_length;
-    mx[x] = w.move[0], my[x] = w.move[1], mz[x] = w.move[2];
-  };
-  // Inside the grid along x: both x neighbours exist.
-  const std::int64_t first = std::max(x0, 1 - bx), last = std::min(x1, nx - 2 - bx);
-  _Pragma("omp simd")
-  for (std::int64_t x = first; x <= last; ++x) point(x, Real(row[x - 1]), Real(row[x + 1]), lo, hi);
-  for (std::int64_t x : {x0, x1}) {  // the grid's first and last x
-    const std::int64_t g = bx + x;
-    if (g > 0 && g + 1 < nx) continue;
-    const Real l[3] = {g == 0 ? Real(0) : -inf, lo[1], lo[2]}, u[3] = {g + 1 == nx ? Real(0) : inf, hi[1], hi[2]};
-    point(x, Real(row[g > 0 ? x - 1 : x]), Real(row[g + 1 < nx ? x + 1 : x]), l, u);
-  }
 }
 
 // The cut parameter of an active edge under the warp (before the gain), from its end

@@ -17,6 +17,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <type_traits>
 #include <vector>
 
@@ -335,50 +336,56 @@ class Kernel {
     return field_.data - field_.offset[0] + field_.local[0] * ((gy - field_.offset[1]) + field_.local[1] * (gz - field_.offset[2]));
   }
 
-  // Central-difference gradients (vertex_placement.h's rule) of the samples [x0, x1] of
-  // the box row at global (gy, gz), as three arrays of Real indexed by box x.
-  void row_gradients(std::int64_t gy, std::int64_t gz, std::int64_t x0, std::int64_t x1, Real* __restrict gx,
-                     Real* __restrict gy_out, Real* __restrict gz_out) const {
+  // What point_values reads of one row at global (gy, gz), found once per row: its
+  // samples and its y and z neighbour rows (a missing one, on the grid boundary, given as
+  // the row itself), all indexed by box x, the y and z gradient spans and whether the row
+  // lies on the grid's y and z faces.
+  struct RowSamples {
+    const T *row, *ym, *yp, *zm, *zp;
+    Real span_y, span_z;
+    Real lo_y, hi_y, lo_z, hi_z;  // the warp's move bounds: 0 on a face, else unbounded
+  };
+  RowSamples row_samples(std::int64_t gy, std::int64_t gz) const {
     const Dims& n = field_.grid;
     const std::int64_t bx = box_lo_[0];
-    const T* row = view_row(gy, gz) + bx;
-    const T* ym = view_row(gy > 0 ? gy - 1 : gy, gz) + bx;
-    const T* yp = view_row(gy + 1 < n[1] ? gy + 1 : gy, gz) + bx;
-    const T* zm = view_row(gy, gz > 0 ? gz - 1 : gz) + bx;
-    const T* zp = view_row(gy, gz + 1 < n[2] ? gz + 1 : gz) + bx;
-    const Real span_y = Real(double((gy + 1 < n[1]) + (gy > 0)) * spacing_[1]);
-    const Real span_z = Real(double((gz + 1 < n[2]) + (gz > 0)) * spacing_[2]);
-    for (std::int64_t x = x0; x <= x1; ++x) {
-      gy_out[x] = gradient_component(Real(ym[x]), Real(yp[x]), span_y);
-      gz_out[x] = gradient_component(Real(zm[x]), Real(zp[x]), span_z);
-    }
-    // Along x: central differences inside the grid, one-sided at its ends.
-    const Real span_x = Real(2.0 * spacing_[0]);
-    const std::int64_t first = std::max(x0, 1 - bx), last = std::min(x1, n[0] - 2 - bx);
-    for (std::int64_t x = first; x <= last; ++x) gx[x] = gradient_component(Real(row[x - 1]), Real(row[x + 1]), span_x);
-    for (std::int64_t x : {x0, x1}) {
-      const std::int64_t g = bx + x;
-      if (g > 0 && g + 1 < n[0]) continue;
-      const std::int64_t lo = g > 0 ? x - 1 : x, hi = g + 1 < n[0] ? x + 1 : x;
-      gx[x] = gradient_component(Real(row[lo]), Real(row[hi]), hi > lo ? Real(double(hi - lo) * spacing_[0]) : Real(0));
-    }
+    const bool has[4] = {gy > 0, gy + 1 < n[1], gz > 0, gz + 1 < n[2]};
+    const Real inf = std::numeric_limits<Real>::infinity();
+    return RowSamples{view_row(gy, gz) + bx,
+                      view_row(has[0] ? gy - 1 : gy, gz) + bx,
+                      view_row(has[1] ? gy + 1 : gy, gz) + bx,
+                      view_row(gy, has[2] ? gz - 1 : gz) + bx,
+                      view_row(gy, has[3] ? gz + 1 : gz) + bx,
+                      Real(double(int(has[0]) + int(has[1])) * spacing_[1]),
+                      Real(double(int(has[2]) + int(has[3])) * spacing_[2]),
+                      has[0] ? -inf : Real(0),
+                      has[1] ? inf : Real(0),
+                      has[2] ? -inf : Real(0),
+                      has[3] ? inf : Real(0)};
   }
 
-  // The warp (engine/macet_warp.h) of the samples [x0, x1] of the box row at global
-  // (gy, gz), from the row's gradients g, into out (indexed by box x).
-  void row_warp(std::int64_t gy, std::int64_t gz, std::int64_t x0, std::int64_t x1, Real* const (&g)[3],
-                const WarpRow<Real>& out) const {
-    const Dims& n = field_.grid;
-    const std::int64_t bx = box_lo_[0];
-    const bool on_face[4] = {gy == 0, gy + 1 == n[1], gz == 0, gz + 1 == n[2]};
-    warp_row(view_row(gy, gz) + bx, view_row(gy > 0 ? gy - 1 : gy, gz) + bx, view_row(gy + 1 < n[1] ? gy + 1 : gy, gz) + bx,
-             view_row(gy, gz > 0 ? gz - 1 : gz) + bx, view_row(gy, gz + 1 < n[2] ? gz + 1 : gz) + bx, bx, n[0], on_face, x0,
-             x1, g[0], g[1], g[2], warp_h_, warp_, out);
-  }
-
-  // The warp arrays of a cache row (engine/row_cache.h): arrays 3-7.
-  static WarpRow<Real> warp_arrays(Real* a, std::size_t stride) {
-    return WarpRow<Real>{a + 3 * stride, a + 4 * stride, {a + 5 * stride, a + 6 * stride, a + 7 * stride}};
+  // The central-difference gradient (vertex_placement.h's rule: one-sided on the grid
+  // boundary) of the sample at box x of a row and, under the warp, its warp
+  // (engine/macet_warp.h), into the arrays of a cache row (engine/row_cache.h): 0-2 the
+  // gradient, 3 the deficit, 4 the gradient's length, 5-7 the move.
+  void point_values(const RowSamples& r, std::int64_t x, bool warp, Real* out, std::size_t stride) const {
+    const std::int64_t g = box_lo_[0] + x;
+    const bool has_xm = g > 0, has_xp = g + 1 < field_.grid[0];
+    const Real v = Real(r.row[x]);
+    // The six neighbours, a missing one given as the point itself.
+    const Real nb[6] = {has_xm ? Real(r.row[x - 1]) : v, has_xp ? Real(r.row[x + 1]) : v, Real(r.ym[x]),
+                        Real(r.yp[x]),                   Real(r.zm[x]),                   Real(r.zp[x])};
+    const Real span_x = has_xm & has_xp ? span_x2_ : (has_xm | has_xp ? span_x1_ : Real(0));
+    const Real grad[3] = {gradient_component(nb[0], nb[1], span_x), gradient_component(nb[2], nb[3], r.span_y),
+                          gradient_component(nb[4], nb[5], r.span_z)};
+    for (int a = 0; a < 3; ++a) out[std::size_t(a) * stride + std::size_t(x)] = grad[a];
+    if (!warp) return;
+    const Real inf = std::numeric_limits<Real>::infinity();
+    const Real lo[3] = {has_xm ? -inf : Real(0), r.lo_y, r.lo_z};
+    const Real hi[3] = {has_xp ? inf : Real(0), r.hi_y, r.hi_z};
+    const WarpPoint<Real> w = warp_point(v, nb, grad, warp_h_, lo, hi, warp_);
+    out[3 * stride + std::size_t(x)] = w.sigma;
+    out[4 * stride + std::size_t(x)] = w.gradient_length;
+    for (int a = 0; a < 3; ++a) out[std::size_t(5 + a) * stride + std::size_t(x)] = w.move[a];
   }
 
   // Pass 4: one vertex per active edge whose lower end is in row r: the edges from the
@@ -392,28 +399,26 @@ class Kernel {
     const std::int64_t y = r % Y_, z = r / Y_;
     const std::int64_t gy = box_lo_[1] + y, gz = box_lo_[2] + z;
     const bool gradients = rule_.needs_gradients(normals_);
-    // The gradients of the row and of its y+1 and z+1 rows (arrays 0-2 of a cache row)
-    // and, under the warp, each of their points' warp (arrays 3-7: WarpRow's), each grid
-    // point's made once for all its edges (engine/row_cache.h).
+    // The gradients of the edges' ends and, under the warp, their warp (point_values),
+    // in the row and its y+1 and z+1 rows (k = 0, 1,
+    // 2), each grid point's made once for all its edges (engine/row_cache.h).
     const bool warp = cut_.macet == Macet::Warp;
-    Real* point_rows[3] = {nullptr, nullptr, nullptr};  // k: 0 own, 1 y+1, 2 z+1
-    std::size_t stride = 0;
-    if (gradients) {
-      RowCache<Real>& cache = scratch.row_cache<Real>(warp ? 8 : 3);
-      stride = cache.stride();
-      for (int k = 0; k < 3; ++k) {
-        if (k > 0 && !(k == 1 ? n.has_y : n.has_z)) continue;
-        const std::int64_t ky = gy + (k == 1), kz = gz + (k == 2);
-        point_rows[k] = cache.row(ky, kz, n.first, n.last, [&](std::int64_t x0, std::int64_t x1, Real* a) {
-          row_gradients(ky, kz, x0, x1, a, a + stride, a + 2 * stride);
-          if (warp) row_warp(ky, kz, x0, x1, {a, a + stride, a + 2 * stride}, warp_arrays(a, stride));
-        });
-      }
-    }
-    auto grad_row = [&](int k, int a) { return point_rows[k] + std::size_t(a) * stride; };
-    auto warp_at = [&](int k, std::int64_t x) {
-      const WarpRow<Real> w = warp_arrays(point_rows[k], stride);
-      return WarpPoint<Real>{w.sigma[x], w.gradient_length[x], {w.move[0][x], w.move[1][x], w.move[2][x]}};
+    RowCache<Real>* cache = gradients ? &scratch.row_cache<Real>(warp ? 8 : 3) : nullptr;
+    const std::size_t stride = cache ? cache->stride() : 0;
+    typename RowCache<Real>::Row cached[3] = {};  // k: 0 own, 1 y+1, 2 z+1
+    std::optional<RowSamples> samples[3];          // found when a point of the row is first filled
+    for (int k = 0; cache && k < 3; ++k)
+      if (k == 0 || (k == 1 ? n.has_y : n.has_z)) cached[k] = cache->row(gy + (k == 1), gz + (k == 2));
+    auto points = [&](int k, std::int64_t x) {
+      cached[k].need(x, [&](std::int64_t p, Real* out) {
+        if (!samples[k]) samples[k] = row_samples(gy + (k == 1), gz + (k == 2));
+        point_values(*samples[k], p, warp, out, stride);
+      });
+      return cached[k].values;
+    };
+    auto warp_at = [&](const Real* row, std::int64_t x) {
+      const auto at = [&](int a) { return row[std::size_t(a) * stride + std::size_t(x)]; };
+      return WarpPoint<Real>{at(3), at(4), {at(5), at(6), at(7)}};
     };
     std::size_t id = vertex_base_[std::size_t(r)];
     const T* row0 = view_row(gy, gz) + box_lo_[0];
@@ -446,13 +451,16 @@ class Kernel {
         const std::size_t i = b.count++;
         b.f0[i] = Real(row0[x]);
         b.f1[i] = Real(row1[x]);
-        if (gradients)
+        if (gradients) {
+          Real* p0 = points(0, x);
+          Real* p1 = points(k1, x + step);
           for (int c = 0; c < 3; ++c) {
             const int a = (axis + c) % 3;
-            b.g0[c][i] = grad_row(0, a)[x];
-            b.g1[c][i] = grad_row(k1, a)[x + step];
+            b.g0[c][i] = p0[std::size_t(a) * stride + std::size_t(x)];
+            b.g1[c][i] = p1[std::size_t(a) * stride + std::size_t(x + step)];
           }
-        if (warp) b.set_warp(i, warp_at(0, x), warp_at(k1, x + step), axis);
+          if (warp) b.set_warp(i, warp_at(p0, x), warp_at(p1, x + step), axis);
+        }
         if (projection) {
           const std::int64_t p[3] = {box_lo_[0] + x, gy, gz};
           b.set_frame(i, edge_frame<Real>(spacing_, field_.grid, p, axis), axis);
@@ -728,6 +736,7 @@ class Kernel {
   const bool linear_ = !normals_ && cut_.gain == 0 && cut_.macet == Macet::None;
   const Vec3 spacing_, origin_;
   const Real warp_h_[3] = {Real(spacing_[0]), Real(spacing_[1]), Real(spacing_[2])};  // the warp's spacing
+  const Real span_x1_ = Real(spacing_[0]), span_x2_ = Real(2.0 * spacing_[0]);  // x gradient spans
   const bool moves_;  // the cut policy can move vertices off the plain cut point
   StatsTally tally_;
   const CaseTable& table_;

@@ -7,14 +7,15 @@
 // The pass visits rows in tiles (tile_row): kTileRows rows of y, all z slices, slice by
 // slice, so the rows a row reads (y+1 and z+1) are the ones the next rows of the tile
 // read as their own. The cache holds two slices of a tile (kTileRows + 1 rows each) and
-// remembers the x range filled in each row; a row asked for over a wider range gets only
-// the missing part filled. Every value is a function of its grid point alone, so the
+// fills a point when an edge first asks for it: only the ends of active edges are ever
+// computed, each once per task. Every value is a function of its grid point alone, so the
 // cached values are the bits the row's own computation gives, whatever the order.
 #pragma once
 
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "edgegroups/edgegroups.h"
 
@@ -31,30 +32,36 @@ inline std::int64_t tile_row(std::int64_t o, std::int64_t Y, std::int64_t Z) {
   return y0 + rest % width + Y * (rest / width);
 }
 
-// Rows of `arrays` arrays of Real, each `stride` long, indexed by box x.
+// Rows of `arrays` arrays of Real, each `stride` long, indexed by box x; each point is
+// filled when first asked for, and only then (most points of a row are no edge's end).
 template <class Real>
 class RowCache {
  public:
   RowCache(std::size_t stride, int arrays)
-      : stride_(stride), arrays_(std::size_t(arrays)), data_(std::size_t(kSlots) * arrays_ * stride) {}
+      : stride_(stride), arrays_(std::size_t(arrays)), data_(std::size_t(kSlots) * arrays_ * stride),
+        filled_(std::size_t(kSlots) * stride, 0) {}
 
-  // The arrays of the grid row (gy, gz) (array a at the result + a * stride), filled at
-  // least over [x0, x1]: fill(x0', x1', arrays) is called for the parts not filled yet.
-  template <class Fill>
-  Real* row(std::int64_t gy, std::int64_t gz, std::int64_t x0, std::int64_t x1, const Fill& fill) {
+  // One cached row: array a at values + a * stride; point x holds the row's values when
+  // filled[x] == generation.
+  struct Row {
+    Real* values;
+    std::uint32_t* filled;
+    std::uint32_t generation;
+    // Fills point x by fill(x, values) unless it was filled already.
+    template <class Fill>
+    void need(std::int64_t x, const Fill& fill) {
+      if (filled[x] == generation) return;
+      fill(x, values);
+      filled[x] = generation;
+    }
+  };
+
+  // The grid row (gy, gz): the one cached, or a fresh one in its slot.
+  Row row(std::int64_t gy, std::int64_t gz) {
     const std::size_t i = std::size_t((gz & 1) * (kTileRows + 1) + gy % (kTileRows + 1));
     Slot& s = slots_[i];
-    Real* base = data_.data() + i * arrays_ * stride_;
-    if (s.gy != gy || s.gz != gz) s = Slot{gy, gz, 0, -1};
-    if (s.lo > s.hi) {
-      fill(x0, x1, base);
-      s.lo = x0, s.hi = x1;
-      return base;
-    }
-    if (x0 < s.lo) fill(x0, s.lo - 1, base);  // also covers a gap between the ranges
-    if (x1 > s.hi) fill(s.hi + 1, x1, base);  // likewise
-    s.lo = std::min(s.lo, x0), s.hi = std::max(s.hi, x1);
-    return base;
+    if (s.gy != gy || s.gz != gz) s = Slot{gy, gz, ++generation_};  // stamps of older rows no longer count
+    return Row{data_.data() + i * arrays_ * stride_, filled_.data() + i * stride_, s.generation};
   }
   std::size_t stride() const { return stride_; }
 
@@ -62,10 +69,12 @@ class RowCache {
   static constexpr int kSlots = int(2 * (kTileRows + 1));
   struct Slot {
     std::int64_t gy = -1, gz = -1;
-    std::int64_t lo = 0, hi = -1;  // filled x range, inclusive (empty when lo > hi)
+    std::uint32_t generation = 0;
   };
   std::size_t stride_, arrays_;
   Buffer<Real> data_;
+  std::vector<std::uint32_t> filled_;
+  std::uint32_t generation_ = 0;
   Slot slots_[kSlots];
 };
 

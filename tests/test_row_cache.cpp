@@ -1,5 +1,5 @@
 // The vertex pass's per-task cache of row gradients and warp (engine/row_cache.h): the
-// tile order visits every row once, the cache fills only what is missing, and the
+// tile order visits every row once, the cache fills only the points asked for, once, and the
 // kernel's vertices through it are the scalar rule's, bit for bit, on a grid whose rows
 // have different trim ranges and whose y size is not a multiple of the tile.
 #include <gtest/gtest.h>
@@ -42,14 +42,20 @@ TEST(RowCache, TileOrderVisitsEveryRowOnceTileBySlice) {
   EXPECT_EQ(tile_row(8, 37, 5), 37);
 }
 
-TEST(RowCache, FillsOnlyTheMissingParts) {
+TEST(RowCache, FillsEachPointAskedForOnce) {
   RowCache<float> cache(64, 2);
   std::vector<std::pair<std::int64_t, std::int64_t>> fills;
   auto row = [&](std::int64_t gy, std::int64_t gz, std::int64_t x0, std::int64_t x1) {
-    return cache.row(gy, gz, x0, x1, [&](std::int64_t a, std::int64_t b, float* arrays) {
-      fills.emplace_back(a, b);
-      for (std::int64_t x = a; x <= b; ++x) arrays[x] = float(gy * 1000 + gz * 100 + x);
-    });
+    RowCache<float>::Row r = cache.row(gy, gz);
+    for (std::int64_t x = x0; x <= x1; ++x)
+      r.need(x, [&](std::int64_t p, float* arrays) {
+        if (!fills.empty() && fills.back().second + 1 == p)
+          ++fills.back().second;  // runs of consecutive points, to compare
+        else
+          fills.emplace_back(p, p);
+        arrays[p] = float(gy * 1000 + gz * 100 + p);
+      });
+    return r.values;
   };
   using Fills = std::vector<std::pair<std::int64_t, std::int64_t>>;
   float* a = row(3, 4, 5, 10);
@@ -58,8 +64,10 @@ TEST(RowCache, FillsOnlyTheMissingParts) {
   EXPECT_EQ(fills.size(), 1u);
   row(3, 4, 3, 12);
   EXPECT_EQ(fills, (Fills{{5, 10}, {3, 4}, {11, 12}}));
-  row(3, 4, 20, 22);  // beyond the range: the gap is filled too
-  EXPECT_EQ(fills.back(), (std::pair<std::int64_t, std::int64_t>{13, 22}));
+  row(3, 4, 20, 22);  // beyond the filled points: only the points asked for
+  row(3, 4, 14, 14);
+  row(3, 4, 12, 21);
+  EXPECT_EQ(fills, (Fills{{5, 10}, {3, 4}, {11, 12}, {20, 22}, {14, 14}, {13, 13}, {15, 19}}));
   for (std::int64_t x = 3; x <= 22; ++x) EXPECT_EQ(a[x], float(3400 + x));
   // Another row in the same slot starts afresh.
   fills.clear();

@@ -108,7 +108,8 @@ inline WarpPoint<Real> warp_point(Real v, const Real (&n)[6], const Real (&g)[3]
   WarpPoint<Real> w;
   w.gradient_length = length;
   Real sigma = usable & (dd < c.distance) ? c.distance - dd : Real(0);
-  const Real s = (below ? -c.fraction : c.fraction) * sigma / safe_length;
+  // (No deficit: the signed zero the division would give, without it.)
+  const Real s = sigma > Real(0) ? (below ? -c.fraction : c.fraction) * sigma / safe_length : (below ? -Real(0) : Real(0));
   Real over = Real(1);  // the largest |move_k| / cap_k, when above 1
   for (int a = 0; a < 3; ++a) {
     const Real m = std::fabs(s * g[a]);
@@ -116,7 +117,7 @@ inline WarpPoint<Real> warp_point(Real v, const Real (&n)[6], const Real (&g)[3]
     const Real r = m / c.cap[a];
     over = r > over ? r : over;
   }
-  const Real scale = Real(1) / over;
+  const Real scale = over > Real(1) ? Real(1) / over : Real(1);
   sigma = sigma * scale;
   w.sigma = sigma;
   for (int a = 0; a < 3; ++a) {

@@ -454,7 +454,7 @@ class Kernel {
         if (gradients) {
           Real* p0 = points(0, x);
           Real* p1 = points(k1, x + step);
-          for (int c = 0; c < 3; ++c) {
+          for (int c = 0; c < 3 && (normals_ || !warp); ++c) {  // the warp's cut reads no gradient
             const int a = (axis + c) % 3;
             b.g0[c][i] = p0[std::size_t(a) * stride + std::size_t(x)];
             b.g1[c][i] = p1[std::size_t(a) * stride + std::size_t(x + step)];

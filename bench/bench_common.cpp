@@ -38,7 +38,7 @@ namespace {
       "  --table T         our case table (eg_throughput only; default classic, as VTK)\n"
       "  --mode M          defaults of the extraction options (eg_throughput only):\n"
       "                    plain (default): classic table, linear cut points, no repair;\n"
-      "                    quality: dynamic table, --displace 0.3, --macet projection,\n"
+      "                    quality: dynamic table, --displace 0.3, --macet warp,\n"
       "                    --macet-strength 0.5 (the CLI's quality mode without the repair pass);\n"
       "                    quality-repair (alias repair): quality + --repair (the CLI's default).\n"
       "                    --table and the options below, when given, win over the mode\n"

@@ -122,7 +122,7 @@ TEST(Cli, PlainMakesPlainTheDefaultButExplicitOptionsWin) {
   };
   const auto quality = stats(""), plain = stats("--plain"), mixed = stats("--plain --table edgegroup");
   EXPECT_EQ(quality["table"], "dynamic");
-  EXPECT_EQ(quality["cut_policy"]["macet"], "projection");
+  EXPECT_EQ(quality["cut_policy"]["macet"], "warp");
   EXPECT_EQ(quality["cut_policy"]["displace"], 0.3);
   EXPECT_EQ(plain["table"], "classic");
   EXPECT_EQ(plain["cut_policy"]["macet"], "none");

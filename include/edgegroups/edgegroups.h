@@ -334,8 +334,9 @@ struct ExtractStats {
 };
 
 // What to extract and how. Value-initialised options are the QUALITY MODE, exactly what
-// `edgegroups extract` does without flags: the dynamic table, cut points displaced by
-// Perlin's gain 0.3, Macet's projection made half way, then the repair pass. So
+// `edgegroups extract` does without flags: the dynamic table, Macet as a grid warp (grid
+// points nearer the surface than 0.4 cells moved half their deficit away from it), cut
+// points displaced by Perlin's gain 0.3, then the repair pass. So
 // `ExtractOptions{iso}` is the CLI's default; ExtractOptions::plain(iso) is classic
 // Marching Cubes (Bourke's table, linear cut points, no repair), the fastest.
 struct ExtractOptions {
@@ -346,9 +347,9 @@ struct ExtractOptions {
   bool face_groups = false;  // fill Mesh::face_groups
   ProgressCallback progress{};  // optional
   double displace = 0.3;      // Perlin gain on the cut parameter, in [0, 1) (0: off; the paper uses 0.3)
-  Macet macet = Macet::Projection;
+  Macet macet = Macet::Warp;
   double macet_max_move = 0.5;  // projection guard: the longest move, in cells
-  double macet_strength = 0.5;  // fraction of the projection's move made, in (0, 1] (1: the paper's)
+  double macet_strength = 0.5;  // fraction of the move made, in (0, 1]: the warp's of its deficit, the projection's of its move (1: the paper's)
   double macet_distance = 0.4;  // Macet::Warp: the trigger distance, in (0, 1] cells of the smallest spacing
   Cell cell = Cell::Cube;
   // The repair pass (engine/repair.h): every vertex next to a triangle with radius ratio

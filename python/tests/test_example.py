@@ -17,7 +17,7 @@ def test_example_renders_a_png(tmp_path):
                              "--mesh", str(tmp_path / "s.ply")], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
     assert "16016 vertices" in result.stdout  # one per active edge, as plain MC (test_skimage)
-    assert "radius ratio min 0.35" in result.stdout and "0 boundary edges" in result.stdout
+    assert "radius ratio min 0.43" in result.stdout and "0 boundary edges" in result.stdout  # the warp: 0.437
     image = imread(tmp_path / "s.png")[:, :, :3]
     assert image.shape == (900, 900, 3)
     drawn = (image < 0.99).any(axis=2)

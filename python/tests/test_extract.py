@@ -69,7 +69,7 @@ def test_plain_mode_is_classic_marching_cubes():
             stats["repair"]["enabled"]) == ("classic", 0.0, "none", False)
     stats = eg.extract(sphere_volume(), 12.0).stats
     assert (stats["table"], stats["cut_policy"]["displace"], stats["cut_policy"]["macet"],
-            stats["repair"]["enabled"]) == ("dynamic", 0.3, "projection", True)
+            stats["repair"]["enabled"]) == ("dynamic", 0.3, "warp", True)
 
 
 def test_spacing_and_origin_place_the_vertices():

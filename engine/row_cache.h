@@ -1,0 +1,81 @@
+// What the Marching Cubes kernel's vertex pass computes per grid point of a sample row —
+// the central-difference gradients and, under Macet::Warp, the point's warp — kept per
+// task for the rows that will read it again, so that each grid point's values are
+// computed once rather than once for each of the three rows of edges that reach it (its
+// own, the row below in y, the row below in z).
+//
+// The pass visits rows in tiles (tile_row): kTileRows rows of y, all z slices, slice by
+// slice, so the rows a row reads (y+1 and z+1) are the ones the next rows of the tile
+// read as their own. The cache holds two slices of a tile (kTileRows + 1 rows each) and
+// fills a point when an edge first asks for it: only the ends of active edges are ever
+// computed, each once per task. Every value is a function of its grid point alone, so the
+// cached values are the bits the row's own computation gives, whatever the order.
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "edgegroups/edgegroups.h"
+
+namespace eg {
+
+// Rows of y per tile of the vertex pass.
+inline constexpr std::int64_t kTileRows = 8;
+
+// The box row (r = y + Y z) of the pass's ordinal o: tiles of kTileRows rows of y (the
+// last one narrower), each walked slice by slice, y fastest.
+inline std::int64_t tile_row(std::int64_t o, std::int64_t Y, std::int64_t Z) {
+  const std::int64_t tile = o / (kTileRows * Z), rest = o % (kTileRows * Z);
+  const std::int64_t y0 = tile * kTileRows, width = std::min(kTileRows, Y - y0);
+  return y0 + rest % width + Y * (rest / width);
+}
+
+// Rows of `arrays` arrays of Real, each `stride` long, indexed by box x; each point is
+// filled when first asked for, and only then (most points of a row are no edge's end).
+template <class Real>
+class RowCache {
+ public:
+  RowCache(std::size_t stride, int arrays)
+      : stride_(stride), arrays_(std::size_t(arrays)), data_(std::size_t(kSlots) * arrays_ * stride),
+        filled_(std::size_t(kSlots) * stride, 0) {}
+
+  // One cached row: array a at values + a * stride; point x holds the row's values when
+  // filled[x] == generation.
+  struct Row {
+    Real* values;
+    std::uint32_t* filled;
+    std::uint32_t generation;
+    // Fills point x by fill(x, values) unless it was filled already.
+    template <class Fill>
+    void need(std::int64_t x, const Fill& fill) {
+      if (filled[x] == generation) return;
+      fill(x, values);
+      filled[x] = generation;
+    }
+  };
+
+  // The grid row (gy, gz): the one cached, or a fresh one in its slot.
+  Row row(std::int64_t gy, std::int64_t gz) {
+    const std::size_t i = std::size_t((gz & 1) * (kTileRows + 1) + gy % (kTileRows + 1));
+    Slot& s = slots_[i];
+    if (s.gy != gy || s.gz != gz) s = Slot{gy, gz, ++generation_};  // stamps of older rows no longer count
+    return Row{data_.data() + i * arrays_ * stride_, filled_.data() + i * stride_, s.generation};
+  }
+  std::size_t stride() const { return stride_; }
+
+ private:
+  static constexpr int kSlots = int(2 * (kTileRows + 1));
+  struct Slot {
+    std::int64_t gy = -1, gz = -1;
+    std::uint32_t generation = 0;
+  };
+  std::size_t stride_, arrays_;
+  Buffer<Real> data_;
+  std::vector<std::uint32_t> filled_;
+  std::uint32_t generation_ = 0;
+  Slot slots_[kSlots];
+};
+
+}  // namespace eg

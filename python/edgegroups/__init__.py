@@ -185,7 +185,7 @@ def extract(volume, iso, *, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), dir
             returns it: sample (i, j, k) is at origin + direction @ ((i, j, k) * spacing).
             Normals follow, and a mirror keeps the triangles' orientation rule.
         mode: "quality" (the default: dynamic table, displaced cut points, Macet's
-            projection at half strength, the repair pass) or "plain" (classic Marching
+            grid-point warp, the repair pass) or "plain" (classic Marching
             Cubes: Bourke's table, linear cut points, the fastest). Options given
             explicitly override the mode's, as on the command line.
         cell: "cube" (Marching Cubes), "kuhn" or "bcc" (Marching Tetrahedra).

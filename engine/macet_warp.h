@@ -107,7 +107,7 @@ inline WarpPoint<Real> warp_point(Real v, const Real (&n)[6], const Real (&g)[3]
   const Real dd = d < tmin ? d : tmin;
   WarpPoint<Real> w;
   w.gradient_length = length;
-  Real sigma = usable & (dd < c.distance) ? c.distance - dd : Real(0);
+  Real sigma = (usable & (dd < c.distance)) ? c.distance - dd : Real(0);
   // (No deficit: the signed zero the division would give, without it.)
   const Real s = sigma > Real(0) ? (below ? -c.fraction : c.fraction) * sigma / safe_length : (below ? -Real(0) : Real(0));
   Real over = Real(1);  // the largest |move_k| / cap_k, when above 1
@@ -140,7 +140,7 @@ inline Real warp_cut(Real f0, Real f1, Real iso, Real h, Real sigma0, Real sigma
   const Real t = (a0 + sigma0 * G) / ((a0 + a1) + (sigma0 + sigma1) * G);
   const bool moved = (sigma0 + sigma1) > Real(0);
   const Real clamped = t < Real(kCutMargin) ? Real(kCutMargin) : (t > Real(1.0 - kCutMargin) ? Real(1.0 - kCutMargin) : t);
-  return moved & (t == t) ? clamped : t_plain;
+  return (moved & (t == t)) ? clamped : t_plain;
 }
 
 }  // namespace eg

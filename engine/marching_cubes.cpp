@@ -374,7 +374,7 @@ class Kernel {
     // The six neighbours, a missing one given as the point itself.
     const Real nb[6] = {has_xm ? Real(r.row[x - 1]) : v, has_xp ? Real(r.row[x + 1]) : v, Real(r.ym[x]),
                         Real(r.yp[x]),                   Real(r.zm[x]),                   Real(r.zp[x])};
-    const Real span_x = has_xm & has_xp ? span_x2_ : (has_xm | has_xp ? span_x1_ : Real(0));
+    const Real span_x = (has_xm & has_xp) ? span_x2_ : ((has_xm | has_xp) ? span_x1_ : Real(0));
     const Real grad[3] = {gradient_component(nb[0], nb[1], span_x), gradient_component(nb[2], nb[3], r.span_y),
                           gradient_component(nb[4], nb[5], r.span_z)};
     for (int a = 0; a < 3; ++a) out[std::size_t(a) * stride + std::size_t(x)] = grad[a];

@@ -314,8 +314,10 @@ class Pipeline {
 
   // The kernels on one brick's samples (`read`: its box with the halo), as the whole grid
   // would extract the brick's cells. Rows inside a brick nest in the pipeline's arena.
-  void extract_tetrahedra(const VolumeView& view, const BrickBox& box, const BrickBox& read, Piece& piece) const {
-    MarchingTetrahedraParams params = tets_;
+  // Either kernel's parameters for one brick: its box in the grid, its samples from
+  // read.lo on, its stats and edge keys into the piece.
+  template <class Params>
+  Params brick_params(Params params, const BrickBox& box, const BrickBox& read, Piece& piece) const {
     params.progress = nullptr;
     params.stats = &piece.stats;
     params.offset = read.lo;
@@ -323,18 +325,15 @@ class Pipeline {
     params.box_lo = box.lo;
     params.box_hi = box.hi;
     params.vertex_edges = &piece.vertex_edges;
-    piece.mesh = marching_tetrahedra(view, params);
+    return params;
+  }
+
+  void extract_tetrahedra(const VolumeView& view, const BrickBox& box, const BrickBox& read, Piece& piece) const {
+    piece.mesh = marching_tetrahedra(view, brick_params(tets_, box, read, piece));
   }
 
   void extract_cubes(const VolumeView& view, const BrickBox& box, const BrickBox& read, Piece& piece) const {
-    MarchingCubesParams params = base_;
-    params.progress = nullptr;
-    params.stats = &piece.stats;
-    params.offset = read.lo;
-    params.grid = info_.dims;
-    params.box_lo = box.lo;
-    params.box_hi = box.hi;
-    params.vertex_edges = &piece.vertex_edges;
+    MarchingCubesParams params = brick_params(base_, box, read, piece);
     if (options_.repair) {
       params.triangle_cells = &piece.triangle_cells;
       params.bad_cells = &piece.bad_cells;

@@ -26,6 +26,7 @@
 #include "engine/cube.h"
 #include "engine/dynamic_triangulation.h"
 #include "engine/edge_groups.h"
+#include "engine/kernel_box.h"
 #include "engine/quality.h"
 #include "engine/row_cache.h"
 #include "engine/cut_policy.h"
@@ -765,26 +766,9 @@ Mesh run_kernel(const VolumeView& v, const MarchingCubesParams& p) {
 
 namespace {
 
-// Fills in the whole-grid defaults and checks that a brick's view holds what its box needs.
+// The whole-grid defaults, and the check that a brick's view holds its box and halo.
 MarchingCubesParams resolve_box(const VolumeView& volume, const MarchingCubesParams& in) {
-  MarchingCubesParams p = in;
-  if (p.grid == Dims{0, 0, 0}) {
-    p.grid = volume.dims;
-    p.offset = {0, 0, 0};
-    p.box_lo = {0, 0, 0};
-    p.box_hi = {volume.dims[0] - 1, volume.dims[1] - 1, volume.dims[2] - 1};
-    return p;
-  }
-  const std::int64_t halo = placement_halo(p.cut, p.normals);
-  for (int a = 0; a < 3; ++a) {
-    const std::int64_t need_lo = std::max<std::int64_t>(0, p.box_lo[a] - halo);
-    const std::int64_t need_hi = std::min(p.grid[a] - 1, p.box_hi[a] + halo);
-    if (p.box_lo[a] < 0 || p.box_hi[a] >= p.grid[a] || p.box_lo[a] > p.box_hi[a])
-      throw Error(ErrorCode::InvalidArgument, "the brick's box lies outside its grid");
-    if (need_lo < p.offset[a] || need_hi >= p.offset[a] + volume.dims[a])
-      throw Error(ErrorCode::InvalidArgument, "the brick's samples do not cover its box and halo");
-  }
-  return p;
+  return resolve_kernel_box(volume, in, placement_halo(in.cut, in.normals));
 }
 
 }  // namespace

@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "engine/grid_keys.h"
+#include "engine/kernel_box.h"
 #include "engine/progress.h"
 #include "engine/quality.h"
 #include "engine/row_passes.h"
@@ -523,26 +524,9 @@ Mesh run_kernel(const VolumeView& v, const MarchingTetrahedraParams& p) {
   return Kernel<T>(v, p).run();
 }
 
-// Fills in the whole-grid defaults and checks that a brick's view holds its box and halo.
+// The whole-grid defaults, and the check that a brick's view holds its box and halo.
 MarchingTetrahedraParams resolve_box(const VolumeView& volume, const MarchingTetrahedraParams& in) {
-  MarchingTetrahedraParams p = in;
-  if (p.grid == Dims{0, 0, 0}) {
-    p.grid = volume.dims;
-    p.offset = {0, 0, 0};
-    p.box_lo = {0, 0, 0};
-    p.box_hi = {volume.dims[0] - 1, volume.dims[1] - 1, volume.dims[2] - 1};
-    return p;
-  }
-  const std::int64_t halo = placement_halo(p.cut, p.normals, p.cell);
-  for (int a = 0; a < 3; ++a) {
-    const std::int64_t need_lo = std::max<std::int64_t>(0, p.box_lo[a] - halo);
-    const std::int64_t need_hi = std::min(p.grid[a] - 1, p.box_hi[a] + halo);
-    if (p.box_lo[a] < 0 || p.box_hi[a] >= p.grid[a] || p.box_lo[a] > p.box_hi[a])
-      throw Error(ErrorCode::InvalidArgument, "the brick's box lies outside its grid");
-    if (need_lo < p.offset[a] || need_hi >= p.offset[a] + volume.dims[a])
-      throw Error(ErrorCode::InvalidArgument, "the brick's samples do not cover its box and halo");
-  }
-  return p;
+  return resolve_kernel_box(volume, in, placement_halo(in.cut, in.normals, in.cell));
 }
 
 }  // namespace

@@ -73,10 +73,16 @@ struct RecordLayout {
 };
 RecordLayout layout_of(const Mesh& mesh);
 
+// Vertex records as binary PLY and glTF's vertex buffer both store them: per vertex its
+// position, then its normal and value if the layout has them, little-endian float32.
+inline std::size_t vertex_record_bytes(RecordLayout layout) {
+  return 12 + (layout.normals ? 12 : 0) + (layout.values ? 4 : 0);
+}
+void write_vertex_records(const WriteBytes& write, const MeshPiece& piece, RecordLayout layout);
+
 // PLY: the header, then a vertex record per vertex, then a face record per triangle.
 // The header has the same length for any counts and layout (io/mesh_ply.cpp says why).
 std::string ply_header(std::uint64_t vertices, std::uint64_t triangles, RecordLayout layout);
-void write_ply_vertices(const WriteBytes& write, const MeshPiece& piece, RecordLayout layout);
 void write_ply_faces(const WriteBytes& write, const MeshPiece& piece, RecordLayout layout);
 
 // OBJ: the header line, then per vertex a "v" line (and its "vn" line), then "f" lines.

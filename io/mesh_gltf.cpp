@@ -69,7 +69,6 @@ struct PlainSummary {
   GroupCounts groups;
 };
 
-std::size_t vertex_bytes(RecordLayout layout) { return 12 + (layout.normals ? 12 : 0) + (layout.values ? 4 : 0); }
 
 void grow_bounds(const float* p, std::size_t n, bool& any, std::array<float, 3>& lo, std::array<float, 3>& hi) {
   for (std::size_t v = 0; v < n; ++v)
@@ -144,7 +143,7 @@ std::string glb_head(const json& doc, std::uint64_t bin_bytes, const std::string
 }
 
 std::string plain_head(const PlainSummary& s, const std::string& path) {
-  const std::uint64_t stride = vertex_bytes(s.layout);
+  const std::uint64_t stride = vertex_record_bytes(s.layout);
   const std::uint64_t vertex_view = s.vertices * stride;
   json accessors = json::array(), views = json::array(), primitives = json::array(), materials = json::array();
   if (s.vertices > 0) {
@@ -185,23 +184,8 @@ std::string plain_head(const PlainSummary& s, const std::string& path) {
   return glb_head(document(primitives, accessors, views, materials, bin, false), bin, path);
 }
 
-// Formatters shared by the whole-mesh writer and the streaming sink.
-void write_glb_vertices(const WriteBytes& write, const MeshPiece& piece, RecordLayout layout) {
-  const float* p = piece.positions;
-  const float* n = piece.normals;
-  const float* value = piece.values;
-  write_items(write, piece.vertex_count, vertex_bytes(layout), [&](std::size_t begin, std::size_t end, char* out) {
-    for (std::size_t v = begin; v != end; ++v) {
-      for (int k = 0; k < 3; ++k) out = put_le32(out, p[3 * v + k]);
-      if (layout.normals)
-        for (int k = 0; k < 3; ++k) out = put_le32(out, n[3 * v + k]);
-      if (layout.values) out = put_le32(out, value[v]);
-    }
-    return out;
-  });
-}
-
-// The indices of the piece's triangles in `group` (-1: all).
+// Formatters shared by the whole-mesh writer and the streaming sink (the vertex records
+// are PLY's, write_vertex_records). The indices of the piece's triangles in `group` (-1: all).
 void write_glb_indices(const WriteBytes& write, const MeshPiece& piece, int group) {
   const std::uint32_t* t = piece.triangles;
   const std::uint8_t* g = piece.face_groups;
@@ -279,7 +263,7 @@ void write_glb(AtomicFile& file, const Mesh& mesh, const MeshWriteOptions& optio
   grow_bounds(mesh.positions.data(), mesh.vertex_count(), any, s.lo, s.hi);
   s.groups = group_counts(piece.face_groups, mesh.triangle_count(), layout.face_groups);
   file.write(plain_head(s, file.path()));
-  write_glb_vertices(bytes_to(file), piece, layout);
+  write_vertex_records(bytes_to(file), piece, layout);
   for (const auto& group : s.groups) write_glb_indices(bytes_to(file), piece, group.first);
 }
 
@@ -292,7 +276,7 @@ class GlbSink final : public MeshSink {
 
   void append(const MeshPiece& piece) override {
     const RecordLayout layout = tally_.check(piece);
-    write_glb_vertices(bytes_to(vertices_), piece, layout);
+    write_vertex_records(bytes_to(vertices_), piece, layout);
     grow_bounds(piece.positions, piece.vertex_count, any_, lo_, hi_);
     const GroupCounts counts = group_counts(piece.face_groups, piece.triangle_count, layout.face_groups);
     for (const auto& [group, triangles] : counts) {

@@ -38,7 +38,7 @@ std::string ply_header_with_padding(std::uint64_t vertices, std::uint64_t triang
   return header;
 }
 
-constexpr std::size_t kVertexBytes = 12, kNormalBytes = 12, kValueBytes = 4, kFaceBytes = 13, kGroupBytes = 1;
+constexpr std::size_t kFaceBytes = 13, kGroupBytes = 1;
 
 }  // namespace
 
@@ -48,12 +48,11 @@ std::string ply_header(std::uint64_t vertices, std::uint64_t triangles, RecordLa
   return ply_header_with_padding(vertices, triangles, layout, longest - length);
 }
 
-void write_ply_vertices(const WriteBytes& write, const MeshPiece& piece, RecordLayout layout) {
+void write_vertex_records(const WriteBytes& write, const MeshPiece& piece, RecordLayout layout) {
   const float* p = piece.positions;
   const float* n = piece.normals;
   const float* value = piece.values;
-  const std::size_t bytes = kVertexBytes + (layout.normals ? kNormalBytes : 0) + (layout.values ? kValueBytes : 0);
-  write_items(write, piece.vertex_count, bytes, [&](std::size_t begin, std::size_t end, char* out) {
+  write_items(write, piece.vertex_count, vertex_record_bytes(layout), [&](std::size_t begin, std::size_t end, char* out) {
     for (std::size_t v = begin; v != end; ++v) {
       for (int k = 0; k < 3; ++k) out = put_le32(out, p[3 * v + k]);
       if (layout.normals)
@@ -82,7 +81,7 @@ void write_ply(AtomicFile& file, const Mesh& mesh) {
   const RecordLayout layout = layout_of(mesh);
   const MeshPiece piece = whole_piece(mesh);
   file.write(ply_header(mesh.vertex_count(), mesh.triangle_count(), layout));
-  write_ply_vertices(bytes_to(file), piece, layout);
+  write_vertex_records(bytes_to(file), piece, layout);
   write_ply_faces(bytes_to(file), piece, layout);
 }
 

@@ -46,7 +46,7 @@ class PlySink final : public StreamSink {
 
  private:
   void write_piece(const MeshPiece& piece, RecordLayout layout) override {
-    write_ply_vertices(bytes_to(file_), piece, layout);
+    write_vertex_records(bytes_to(file_), piece, layout);
     write_ply_faces(bytes_to(faces_), piece, layout);
   }
   void write_end() override {

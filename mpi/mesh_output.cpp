@@ -144,7 +144,7 @@ void write_ply_collective(MPI_Comm comm, const std::string& temporary, const Ran
   const io::RecordLayout layout = job_layout(comm, part);
   const MeshPiece piece = part.piece();
   const std::string header = io::ply_header(part.total_vertices, part.total_triangles, layout);
-  const std::string vertices = formatted([&](const io::WriteBytes& w) { io::write_ply_vertices(w, piece, layout); });
+  const std::string vertices = formatted([&](const io::WriteBytes& w) { io::write_vertex_records(w, piece, layout); });
   const std::string faces = formatted([&](const io::WriteBytes& w) { io::write_ply_faces(w, piece, layout); });
   // Where each rank's bytes go: its vertex records after the header and the earlier
   // ranks' vertex records, its face records after all vertex records and the earlier

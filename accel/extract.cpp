@@ -65,7 +65,9 @@ Mesh extract(const VolumeView& volume, const ExtractOptions& options, ExtractSta
       Buffer<std::uint64_t> no_keys;
       crop_to_cells(m, no_keys, triangle_cells, volume.dims, box.crop_lo, box.crop_hi);
     }
-    compact_unreferenced(m);
+    // The pass re-triangulates cells with the same corners, so only NaN samples (whose
+    // vertices the kernel left for this) and the crop leave vertices without triangles.
+    if (box.crop || (rows && rows->any_nan())) compact_unreferenced(m);
     progress.finish(1);
     return m;
   };

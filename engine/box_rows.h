@@ -204,6 +204,14 @@ struct BoxRows {
   StateBits bits;
   Buffer<std::uint64_t> vertex_base, triangle_base;  // per row: its first vertex and triangle
 
+  // Whether any sample of the box is NaN (then some vertices may have no triangle:
+  // compact_unreferenced, engine/marching_cubes.h).
+  bool any_nan() const {
+    for (const RowInfo& r : rows)
+      if (r.has_nan) return true;
+    return false;
+  }
+
   Neighbourhood neighbourhood(std::int64_t r) const {
     Neighbourhood n;
     const std::int64_t y = r % Y, z = r / Y;

@@ -488,7 +488,7 @@ class Kernel {
       b.count = 0;
       return;
     }
-    place_edges(b, Real(iso_), rule_, normals_);
+    place_edge_batch(b, Real(iso_), rule_, normals_);
     for (std::size_t i = 0; i < b.count; ++i) {
       const auto& e = scratch.batch_edge[i];
       const std::size_t id = scratch.batch_id[i];

@@ -189,6 +189,7 @@ struct EdgeBatch {
   Real offset[3][kSize];  // the vertex from the lower end
   Real normal[3][kSize];  // unit, along -grad f
   Real t_plain[kSize];
+  double moved[kSize];  // the vertex's distance from its plain cut point, in cells (move_distances)
   // 0 or 1, as wide as Real (so the loops that set them vectorize with the rest).
   using Flag = std::conditional_t<sizeof(Real) == 4, std::int32_t, std::int64_t>;
   Flag flat[kSize], shortened[kSize];
@@ -226,7 +227,8 @@ inline Real clamp_value(Real v, Real lo, Real hi) {
 // branches, so it vectorizes; a batch of one gives the same bits. The caller guarantees
 // that exactly one of f0, f1 is below iso on every edge.
 template <class Real>
-void place_edges(EdgeBatch<Real>& b, Real iso, const PlacementRule<Real>& rule, bool want_normal) {
+[[gnu::always_inline]] inline void place_edges(EdgeBatch<Real>& b, Real iso, const PlacementRule<Real>& rule,
+                                               bool want_normal) {
   const std::size_t n = b.count;
   const Real margin = Real(kCutMargin), upper = Real(1.0 - kCutMargin);
   Real* __restrict tp = b.t_plain;
@@ -349,22 +351,42 @@ void place_edges(EdgeBatch<Real>& b, Real iso, const PlacementRule<Real>& rule, 
   }
 }
 
+// place_edges for the kernel's batches, in the widest vector instructions the CPU has
+// (engine/place_edge_batch.cpp): the same bits on every CPU.
+void place_edge_batch(EdgeBatch<float>& b, float iso, const PlacementRule<float>& rule, bool want_normal);
+void place_edge_batch(EdgeBatch<double>& b, double iso, const PlacementRule<double>& rule, bool want_normal);
+
+// The distance of every vertex of a placed batch from its plain cut point, in cells,
+// into b.moved (what tally_vertex counts); a loop that vectorizes.
+template <class Real>
+[[gnu::always_inline]] inline void move_distances(EdgeBatch<Real>& b) {
+  const std::size_t n = b.count;
+  const Real* __restrict tp = b.t_plain;
+  const Real* __restrict oa = b.offset[0];
+  const Real* __restrict ob = b.offset[1];
+  const Real* __restrict oc = b.offset[2];
+  const Real* __restrict ha = b.h[0];
+  const Real* __restrict hb = b.h[1];
+  const Real* __restrict hc = b.h[2];
+  double* __restrict moved = b.moved;
+  _Pragma("omp simd")
+  for (std::size_t i = 0; i < n; ++i) {
+    const double a = (double(oa[i]) - double(tp[i]) * double(ha[i])) / double(ha[i]);
+    const double u = (double(ob[i]) - 0.0) / double(hb[i]), w = (double(oc[i]) - 0.0) / double(hc[i]);
+    moved[i] = std::sqrt(((0.0 + a * a) + u * u) + w * w);
+  }
+}
+
 // Tallies what the guards did for vertex i of a placed batch; `track_moves` adds the
-// displacement from the plain cut point (plain MC skips it).
+// displacement from the plain cut point (b.moved; plain MC skips it).
 template <class Real>
 void tally_vertex(const EdgeBatch<Real>& b, std::size_t i, bool track_moves, ExtractStats& tally) {
   tally.flat_gradients += b.flat[i];
   tally.moves_shortened += b.shortened[i];
   if (!track_moves) return;
-  double d2 = 0;
-  for (int c = 0; c < 3; ++c) {
-    const double plain = c == 0 ? double(b.t_plain[i]) * double(b.h[0][i]) : 0.0;
-    const double cells = (double(b.offset[c][i]) - plain) / double(b.h[c][i]);
-    d2 += cells * cells;
-  }
-  if (d2 > 0) {
+  if (b.moved[i] > 0) {
     ++tally.vertices_moved;
-    tally.max_displacement = std::max(tally.max_displacement, std::sqrt(d2));
+    tally.max_displacement = std::max(tally.max_displacement, b.moved[i]);
   }
 }
 
@@ -441,7 +463,7 @@ PlacedVertex place_vertex(const Field& f, const std::int64_t p[3], int axis, dou
     ++q[axis];
     b.set_warp(0, field_warp(f, p, s.g0, k), field_warp(f, q, s.g1, k), axis);
   }
-  place_edges(b, Real(iso), rule, want_normal);
+  place_edge_batch(b, Real(iso), rule, want_normal);
   PlacedVertex out;
   for (int c = 0; c < 3; ++c) {
     const int a = (axis + c) % 3;

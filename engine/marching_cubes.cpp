@@ -69,6 +69,17 @@ struct BelowTest {
   }
 };
 
+// Asks for the cache line at p ahead of its use. Not __builtin_prefetch alone: GCC sees
+// no side effect in it, takes a function that only prefetches for a pure one and deletes
+// the calls (-fipa-pure-const).
+inline void prefetch_line(const void* p) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  asm volatile("prefetcht0 %0" : : "m"(*static_cast<const char*>(p)));
+#else
+  __builtin_prefetch(p, 0, 2);
+#endif
+}
+
 // kFrameAxis[a][c]: the grid axis of component c of an edge along a (engine/vertex_placement.h).
 inline constexpr int kFrameAxis[3][3] = {{0, 1, 2}, {1, 2, 0}, {2, 0, 1}};
 
@@ -184,7 +195,11 @@ class Kernel {
     // In tiles (engine/row_cache.h), so that each sample row's gradients and warp are
     // made once; the vertices' ids are fixed by their rows, so the order does not matter.
     for_rows(
-        rows, [&](std::int64_t o, Scratch& s) { place_vertices(tile_row(o, Y_, Z_), s, mesh); },
+        rows,
+        [&](std::int64_t o, Scratch& s) {
+          if (o + kPrefetchRows < rows) prefetch_samples(tile_row(o + kPrefetchRows, Y_, Z_));
+          place_vertices(tile_row(o, Y_, Z_), s, mesh);
+        },
         [&](Scratch& s) { place_batch(s, mesh); }, 8 * kTileRows);
     for_rows(rows, [&](std::int64_t r, Scratch& s) { emit_triangles(r, s, mesh); }, [&](Scratch& s) {
       flush_all_polygons(s, mesh);
@@ -473,6 +488,37 @@ class Kernel {
         if (b.count == EdgeBatch<Real>::kSize) place_batch(scratch, mesh);
       }
     }
+  }
+
+  // The vertex pass reads the samples of a row and of its y+1 and z+1 rows (and, for
+  // gradients, their axis neighbours' rows), last read by the classification, at its
+  // edges: in a large volume, loads from memory that the hardware prefetchers do not
+  // foresee (the tile walk jumps a slice every few rows). They were two thirds of plain
+  // mode's vertex pass on a 256^3 float sphere (`perf`). So the pass asks for the samples
+  // of the row kPrefetchRows ahead over its active span, into the first-level cache.
+  static constexpr std::int64_t kPrefetchRows = 2 * kTileRows;
+  void prefetch_samples(std::int64_t r) const {
+    const RowInfo& info = rows_[std::size_t(r)];
+    if (info.nx + info.ny + info.nz == 0) return;
+    const Neighbourhood n = span_of(r);
+    const std::int64_t gy = box_lo_[1] + r % Y_, gz = box_lo_[2] + r / Y_;
+    const std::int64_t first = std::max<std::int64_t>(n.first - 1, 0), last = std::min<std::int64_t>(n.last + 1, X_ - 1);
+    auto fetch = [&](std::int64_t dy, std::int64_t dz) {
+      const std::int64_t y = gy + dy, z = gz + dz;
+      if (y < field_.offset[1] || y >= field_.offset[1] + field_.local[1] || z < field_.offset[2] ||
+          z >= field_.offset[2] + field_.local[2])
+        return;
+      const T* row = view_row(y, z) + box_lo_[0];
+      const char* a = reinterpret_cast<const char*>(row + first);
+      const char* b = reinterpret_cast<const char*>(row + last);
+      for (const char* p = a; p <= b; p += 64) prefetch_line(p);
+      prefetch_line(b);
+    };
+    fetch(0, 0), fetch(1, 0), fetch(0, 1);
+    if (!rule_.needs_gradients(normals_)) return;
+    // The rows the gradients of those three rows read that earlier rows of the walk
+    // have not (the others are in the cache already).
+    fetch(0, 2), fetch(1, 1), fetch(-1, 1), fetch(-1, 0), fetch(2, 0);
   }
 
   // Places the task's batch of edges and writes their vertices (positions in world

@@ -97,12 +97,15 @@ struct PolygonWork {
 // cell cases of one row. Rows are padded to whole words of state bits.
 struct Scratch {
   explicit Scratch(std::int64_t X)
-      : stride(padded(X)), states(4 * stride), cases(std::size_t(X)), edges(std::size_t(X)) {}
+      : stride(padded(X)), states(4 * stride), cases(std::size_t(X)), edges(std::size_t(X)),
+        axis_edges(3 * std::size_t(X)), pending(3 * std::size_t(X)) {}
   static std::size_t padded(std::int64_t X) { return std::size_t((X + 63) & ~std::int64_t(63)); }
   std::size_t stride;
   Buffer<std::uint8_t> states;
   Buffer<std::uint8_t> cases;
   Buffer<std::int32_t> edges;  // x of the active edges of one axis of a row
+  Buffer<std::int32_t> axis_edges;  // the same for the three axes (X each), when placed in batches
+  Buffer<std::int32_t> pending;     // per cache row (X each): the points to fill (fill_points)
   // The gradients (and the warp) of the sample rows the vertex pass reads
   // (engine/row_cache.h), in the placement precision, made on first use.
   std::unique_ptr<RowCache<float>> float_rows;
@@ -383,25 +386,27 @@ class Kernel {
   // boundary) of the sample at box x of a row and, under the warp, its warp
   // (engine/macet_warp.h), into the arrays of a cache row (engine/row_cache.h): 0-2 the
   // gradient, 3 the deficit, 4 the gradient's length, 5-7 the move.
-  void point_values(const RowSamples& r, std::int64_t x, bool warp, Real* out, std::size_t stride) const {
+  template <bool Warp>
+  void point_values(const RowSamples& r, std::int64_t x, Real* out, std::size_t stride) const {
     const std::int64_t g = box_lo_[0] + x;
     const bool has_xm = g > 0, has_xp = g + 1 < field_.grid[0];
     const Real v = Real(r.row[x]);
     // The six neighbours, a missing one given as the point itself.
-    const Real nb[6] = {has_xm ? Real(r.row[x - 1]) : v, has_xp ? Real(r.row[x + 1]) : v, Real(r.ym[x]),
-                        Real(r.yp[x]),                   Real(r.zm[x]),                   Real(r.zp[x])};
+    const Real nb[6] = {Real(r.row[has_xm ? x - 1 : x]), Real(r.row[has_xp ? x + 1 : x]), Real(r.ym[x]),
+                        Real(r.yp[x]),                    Real(r.zm[x]),                    Real(r.zp[x])};
     const Real span_x = (has_xm & has_xp) ? span_x2_ : ((has_xm | has_xp) ? span_x1_ : Real(0));
     const Real grad[3] = {gradient_component(nb[0], nb[1], span_x), gradient_component(nb[2], nb[3], r.span_y),
                           gradient_component(nb[4], nb[5], r.span_z)};
     for (int a = 0; a < 3; ++a) out[std::size_t(a) * stride + std::size_t(x)] = grad[a];
-    if (!warp) return;
-    const Real inf = std::numeric_limits<Real>::infinity();
-    const Real lo[3] = {has_xm ? -inf : Real(0), r.lo_y, r.lo_z};
-    const Real hi[3] = {has_xp ? inf : Real(0), r.hi_y, r.hi_z};
-    const WarpPoint<Real> w = warp_point(v, nb, grad, warp_h_, lo, hi, warp_);
-    out[3 * stride + std::size_t(x)] = w.sigma;
-    out[4 * stride + std::size_t(x)] = w.gradient_length;
-    for (int a = 0; a < 3; ++a) out[std::size_t(5 + a) * stride + std::size_t(x)] = w.move[a];
+    if constexpr (Warp) {
+      const Real inf = std::numeric_limits<Real>::infinity();
+      const Real lo[3] = {has_xm ? -inf : Real(0), r.lo_y, r.lo_z};
+      const Real hi[3] = {has_xp ? inf : Real(0), r.hi_y, r.hi_z};
+      const WarpPoint<Real> w = warp_point(v, nb, grad, warp_h_, lo, hi, warp_);
+      out[3 * stride + std::size_t(x)] = w.sigma;
+      out[4 * stride + std::size_t(x)] = w.gradient_length;
+      for (int a = 0; a < 3; ++a) out[std::size_t(5 + a) * stride + std::size_t(x)] = w.move[a];
+    }
   }
 
   // Pass 4: one vertex per active edge whose lower end is in row r: the edges from the
@@ -422,16 +427,8 @@ class Kernel {
     RowCache<Real>* cache = gradients ? &scratch.row_cache<Real>(warp ? 8 : 3) : nullptr;
     const std::size_t stride = cache ? cache->stride() : 0;
     typename RowCache<Real>::Row cached[3] = {};  // k: 0 own, 1 y+1, 2 z+1
-    std::optional<RowSamples> samples[3];          // found when a point of the row is first filled
     for (int k = 0; cache && k < 3; ++k)
       if (k == 0 || (k == 1 ? n.has_y : n.has_z)) cached[k] = cache->row(gy + (k == 1), gz + (k == 2));
-    auto points = [&](int k, std::int64_t x) {
-      cached[k].need(x, [&](std::int64_t p, Real* out) {
-        if (!samples[k]) samples[k] = row_samples(gy + (k == 1), gz + (k == 2));
-        point_values(*samples[k], p, warp, out, stride);
-      });
-      return cached[k].values;
-    };
     auto warp_at = [&](const Real* row, std::int64_t x) {
       const auto at = [&](int a) { return row[std::size_t(a) * stride + std::size_t(x)]; };
       return WarpPoint<Real>{at(3), at(4), {at(5), at(6), at(7)}};
@@ -440,11 +437,21 @@ class Kernel {
     const T* row0 = view_row(gy, gz) + box_lo_[0];
     EdgeBatch<Real>& b = scratch.batch<Real>();
     const bool projection = cut_.macet == Macet::Projection;
+    // The edges of the three axes (one list at a time for plain cut points).
+    std::size_t counts[3] = {0, 0, 0};
+    auto edges_of = [&](int axis, std::int32_t* xs) {
+      if ((axis == 1 && !n.has_y) || (axis == 2 && !n.has_z)) return std::size_t(0);
+      return axis == 0 ? bits_.active_x(r, info.lo, info.hi, xs)
+                       : bits_.active_between(r, axis == 1 ? r + 1 : r + Y_, n.first, n.last, xs);
+    };
+    auto list = [&](int axis) { return linear_ ? scratch.edges.data() : scratch.axis_edges.data() + std::size_t(axis) * X_; };
+    if (!linear_)
+      for (int axis = 0; axis < 3; ++axis) counts[axis] = edges_of(axis, list(axis));
+    if (cache) fill_points(gy, gz, list(0), list(1), list(2), counts, cached, warp, stride, scratch);
     for (int axis = 0; axis < 3; ++axis) {
       if ((axis == 1 && !n.has_y) || (axis == 2 && !n.has_z)) continue;
-      std::int32_t* xs = scratch.edges.data();
-      const std::size_t count = axis == 0 ? bits_.active_x(r, info.lo, info.hi, xs)
-                                          : bits_.active_between(r, axis == 1 ? r + 1 : r + Y_, n.first, n.last, xs);
+      std::int32_t* xs = list(axis);
+      const std::size_t count = linear_ ? edges_of(axis, xs) : counts[axis];
       const T* row1 = axis == 0 ? row0 + 1 : (axis == 1 ? view_row(gy + 1, gz) : view_row(gy, gz + 1)) + box_lo_[0];
       const std::int64_t step = axis == 0 ? 1 : 0;  // the upper end's gradient row and x
       const int k1 = axis == 0 ? 0 : axis;
@@ -468,8 +475,8 @@ class Kernel {
         b.f0[i] = Real(row0[x]);
         b.f1[i] = Real(row1[x]);
         if (gradients) {
-          Real* p0 = points(0, x);
-          Real* p1 = points(k1, x + step);
+          const Real* p0 = cached[0].values;
+          const Real* p1 = cached[k1].values;
           for (int c = 0; c < 3 && (normals_ || !warp); ++c) {  // the warp's cut reads no gradient
             const int a = (axis + c) % 3;
             b.g0[c][i] = p0[std::size_t(a) * stride + std::size_t(x)];
@@ -486,6 +493,36 @@ class Kernel {
         scratch.batch_id[i] = id;
         scratch.batch_edge[i] = {std::int32_t(x), std::int32_t(y), std::int32_t(z), std::int32_t(axis)};
         if (b.count == EdgeBatch<Real>::kSize) place_batch(scratch, mesh);
+      }
+    }
+  }
+
+  // The gradients and warp of every point of the row (gy, gz) and its y+1 and z+1 rows
+  // (cached[0..2]) that an edge of the row reads (x of the three axes' edges: xs0, xs1,
+  // xs2) and no earlier row filled: first the list of them per row, then one loop over
+  // each list. Points are independent, so the loop overlaps their long chains of
+  // divisions and square roots, which filling each point as its first edge asked for it
+  // did not.
+  void fill_points(std::int64_t gy, std::int64_t gz, const std::int32_t* xs0, const std::int32_t* xs1,
+                   const std::int32_t* xs2, const std::size_t (&counts)[3], typename RowCache<Real>::Row (&cached)[3],
+                   bool warp, std::size_t stride, Scratch& scratch) const {
+    std::int32_t* pending[3] = {scratch.pending.data(), scratch.pending.data() + X_, scratch.pending.data() + 2 * X_};
+    std::size_t np[3] = {0, 0, 0};
+    auto claim = [&](int k, std::int32_t x) {
+      if (cached[k].claim(x)) pending[k][np[k]++] = x;
+    };
+    for (std::size_t e = 0; e < counts[0]; ++e) claim(0, xs0[e]), claim(0, xs0[e] + 1);
+    for (std::size_t e = 0; e < counts[1]; ++e) claim(0, xs1[e]), claim(1, xs1[e]);
+    for (std::size_t e = 0; e < counts[2]; ++e) claim(0, xs2[e]), claim(2, xs2[e]);
+    for (int k = 0; k < 3; ++k) {
+      if (np[k] == 0) continue;
+      const RowSamples rs = row_samples(gy + (k == 1), gz + (k == 2));
+      const std::int32_t* xs = pending[k];
+      Real* out = cached[k].values;
+      if (warp) {
+        for (std::size_t i = 0; i < np[k]; ++i) point_values<true>(rs, xs[i], out, stride);
+      } else {
+        for (std::size_t i = 0; i < np[k]; ++i) point_values<false>(rs, xs[i], out, stride);
       }
     }
   }

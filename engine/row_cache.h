@@ -6,9 +6,9 @@
 //
 // The pass visits rows in tiles (tile_row): kTileRows rows of y, all z slices, slice by
 // slice, so the rows a row reads (y+1 and z+1) are the ones the next rows of the tile
-// read as their own. The cache holds two slices of a tile (kTileRows + 1 rows each) and
-// fills a point when an edge first asks for it: only the ends of active edges are ever
-// computed, each once per task. Every value is a function of its grid point alone, so the
+// read as their own. The cache holds two slices of a tile (kTileRows + 1 rows each); a
+// row's edges claim the points they read, and the kernel fills the claimed ones in one
+// loop: only the ends of active edges are ever computed, each once per task. Every value is a function of its grid point alone, so the
 // cached values are the bits the row's own computation gives, whatever the order.
 #pragma once
 
@@ -33,7 +33,7 @@ inline std::int64_t tile_row(std::int64_t o, std::int64_t Y, std::int64_t Z) {
 }
 
 // Rows of `arrays` arrays of Real, each `stride` long, indexed by box x; each point is
-// filled when first asked for, and only then (most points of a row are no edge's end).
+// filled once, when first claimed (most points of a row are no edge's end).
 template <class Real>
 class RowCache {
  public:
@@ -47,12 +47,11 @@ class RowCache {
     Real* values;
     std::uint32_t* filled;
     std::uint32_t generation;
-    // Fills point x by fill(x, values) unless it was filled already.
-    template <class Fill>
-    void need(std::int64_t x, const Fill& fill) {
-      if (filled[x] == generation) return;
-      fill(x, values);
+    // Whether point x still has to be filled; marks it filled (the caller fills it).
+    bool claim(std::int64_t x) {
+      if (filled[x] == generation) return false;
       filled[x] = generation;
+      return true;
     }
   };
 

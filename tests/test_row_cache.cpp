@@ -47,14 +47,14 @@ TEST(RowCache, FillsEachPointAskedForOnce) {
   std::vector<std::pair<std::int64_t, std::int64_t>> fills;
   auto row = [&](std::int64_t gy, std::int64_t gz, std::int64_t x0, std::int64_t x1) {
     RowCache<float>::Row r = cache.row(gy, gz);
-    for (std::int64_t x = x0; x <= x1; ++x)
-      r.need(x, [&](std::int64_t p, float* arrays) {
-        if (!fills.empty() && fills.back().second + 1 == p)
-          ++fills.back().second;  // runs of consecutive points, to compare
-        else
-          fills.emplace_back(p, p);
-        arrays[p] = float(gy * 1000 + gz * 100 + p);
-      });
+    for (std::int64_t p = x0; p <= x1; ++p) {
+      if (!r.claim(p)) continue;
+      if (!fills.empty() && fills.back().second + 1 == p)
+        ++fills.back().second;  // runs of consecutive points, to compare
+      else
+        fills.emplace_back(p, p);
+      r.values[p] = float(gy * 1000 + gz * 100 + p);
+    }
     return r.values;
   };
   using Fills = std::vector<std::pair<std::int64_t, std::int64_t>>;

@@ -7,11 +7,13 @@
 #include <openvdb/io/DelayedLoadMetadata.h>
 #include <openvdb/openvdb.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <type_traits>
 
 #include "edgegroups/edgegroups.h"
+#include "engine/cut_policy.h"
 
 namespace eg::io::vdb {
 
@@ -22,9 +24,11 @@ using StorageGrid = std::conditional_t<
     std::conditional_t<std::is_same_v<T, std::int32_t>, openvdb::Int32Grid,
                        std::conditional_t<std::is_same_v<T, std::uint32_t>, openvdb::Int64Grid, openvdb::FloatGrid>>>;
 
-// Format 2: one grid per tile (format 1, one grid per z-slab of brick layers, is refused:
-// convert again).
-inline constexpr int kFormatVersion = 2;
+// Format 3: one grid per tile, each holding the apron of ReadApron below (format 2, read
+// still: the same with an apron of 0 below and 1 above, in sample indices; format 1, one
+// grid per z-slab of brick layers, is refused: convert again).
+inline constexpr int kFormatVersion = 3;
+inline constexpr int kOldestReadFormat = 2;
 inline constexpr const char* kFormatKey = "edgegroups_format";
 inline constexpr const char* kDimsKey = "edgegroups_dims";
 inline constexpr const char* kTypeKey = "edgegroups_voxel_type";
@@ -36,6 +40,42 @@ inline constexpr const char* kTileKey = "edgegroups_tile";
 inline constexpr const char* kGridsKey = "edgegroups_grids";
 inline constexpr const char* kBoxMinKey = "edgegroups_box_min";
 inline constexpr const char* kBoxMaxKey = "edgegroups_box_max";
+inline constexpr const char* kApronBelowKey = "edgegroups_apron_below";  // format 3, first grid
+inline constexpr const char* kApronAboveKey = "edgegroups_apron_above";
+
+// The samples each tile grid holds past its own tile on each axis (clipped to the volume),
+// so that whatever a brick of cells inside the tile reads is in that one grid.
+struct Apron {
+  int below = 0, above = 0;
+};
+// What format 2 files hold: the one sample past a brick's last cell.
+inline constexpr Apron kFormat2Apron{0, 1};
+
+// Where tiles lie, for the writer and the reader: tile t of `tile` samples per edge holds,
+// on an axis of n samples, samples [t tile - below, t tile + tile - 1 + above] clipped to
+// [0, n - 1]. Grid index = sample index + apron.below on every axis, so that the held box
+// of every tile but the first starts on a leaf (8^3) boundary: the samples below a tile
+// then share leaves with the tile's own, and only the + sides add leaves (as many as a
+// one-sample apron there). Format 2 (below 0) has index = sample index.
+struct TileLayout {
+  std::int64_t tile = 64;
+  Apron apron;
+  std::int64_t held_lo(std::int64_t t) const { return std::max<std::int64_t>(0, t * tile - apron.below); }
+  std::int64_t held_hi(std::int64_t t, std::int64_t n) const { return std::min(n - 1, t * tile + tile - 1 + apron.above); }
+  int index_offset() const { return apron.below; }
+};
+
+// The apron `edgegroups brick` writes: the widest placement halo any run asks for (the
+// central differences of normals and Macet, the BCC surface halo: engine/cut_policy.h) on
+// both sides, plus the sample past a brick's last cell above. A brick read with its halo
+// (accel/pipeline.cpp) is then one tile.
+inline Apron widest_apron() noexcept {
+  CutPolicy widest;
+  widest.macet = Macet::Warp;
+  int halo = 0;
+  for (Cell cell : {Cell::Cube, Cell::Kuhn, Cell::Bcc}) halo = std::max(halo, placement_halo(widest, true, cell));
+  return {halo, halo + 1};
+}
 
 // Samples per tile edge for a brick size: whole bricks, at least 64 (a grid costs about
 // 9 KB of node masks in the file, so tiles much smaller than 64^3 would bloat it).

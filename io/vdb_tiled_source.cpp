@@ -1,8 +1,12 @@
-// The source over a converted file (io/vdb_volume.h): a box is copied out of the tiles
-// it overlaps, each tile grid read whole on first use, decoded into a dense array of the
-// volume's voxel type and kept in a byte-bounded cache.
+// The source over a converted file (io/vdb_volume.h): a box is copied out of the fewest
+// tiles whose held samples (apron included) cover it, one tile when it fits in one, each
+// tile grid read whole on first use, decoded into a dense array of the volume's voxel
+// type and kept in a byte-bounded cache.
+#include <array>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
+#include <vector>
 
 #include "engine/brick_grid.h"
 #include "engine/voxel_dispatch.h"
@@ -45,14 +49,13 @@ class TiledSource final : public VolumeSource {
   void read_box(const Dims& lo, const Dims& hi, Buffer<unsigned char>& out) const override {
     const Dims n = checked_box(info_, lo, hi);
     out.resize(std::size_t(n[0] * n[1] * n[2]) * voxel_size(info_.type));
-    // Tile i holds samples [i T, i T + T] (its apron is tile i + 1's first sample): the
-    // last tile needed on an axis is the one whose apron reaches hi.
-    Dims last{};
-    for (int a = 0; a < 3; ++a) last[a] = std::max(lo[a] / tile_, (hi[a] + tile_ - 1) / tile_ - 1);
+    std::array<std::vector<Span>, 3> spans;
+    for (int a = 0; a < 3; ++a) spans[a] = cover(a, lo[a], hi[a]);
     reading(path_, [&] {
-      for (std::int64_t k = lo[2] / tile_; k <= last[2]; ++k)
-        for (std::int64_t j = lo[1] / tile_; j <= last[1]; ++j)
-          for (std::int64_t i = lo[0] / tile_; i <= last[0]; ++i) copy_from_tile({i, j, k}, lo, hi, n, last, out);
+      for (const Span& z : spans[2])
+        for (const Span& y : spans[1])
+          for (const Span& x : spans[0]) copy_from_tile({x.tile, y.tile, z.tile}, {x.lo, y.lo, z.lo},
+                                                        {x.hi - x.lo + 1, y.hi - y.lo + 1, z.hi - z.lo + 1}, lo, n, out);
     });
   }
 
@@ -66,16 +69,31 @@ class TiledSource final : public VolumeSource {
     Buffer<unsigned char> samples;
   };
 
-  // The part of box [lo, hi] (n samples) inside tile t, into out, from the cached tile.
-  // Only the last tile on an axis gives its apron (the others' is the next tile's start).
-  void copy_from_tile(const Dims& t, const Dims& lo, const Dims& hi, const Dims& n, const Dims& last,
-                      Buffer<unsigned char>& out) const {
-    Dims a{}, part{};
-    for (int axis = 0; axis < 3; ++axis) {
-      const std::int64_t t0 = t[axis] * tile_, t1 = t0 + tile_ - (t[axis] == last[axis] ? 0 : 1);
-      a[axis] = std::max(lo[axis], t0);
-      part[axis] = std::min(hi[axis], t1) - a[axis] + 1;
+  // Samples [lo, hi] of one axis taken from one tile.
+  struct Span {
+    std::int64_t tile, lo, hi;
+  };
+
+  // Samples [lo, hi] of `axis` cut into spans of the fewest tiles: from each span's first
+  // sample, the tile among those holding it that holds the most past it (the last one:
+  // tiles' held ranges grow with their index). A box that fits in one tile's held
+  // samples is then one span on every axis, and every sample comes from exactly one tile.
+  std::vector<Span> cover(int axis, std::int64_t lo, std::int64_t hi) const {
+    std::vector<Span> spans;
+    for (std::int64_t s = lo; s <= hi;) {
+      std::int64_t t = s / layout_.tile;
+      while (t + 1 < tiles_[axis] && layout_.held_lo(t + 1) <= s) ++t;
+      const std::int64_t end = std::min(hi, layout_.held_hi(t, info_.dims[axis]));
+      spans.push_back({t, s, end});
+      s = end + 1;
     }
+    return spans;
+  }
+
+  // Box [a, a + part) of the volume, inside tile t's held samples, into out (the box
+  // [lo, lo + n)), from the cached tile.
+  void copy_from_tile(const Dims& t, const Dims& a, const Dims& part, const Dims& lo, const Dims& n,
+                      Buffer<unsigned char>& out) const {
     const std::size_t vs = voxel_size(info_.type);
     unsigned char* dst = out.data() + std::size_t(((a[2] - lo[2]) * n[1] + (a[1] - lo[1])) * n[0] + (a[0] - lo[0])) * vs;
     const std::shared_ptr<const DenseTile> tile = tile_samples(t);
@@ -101,24 +119,33 @@ class TiledSource final : public VolumeSource {
     });
   }
 
+  // Tile t's held samples, apron included (in sample indices).
+  IndexBox held_box(const Dims& t) const {
+    IndexBox box;
+    for (int axis = 0; axis < 3; ++axis) {
+      box.lo[axis] = layout_.held_lo(t[axis]);
+      box.hi[axis] = layout_.held_hi(t[axis], info_.dims[axis]);
+    }
+    return box;
+  }
+
   // Tile t's grid, with its box checked against the tile's.
   openvdb::GridBase::Ptr load_grid(const Dims& t) const {
     const std::size_t index = tile_index(t);
-    IndexBox box;  // the samples the tile holds, apron included: its nodes must be there
+    const IndexBox held = held_box(t);
+    IndexBox nodes = held;  // in grid indices: the tile's nodes must be there
     for (int axis = 0; axis < 3; ++axis) {
-      box.lo[axis] = t[axis] * tile_;
-      box.hi[axis] = std::min(box.lo[axis] + tile_, info_.dims[axis] - 1);
+      nodes.lo[axis] += layout_.index_offset();
+      nodes.hi[axis] += layout_.index_offset();
     }
-    const openvdb::GridBase::Ptr grid = reader_->read_grid(index, box);
+    const openvdb::GridBase::Ptr grid = reader_->read_grid(index, nodes);
     const auto& gd = reader_->grids()[index];
     file_bytes_ += std::uint64_t(gd.getEndPos() - gd.getGridPos());
     const auto* lo = meta<openvdb::Vec3IMetadata>(*grid, kBoxMinKey);
     const auto* hi = meta<openvdb::Vec3IMetadata>(*grid, kBoxMaxKey);
-    for (int axis = 0; axis < 3; ++axis) {
-      const std::int64_t t0 = t[axis] * tile_, t1 = std::min(t0 + tile_, info_.dims[axis] - 1);  // with the apron
-      if (!lo || !hi || lo->value()[axis] != t0 || hi->value()[axis] != t1)
+    for (int axis = 0; axis < 3; ++axis)
+      if (!lo || !hi || lo->value()[axis] != held.lo[axis] || hi->value()[axis] != held.hi[axis])
         bad_metadata("grid '" + grid->getName() + "' does not hold the box of its tile");
-    }
     return grid;
   }
 
@@ -127,13 +154,16 @@ class TiledSource final : public VolumeSource {
     return cache_.get(tile_index(t), [&] {
       const openvdb::GridBase::Ptr grid = load_grid(t);
       auto tile = std::make_shared<DenseTile>();
+      const IndexBox held = held_box(t);
+      Dims at{};  // in grid indices
       for (int axis = 0; axis < 3; ++axis) {
-        tile->lo[axis] = t[axis] * tile_;
-        tile->n[axis] = std::min(tile->lo[axis] + tile_ + 1, info_.dims[axis]) - tile->lo[axis];
+        tile->lo[axis] = held.lo[axis];
+        tile->n[axis] = held.hi[axis] - held.lo[axis] + 1;
+        at[axis] = held.lo[axis] + layout_.index_offset();
       }
       const Dims& n = tile->n;
       tile->samples.resize(std::size_t(n[0] * n[1] * n[2]) * voxel_size(info_.type));
-      copy_grid(*grid, tile->lo, n, tile->samples.data(), n[0], n[0] * n[1]);
+      copy_grid(*grid, at, n, tile->samples.data(), n[0], n[0] * n[1]);
       const std::size_t bytes = tile->samples.size() + sizeof(DenseTile);
       return std::make_pair(std::shared_ptr<const DenseTile>(std::move(tile)), bytes);
     });
@@ -144,7 +174,7 @@ class TiledSource final : public VolumeSource {
     if (version->value() > kFormatVersion)
       fail(ErrorCode::Unsupported, path_,
            "written by a newer edgegroups (format " + std::to_string(version->value()) + ")");
-    if (version->value() < kFormatVersion)
+    if (version->value() < kOldestReadFormat)
       fail(ErrorCode::Unsupported, path_,
            "written by an older edgegroups (format " + std::to_string(version->value()) +
                "): convert the volume again with `edgegroups brick`");
@@ -162,14 +192,17 @@ class TiledSource final : public VolumeSource {
         brick->value() % 8 != 0 || brick->value() > 4096 || tile->value() < brick->value() ||
         tile->value() % brick->value() != 0 || tile->value() > 4096)
       bad_metadata("missing or inconsistent edgegroups metadata");
-    tile_ = tile->value();
+    layout_.tile = tile->value();
+    layout_.apron = version->value() == 2 ? kFormat2Apron : read_apron(first);
     std::int64_t expected = 1;
     for (int a = 0; a < 3; ++a) {
       info_.dims[a] = dims->value()[a];
       info_.spacing[a] = spacing->value()[a];
       info_.origin[a] = origin->value()[a];
-      if (info_.dims[a] < 1) bad_metadata("bad edgegroups_dims");
-      tiles_[a] = (info_.dims[a] + tile_ - 1) / tile_;
+      // Grid indices (sample + apron below) are OpenVDB's 32-bit coordinates.
+      if (info_.dims[a] < 1 || info_.dims[a] > std::numeric_limits<std::int32_t>::max() - 8 - layout_.apron.below)
+        bad_metadata("bad edgegroups_dims");
+      tiles_[a] = (info_.dims[a] + layout_.tile - 1) / layout_.tile;
       if (__builtin_mul_overflow(expected, tiles_[a], &expected)) bad_metadata("bad edgegroups_dims");
     }
     info_.type = *voxel_type;
@@ -197,6 +230,19 @@ class TiledSource final : public VolumeSource {
     const openvdb::GridBase::Ptr last = reader_->read_metadata(grids.size() - 1);
     if (const auto* text = meta<openvdb::StringMetadata>(*last, kRangesKey))
       ranges_ = parse_ranges(text->value(), brick->value());
+  }
+
+  // Format 3's apron widths: each at most a tile (a tile's held samples, which a read
+  // decodes whole, stay within (3 tile)^3).
+  Apron read_apron(const openvdb::GridBase& first) const {
+    const auto* below = meta<openvdb::Int32Metadata>(first, kApronBelowKey);
+    const auto* above = meta<openvdb::Int32Metadata>(first, kApronAboveKey);
+    if (!below || !above) bad_metadata("missing edgegroups_apron_below or edgegroups_apron_above");
+    for (const auto* width : {below, above})
+      if (width->value() < 0 || width->value() > layout_.tile)
+        bad_metadata("bad apron width " + std::to_string(width->value()) + " for tiles of " +
+                     std::to_string(layout_.tile));
+    return {below->value(), above->value()};
   }
 
   BrickRanges parse_ranges(const std::string& text, int brick) const {
@@ -229,7 +275,7 @@ class TiledSource final : public VolumeSource {
   std::shared_ptr<const ArchiveReader> reader_;
   VolumeInfo info_;
   std::optional<BrickRanges> ranges_;
-  std::int64_t tile_ = 64;
+  TileLayout layout_;
   Dims tiles_{1, 1, 1};
   std::size_t cache_bytes_;
   mutable TileCache<DenseTile> cache_;

@@ -14,26 +14,38 @@
 //   8^3 blocks become active tiles, and 128^3 regions of one value larger tiles. We do
 //   not use tools::prune: its tolerance test treats NaN as equal to everything and -0.0
 //   as 0.0; our uniformity test compares bits.
-// - The transform maps index (i, j, k) to origin + (i, j, k) * spacing (a uniform scale
-//   when the spacing is, else a scale map), so world positions match the source file.
+// - Grid index = sample index + b on every axis, b the apron below (next point: 1), so
+//   that a tile's held box starts on an 8^3 leaf boundary. The transform maps grid index
+//   (i, j, k) to origin + ((i, j, k) - b) * spacing (a uniform scale when the spacing is,
+//   else a scale map, then the translation), so world positions match the source file.
 // - One grid per tile: the volume is cut into cubes of `tile` samples (whole bricks, at
 //   least 64: vdb::tile_edge), and tile (i, j, k) is the grid "density_i_j_k", in file
 //   order x fastest ("density" alone when the volume is one tile). Each grid also holds
-//   an apron: the first sample layer past its tile on the +x, +y and +z sides (tile i
-//   holds samples [i tile, i tile + tile], clipped to the volume), because a brick of
-//   Marching Cubes cells needs one sample past its last cell: with the apron a brick
-//   reads one tile instead of up to eight. Neighbouring grids so overlap by one sample,
-//   with equal values. Every grid is an ordinary grid in the same index space, so
-//   another tool can read any of them, or all of them as parts of one volume.
+//   an apron (vdb::TileLayout): b sample layers below its tile and a above, on every axis,
+//   clipped to the volume (tile i holds samples [i tile - b, i tile + tile - 1 + a]). The
+//   writer's b and a (vdb::widest_apron) come from the widest stencil the engine declares
+//   (placement_halo, engine/cut_policy.h: the central differences of normals and Macet,
+//   one sample): b = 1, a = 2, the one sample past a brick's last cell plus that halo. A
+//   brick of cells inside a tile, read with its halo in any mode, so reads that one tile
+//   instead of up to 27, and each tile is decoded once (the opt-in --isovalue-distance
+//   measure reads kIsovalueDistanceHalo samples further: its bricks still read
+//   neighbouring tiles). Neighbouring grids overlap by
+//   b + a samples, with equal values. The apron below shares the tile's first leaves (the
+//   index shift above); the apron above adds one leaf layer on the +x, +y and +z sides,
+//   as many leaves as format 2's one-sample apron. Every grid is an ordinary grid in the
+//   same index space, so another tool can read any of them, or all of them as parts of
+//   one volume.
 // - No "__delayedload" metadata (OpenVDB's per-leaf index for delayed loading: it costs a
 //   second compression of every leaf, and our reader reads tiles whole), and the header's
 //   UUID is a hash of the grids instead of random: the same input and options give the
 //   same file, byte for byte, whatever the thread count.
-// - Grid metadata. Every grid: edgegroups_format (int 2), edgegroups_box_min and
-//   edgegroups_box_max (vec3i: the samples it holds, apron included, inclusive). The first grid also:
-//   edgegroups_dims (vec3i), edgegroups_voxel_type ("uint16", ...), edgegroups_spacing
-//   and edgegroups_origin (vec3d), edgegroups_brick (int), edgegroups_tile (int: samples
-//   per tile edge), edgegroups_grids (int: tiles in the file). The last grid also
+// - Grid metadata. Every grid: edgegroups_format (int 3), edgegroups_box_min and
+//   edgegroups_box_max (vec3i: the sample indices it holds, apron included, inclusive).
+//   The first grid also: edgegroups_dims (vec3i), edgegroups_voxel_type ("uint16", ...),
+//   edgegroups_spacing and edgegroups_origin (vec3d), edgegroups_direction (mat4d),
+//   edgegroups_brick (int), edgegroups_tile (int: samples per tile edge),
+//   edgegroups_grids (int: tiles in the file), edgegroups_apron_below and
+//   edgegroups_apron_above (int: b and a, each 0 to tile). The last grid also
 //   carries edgegroups_brick_ranges: text, "min max" per brick (BrickGrid closed boxes,
 //   bricks x fastest, finite samples only, "nan nan" for a brick without any), each
 //   number printed so that it reads back exactly. It is on the last grid because it is
@@ -48,8 +60,13 @@
 // in a cache of ReadOptions::cache_bytes. A subclass of io::Archive writes the grids one
 // at a time instead of from one vector; the file stays a standard single .vdb (one
 // header, N grids). Peak memory while converting is one tile layer of input samples
-// (plus one slice) and a few tiles' trees. Format 1 (one grid per z-slab of brick
-// layers) is refused with a message to convert again.
+// (plus its apron's b + a slices) and a few tiles' trees. The reader copies a box from
+// the fewest tiles whose held samples cover it: one when it fits in one.
+//
+// Older files. Format 2 (edgegroups before 2026-12-24) is read: the same layout with
+// b = 0, a = 1 and no apron keys (grid index = sample index); a brick with a halo there
+// reads neighbouring tiles. Format 1 (one grid per z-slab of brick layers) is refused
+// with a message to convert again.
 #pragma once
 
 #include <cstdint>

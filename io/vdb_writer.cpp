@@ -244,15 +244,19 @@ struct TileCounts {
   std::int64_t leaves = 0, tiles = 0;
 };
 
-// The tree of one tile: the samples in `box` of `slices` (a slab of whole slices starting
-// at z = z0). Leaves where a block varies, 8^3 tiles where it is uniform, one tile per
-// 128^3 node region of a single value.
+// The tree of one tile: the samples in `samples` (a box of sample indices) of `slices` (a
+// slab of whole slices starting at z = first_slice), at grid index = sample index + `offset`
+// (vdb::TileLayout). Leaves where a block varies, 8^3 tiles where it is uniform, one tile
+// per 128^3 node region of a single value.
 template <class T, class GridT>
-typename GridT::Ptr build_tile(const T* slices, const Dims& dims, std::int64_t z0, const Box& box, TileCounts& counts) {
+typename GridT::Ptr build_tile(const T* slices, const Dims& dims, std::int64_t first_slice, const Box& samples, int offset,
+                               TileCounts& counts) {
   using ValueT = typename GridT::ValueType;
   using LeafT = typename GridT::TreeType::LeafNodeType;
   constexpr std::int64_t kRegion = 128;
   const std::int64_t X = dims[0], Y = dims[1];
+  const Box box{{samples.lo[0] + offset, samples.lo[1] + offset, samples.lo[2] + offset},
+                {samples.hi[0] + offset, samples.hi[1] + offset, samples.hi[2] + offset}};  // grid indices
   typename GridT::Ptr grid = GridT::create(ValueT(0));
   auto& tree = grid->tree();
   std::vector<std::pair<Coord, ValueT>> tiles;
@@ -265,17 +269,20 @@ typename GridT::Ptr build_tile(const T* slices, const Dims& dims, std::int64_t z
         const bool region_full = lo == Dims{rx, ry, rz} && hi == Dims{rx + kRegion, ry + kRegion, rz + kRegion};
         bool all_tiles_equal = region_full;
         tiles.clear();
-        for (std::int64_t bz = lo[2]; bz < hi[2]; bz += 8)
-          for (std::int64_t by = lo[1]; by < hi[1]; by += 8)
-            for (std::int64_t bx = lo[0]; bx < hi[0]; bx += 8) {
-              const int nx = int(std::min<std::int64_t>(8, hi[0] - bx)), ny = int(std::min<std::int64_t>(8, hi[1] - by)),
-                        nz = int(std::min<std::int64_t>(8, hi[2] - bz));
-              const bool full = nx == 8 && ny == 8 && nz == 8;
+        // Blocks on the 8^3 leaf lattice; the first tile's box starts one index past it.
+        for (std::int64_t bz = lo[2] & ~std::int64_t(7); bz < hi[2]; bz += 8)
+          for (std::int64_t by = lo[1] & ~std::int64_t(7); by < hi[1]; by += 8)
+            for (std::int64_t bx = lo[0] & ~std::int64_t(7); bx < hi[0]; bx += 8) {
+              // The block's samples inside the box: [x0, x1) x [y0, y1) x [z0, z1) of it.
+              const int x0 = int(std::max(lo[0] - bx, std::int64_t(0))), x1 = int(std::min<std::int64_t>(8, hi[0] - bx));
+              const int y0 = int(std::max(lo[1] - by, std::int64_t(0))), y1 = int(std::min<std::int64_t>(8, hi[1] - by));
+              const int z0 = int(std::max(lo[2] - bz, std::int64_t(0))), z1 = int(std::min<std::int64_t>(8, hi[2] - bz));
+              const bool full = x0 == 0 && y0 == 0 && z0 == 0 && x1 == 8 && y1 == 8 && z1 == 8;
               if (!full) std::fill(block, block + 512, ValueT(0));
-              for (int lz = 0; lz < nz; ++lz)
-                for (int ly = 0; ly < ny; ++ly) {
-                  const T* row = slices + ((bz + lz - z0) * Y + (by + ly)) * X + bx;
-                  for (int lx = 0; lx < nx; ++lx) block[(lx << 6) | (ly << 3) | lz] = ValueT(row[lx]);
+              for (int lz = z0; lz < z1; ++lz)
+                for (int ly = y0; ly < y1; ++ly) {
+                  const T* row = slices + ((bz + lz - offset - first_slice) * Y + (by + ly - offset)) * X + (bx - offset);
+                  for (int lx = x0; lx < x1; ++lx) block[(lx << 6) | (ly << 3) | lz] = ValueT(row[lx]);
                 }
               const Coord c{int(bx), int(by), int(bz)};
               bool uniform = full;
@@ -293,9 +300,9 @@ typename GridT::Ptr build_tile(const T* slices, const Dims& dims, std::int64_t z
               if (full) {
                 leaf->setValuesOn();
               } else {
-                for (int lz = 0; lz < nz; ++lz)
-                  for (int ly = 0; ly < ny; ++ly)
-                    for (int lx = 0; lx < nx; ++lx) leaf->setActiveState(openvdb::Index((lx << 6) | (ly << 3) | lz), true);
+                for (int lz = z0; lz < z1; ++lz)
+                  for (int ly = y0; ly < y1; ++ly)
+                    for (int lx = x0; lx < x1; ++lx) leaf->setActiveState(openvdb::Index((lx << 6) | (ly << 3) | lz), true);
               }
               tree.addLeaf(leaf);  // the tree owns it
             }
@@ -324,7 +331,8 @@ std::string ranges_text(const BrickRanges& r, std::size_t first, std::size_t cou
   return s;
 }
 
-openvdb::math::Transform::Ptr index_to_world(const VolumeInfo& info) {
+// Grid index (i, j, k) to the world position of sample (i, j, k) - offset.
+openvdb::math::Transform::Ptr index_to_world(const VolumeInfo& info, int offset) {
   const Vec3& s = info.spacing;
   openvdb::math::Transform::Ptr xf;
   if (info.direction != kIdentity) {
@@ -340,6 +348,7 @@ openvdb::math::Transform::Ptr index_to_world(const VolumeInfo& info) {
     m.setToScale(openvdb::Vec3d(s[0], s[1], s[2]));
     xf = openvdb::math::Transform::createLinearTransform(m);
   }
+  if (offset != 0) xf->preTranslate(openvdb::Vec3d(-offset));
   xf->postTranslate(openvdb::Vec3d(info.origin[0], info.origin[1], info.origin[2]));
   return xf;
 }
@@ -368,8 +377,8 @@ void set_metadata(GridT& grid, const Box& box) {
 }
 
 template <class GridT>
-void set_volume_metadata(GridT& grid, const VolumeInfo& info, const VdbWriteOptions& options, std::int64_t tile,
-                         std::int64_t grids) {
+void set_volume_metadata(GridT& grid, const VolumeInfo& info, const VdbWriteOptions& options,
+                         const vdb::TileLayout& layout, std::int64_t grids) {
   const Dims& d = info.dims;
   grid.insertMeta(vdb::kDimsKey, openvdb::Vec3IMetadata(openvdb::Vec3i(int(d[0]), int(d[1]), int(d[2]))));
   grid.insertMeta(vdb::kTypeKey, openvdb::StringMetadata(voxel_type_name(info.type)));
@@ -380,8 +389,10 @@ void set_volume_metadata(GridT& grid, const VolumeInfo& info, const VdbWriteOpti
     for (int c = 0; c < 3; ++c) direction(r, c) = info.direction[3 * r + c];
   grid.insertMeta(vdb::kDirectionKey, openvdb::Mat4DMetadata(direction));
   grid.insertMeta(vdb::kBrickKey, openvdb::Int32Metadata(int(options.brick)));
-  grid.insertMeta(vdb::kTileKey, openvdb::Int32Metadata(int(tile)));
+  grid.insertMeta(vdb::kTileKey, openvdb::Int32Metadata(int(layout.tile)));
   grid.insertMeta(vdb::kGridsKey, openvdb::Int32Metadata(int(grids)));
+  grid.insertMeta(vdb::kApronBelowKey, openvdb::Int32Metadata(layout.apron.below));
+  grid.insertMeta(vdb::kApronAboveKey, openvdb::Int32Metadata(layout.apron.above));
 }
 
 template <class T>
@@ -392,6 +403,7 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
   const Dims& d = info.dims;
   const BrickGrid bricks(d, options.brick);
   const std::int64_t tile = tile_size(options);
+  const vdb::TileLayout layout{tile, vdb::widest_apron()};
   const Dims tiles = tile_counts(d, tile);
   const std::int64_t grid_count = tiles[0] * tiles[1] * tiles[2];
   BrickRanges ranges;
@@ -401,28 +413,37 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
   ranges.max.assign(std::size_t(bricks.size()), 0.0);
   const std::int64_t layer_bricks = bricks.counts()[0] * bricks.counts()[1];
   const std::size_t slice = std::size_t(reader.slice_bytes());
-  const auto transform = index_to_world(info);
+  const auto transform = index_to_world(info, layout.index_offset());
   // Tiles in flight: enough to keep every thread busy, few enough that their trees and
   // bytes stay small next to the slab of input.
   const std::size_t tokens = std::size_t(4 * tbb::info::default_concurrency());
 
-  // Slices [z0, z1] of a tile layer: its own and the next layer's first, which the
-  // ranges of its last brick layer include. That slice stays for the next layer.
-  Buffer<unsigned char> slab(std::size_t(std::min(tile + 1, d[2])) * slice);
-  std::int64_t carried = 0;  // slices already at the front of `slab`
+  // The slices a tile layer's grids hold, apron included, and at least the next layer's
+  // first, which the ranges of its last brick layer include. The slices the next layer
+  // holds too stay for it.
+  const std::int64_t above = std::max(layout.apron.above, 1);
+  Buffer<unsigned char> slab(std::size_t(std::min(tile + layout.apron.below + above, d[2])) * slice);
+  std::int64_t s0 = 0, s1 = 0;  // slab holds slices [s0, s1)
   std::int64_t layers_done = 0;
   std::int64_t written = 0;
   for (std::int64_t k = 0; k < tiles[2]; ++k) {
     const std::int64_t z0 = k * tile, z1 = std::min(z0 + tile, d[2]);
-    const std::int64_t have = std::min(z1 + 1, d[2]) - z0;
-    reader.read_slices(have - carried, slab.data() + std::size_t(carried) * slice);
-    report.bytes_in += (have - carried) * std::int64_t(slice);
+    const std::int64_t lo = layout.held_lo(k), hi = std::min(z1 + above, d[2]);
+    if (lo > s0) {
+      std::memmove(slab.data(), slab.data() + std::size_t(lo - s0) * slice, std::size_t(s1 - lo) * slice);
+      s0 = lo;
+    }
+    reader.read_slices(hi - s1, slab.data() + std::size_t(s1 - s0) * slice);
+    report.bytes_in += (hi - s1) * std::int64_t(slice);
+    s1 = hi;
     const T* samples = reinterpret_cast<const T*>(slab.data());
 
     // The ranges of the brick layers whose cells start in this tile layer.
+    const std::int64_t have = std::min(z1 + 1, d[2]) - z0;  // slices from z0 the ranges read
     const std::int64_t layers = std::min(bricks.counts()[2] - layers_done, (have - 1 + options.brick - 1) / options.brick);
     if (layers > 0) {
-      const VolumeView view{slab.data(), {d[0], d[1], have}, info.type, info.spacing, info.origin};
+      const VolumeView view{slab.data() + std::size_t(z0 - s0) * slice, {d[0], d[1], have}, info.type, info.spacing,
+                            info.origin};
       const BrickRanges part = compute_brick_ranges(*view_source(view), options.brick);
       const std::size_t n = std::size_t(layers * layer_bricks), at = std::size_t(layers_done * layer_bricks);
       std::copy_n(part.min.begin(), n, ranges.min.begin() + long(at));
@@ -455,18 +476,17 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
                 [&](std::int64_t t) {
                   auto out = std::make_shared<Serialized>();
                   const std::int64_t i = t % tiles[0], j = t / tiles[0];
-                  // The tile and its apron: the first sample past it on each axis, so that
-                  // a brick of cells inside the tile (which needs one sample past its last
-                  // cell) reads one tile. The slab holds that slice in z already, for the
-                  // ranges.
-                  const Box box{{i * tile, j * tile, z0},
-                                {std::min(i * tile + tile + 1, d[0]), std::min(j * tile + tile + 1, d[1]), z0 + have}};
-                  typename GridT::Ptr grid = build_tile<T, GridT>(samples, d, z0, box, out->counts);
+                  // The tile and its apron (vdb::TileLayout), so that a brick of cells
+                  // inside the tile, read with its halo, reads one tile.
+                  const Box box{{layout.held_lo(i), layout.held_lo(j), lo},
+                                {layout.held_hi(i, d[0]) + 1, layout.held_hi(j, d[1]) + 1, layout.held_hi(k, d[2]) + 1}};
+                  typename GridT::Ptr grid =
+                      build_tile<T, GridT>(samples, d, s0, box, layout.index_offset(), out->counts);
                   const std::int64_t index = written + t;
                   grid->setName(vdb::tile_grid_name(grid_count, i, j, k));
                   grid->setTransform(transform->copy());
                   set_metadata(*grid, box);
-                  if (index == 0) set_volume_metadata(*grid, info, options, tile, grid_count);
+                  if (index == 0) set_volume_metadata(*grid, info, options, layout, grid_count);
                   if (index + 1 == grid_count)
                     grid->insertMeta(vdb::kRangesKey, openvdb::StringMetadata(ranges_text(ranges, 0, ranges.min.size())));
                   out->bytes = writer.serialize(grid);
@@ -480,9 +500,6 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
                                                                   report.tiles += tile_out->counts.tiles;
                                                                 }));
     written += layer_tiles;
-
-    if (have > z1 - z0) std::memmove(slab.data(), slab.data() + std::size_t(z1 - z0) * slice, slice);
-    carried = have - (z1 - z0);
     if (progress && !progress(double(z1) / double(d[2])))
       throw Error(ErrorCode::Cancelled, "conversion cancelled");
   }

@@ -8,6 +8,7 @@
 
 #include <thread>
 
+#include "io/vdb_grid.h"
 #include "io/vdb_volume.h"
 #include "support/test_support.h"
 #include "support/volume_samples.h"
@@ -51,7 +52,7 @@ void expect_error(const std::string& path, ErrorCode code, const std::string& pa
 }
 
 TEST(VdbVolume, EveryVoxelTypeRoundTripsExactlyWithPartialBricks) {
-  const Dims d{70, 33, 17};
+  const Dims d{70, 33, 25};  // z 25: a uniform 8^3 leaf of 7s at grid indices 8..15 (samples 7..14)
   for (VoxelType t : kEveryType) {
     SCOPED_TRACE(voxel_type_name(t));
     TempDir dir;
@@ -95,9 +96,11 @@ TEST(VdbVolume, ManyTileGridsReadAsOneVolume) {
     ASSERT_EQ(grids->size(), 30u);
     const openvdb::GridBase& last = *(*grids)[29];
     EXPECT_EQ(last.getName(), "density_2_1_4");
-    EXPECT_EQ(last.evalActiveVoxelBoundingBox(), openvdb::CoordBBox({32, 16, 64}, {39, 19, 74}));
-    // Tiles inside the volume hold one more sample on each + side: the apron.
-    EXPECT_EQ((*grids)[0]->evalActiveVoxelBoundingBox(), openvdb::CoordBBox({0, 0, 0}, {16, 16, 16}));
+    // Grid index = sample index + 1 (the apron below, io/vdb_volume.h): the last tile holds
+    // samples [31, 39] x [15, 19] x [63, 74], its apron below and its own.
+    EXPECT_EQ(last.evalActiveVoxelBoundingBox(), openvdb::CoordBBox({32, 16, 64}, {40, 20, 75}));
+    // Tiles inside the volume hold two more samples on each + side: the apron.
+    EXPECT_EQ((*grids)[0]->evalActiveVoxelBoundingBox(), openvdb::CoordBBox({1, 1, 1}, {18, 18, 18}));
   }
 }
 
@@ -189,15 +192,21 @@ TEST(VdbVolume, TilesEndingOneSliceBeforeTheLastKeepAllRanges) {
 
 TEST(VdbVolume, LargeUniformRegionsBecomeOneTile) {
   TempDir dir;
-  const Dims d{130, 129, 128};
+  // Tiles of 128: tile (1, 1, 1) holds samples [127, 255], grid indices [128, 256] (the
+  // apron below shifts indices by one), so its node region [128, 256)^3 is all samples.
+  // The first tile's region starts at index 0, which holds no sample: 8^3 tiles there.
+  const Dims d{258, 257, 256};
   std::string bytes(std::size_t(d[0] * d[1] * d[2]), '\x05');
   bytes[bytes.size() - 1] = 9;
   write_file(dir.file("u.raw"), bytes);
   io::VdbWriteOptions options;
   options.tile = 128;  // tiles of one node region (the default 64 are 8^3 tiles)
   const auto r = io::convert_to_vdb(dir.file("u.raw"), {d, VoxelType::UInt8, {}, {}}, dir.file("u.vdb"), options);
-  EXPECT_LT(r.tiles, 600);  // one 128^3 tile plus the 8^3 tiles of the edges
-  EXPECT_LT(r.bytes_out, 300000);  // most of it the aprons' leaves
+  EXPECT_EQ(r.grids, 18);
+  // 8^3 tiles: 15 or 16 whole blocks per axis in the x, y, z < 256 tiles (15 in the first,
+  // whose index 0 is empty), 29791 in all, of which tile (1, 1, 1)'s 4096 are one tile.
+  EXPECT_EQ(r.tiles, 3375 + 3 * 3600 + 3 * 3840 + 1);
+  EXPECT_LT(r.bytes_out, 3000000);  // most of it the aprons' leaves
   const auto source = open_volume_source(dir.file("u.vdb"));
   expect_boxes_match(*source, bytes, 10);
 }
@@ -250,7 +259,8 @@ TEST(VdbVolume, GeometryIsKeptInMetadataAndTransform) {
   openvdb::io::File file(dir.file("g.vdb"));
   file.open();
   const auto grid = file.readGrid("density");
-  const openvdb::Vec3d w = grid->indexToWorld(openvdb::Vec3d(2, 4, 1));
+  const int b = io::vdb::widest_apron().below;  // grid index = sample index + b
+  const openvdb::Vec3d w = grid->indexToWorld(openvdb::Vec3d(2 + b, 4 + b, 1 + b));
   EXPECT_DOUBLE_EQ(w.x(), -1 + 2 * 0.5);
   EXPECT_DOUBLE_EQ(w.y(), 2 + 4 * 0.75);
   EXPECT_DOUBLE_EQ(w.z(), 3.5 + 1 * 2.0);

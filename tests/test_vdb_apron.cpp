@@ -171,9 +171,11 @@ TEST(VdbApron, ADefaultModeExtractionReadsEachActiveTileOnce) {
   BrickOptions bricks;
   bricks.brick = 16;
   BrickStats stats;
+  ExtractReport report;
   const ExtractOptions options{kIso};  // the default mode: Macet warp, repair
-  const Mesh from_vdb = extract_bricked(*source, options, bricks, &stats);
+  const Mesh from_vdb = extract_bricked(*source, options, bricks, &stats, &report);
   EXPECT_GT(from_vdb.triangle_count(), 1000u);
+  EXPECT_GT(report.stats.repair.vertices_changed, 0u);  // the pass read its field too
   EXPECT_EQ(stats.file_bytes_read, expected);
   // The same mesh as from the raw file and from the format-2 file, which reads tiles
   // more than once: its bricks' halos reach into neighbouring tiles.

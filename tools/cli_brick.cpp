@@ -52,7 +52,8 @@ void add_brick_command(CLI::App& app) {
       "and writes an OpenVDB file holding the exact voxel values (uint8..int16 and float32 as float\n"
       "grids, int32 as int32, uint32 as int64, float64 as double), uniform regions as tiles, and the\n"
       "[min, max] of every brick, so `extract` reads only the bricks the isosurface crosses.\n"
-      "Each tile of 64^3 samples (whole bricks) is its own grid, so a tile is read with one read.\n"
+      "Each tile of 64^3 samples (whole bricks) is its own grid, so a tile is read with one read,\n"
+      "with an apron of 1 sample below and 2 above, so that a brick with its halo reads one tile.\n"
       "The output is written to a temporary file and renamed: a failure leaves nothing.\n"
       "Exit codes: 0 success, 2 usage or input error, 1 internal error.");
   cmd->add_option("input", args->input, "Volume file to read (.raw, .raw.gz, .nrrd, .nhdr, .mhd, .mha)")->required();
@@ -62,7 +63,7 @@ void add_brick_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--tile", args->tile,
                   "Samples per tile edge (one grid per tile): a multiple of --brick up to 4096; larger tiles "
-                  "make a smaller file (the one-sample apron of each tile costs less), and each read a larger "
+                  "make a smaller file (the apron of each tile, 1 sample below and 2 above, costs less), and each read a larger "
                   "one. Default: 64 (one brick of 64, two of 32)");
   cmd->add_option("--compression", args->compression, "Compression of the voxel data: blosc, zip or none")
       ->check(CLI::IsMember({"blosc", "zip", "none"}))

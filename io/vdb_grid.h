@@ -24,9 +24,9 @@ using StorageGrid = std::conditional_t<
     std::conditional_t<std::is_same_v<T, std::int32_t>, openvdb::Int32Grid,
                        std::conditional_t<std::is_same_v<T, std::uint32_t>, openvdb::Int64Grid, openvdb::FloatGrid>>>;
 
-// Format 3: one grid per tile, each holding the apron of ReadApron below (format 2, read
-// still: the same with an apron of 0 below and 1 above, in sample indices; format 1, one
-// grid per z-slab of brick layers, is refused: convert again).
+// Format 3: one grid per tile, each holding an apron (TileLayout below). Format 2 is read
+// still: the same with an apron of 0 below and 1 above (kFormat2Apron) and no apron keys.
+// Format 1, one grid per z-slab of brick layers, is refused: convert again.
 inline constexpr int kFormatVersion = 3;
 inline constexpr int kOldestReadFormat = 2;
 inline constexpr const char* kFormatKey = "edgegroups_format";

@@ -84,6 +84,9 @@ void write_vertex_records(const WriteBytes& write, const MeshPiece& piece, Recor
 // The header has the same length for any counts and layout (io/mesh_ply.cpp says why).
 std::string ply_header(std::uint64_t vertices, std::uint64_t triangles, RecordLayout layout);
 void write_ply_faces(const WriteBytes& write, const MeshPiece& piece, RecordLayout layout);
+// The bytes of one binary PLY face record (every one has the same size), for writers
+// that place face records at offsets (mpi/mesh_output.h).
+std::size_t ply_face_record_bytes(RecordLayout layout);
 
 // OBJ: the header line, then per vertex a "v" line (and its "vn" line), then "f" lines.
 extern const std::string_view kObjHeader;

@@ -63,10 +63,12 @@ void write_vertex_records(const WriteBytes& write, const MeshPiece& piece, Recor
   });
 }
 
+std::size_t ply_face_record_bytes(RecordLayout layout) { return kFaceBytes + (layout.face_groups ? kGroupBytes : 0); }
+
 void write_ply_faces(const WriteBytes& write, const MeshPiece& piece, RecordLayout layout) {
   const std::uint32_t* t = piece.triangles;
   const std::uint8_t* g = piece.face_groups;
-  const std::size_t bytes = kFaceBytes + (layout.face_groups ? kGroupBytes : 0);
+  const std::size_t bytes = ply_face_record_bytes(layout);
   write_items(write, piece.triangle_count, bytes, [&](std::size_t begin, std::size_t end, char* out) {
     for (std::size_t f = begin; f != end; ++f) {
       *out++ = 3;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 #include <memory>
 #include <thread>
 
@@ -20,6 +21,7 @@
 #include "mpi/partition.h"
 #include "mpi/rank_part.h"
 #include "mpi/rank_repair.h"
+#include "mpi/rank_spool.h"
 
 namespace eg::mpi {
 namespace {
@@ -27,6 +29,10 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+std::size_t mesh_bytes(const Mesh& m) {
+  return 4 * (m.positions.size() + m.normals.size() + m.triangles.size()) + m.face_groups.size();
+}
 
 // Ranks on this node (they share its cores).
 int ranks_on_node(MPI_Comm comm) {
@@ -130,7 +136,7 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
     (void)checked;
   });
   output.share(comm, rank);
-  const bool ply = !job.pieces && io::mesh_format_of(job.output) == io::MeshFormat::Ply;
+  const bool ply = !job.pieces && io::mesh_format_of(job.output) == io::MeshFormat::Ply;  // spooled (mpi/rank_spool.h)
 
   // The partition, the same on every rank.
   auto t = Clock::now();
@@ -145,19 +151,28 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
   me.estimated_cost = partition.cost_of(rank);
   me.ranges_seconds = seconds_since(t);
 
-  // This rank's run, welded among itself.
+  // This rank's run, welded among itself: streamed into its spool (mpi/rank_spool.h)
+  // for a PLY, held (to repair it first, or to gather it) otherwise.
   t = Clock::now();
   Mesh local;
   Buffer<std::uint64_t> vertex_edges;
   std::vector<BrickTriangles> per_brick;
   RunRepairKeys repair_keys;
+  std::unique_ptr<RankWeld> weld;
+  std::unique_ptr<RankSpool> spool;
+  const bool spooled = ply && !options.repair;  // the pipeline's pieces go to the spool as they come
   agree(comm, [&] {
+    if (ply) {
+      weld = std::make_unique<RankWeld>(partition, rank);
+      spool = std::make_unique<RankSpool>(output.temporary() + ".rank" + std::to_string(rank),
+                                          "cannot write " + job.output, *weld, vertex_edges);
+    }
     BrickStats stats;
-    const std::unique_ptr<MeshSink> sink = mesh_memory_sink(local);
+    const std::unique_ptr<MeshSink> memory = spooled ? nullptr : mesh_memory_sink(local);
     extract_brick_run(*source, options, bricks,
                       BrickRun{&mine, &vertex_edges, job.pieces ? &per_brick : nullptr,
                                options.repair ? &repair_keys : nullptr},
-                      *sink, &stats);
+                      spooled ? static_cast<MeshSink&>(*spool) : *memory, &stats);
     me.bytes_read = double(stats.bytes_read);
     me.file_bytes_read = double(stats.file_bytes_read);
   });
@@ -182,12 +197,25 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
     me.repair_bytes_received = repaired.bytes_received;
     me.repair_seconds = repaired.seconds;
   }
+  // What the output path holds of the mesh: the pipeline's largest piece when it
+  // streamed, else the rank's whole mesh with its edges.
+  me.held_mesh_bytes = spooled ? double(spool->held_bytes()) : double(mesh_bytes(local) + 8 * vertex_edges.size());
+  if (ply && !spooled) {  // the repaired mesh, final now, out of memory
+    agree(comm, [&] {
+      spool->append(whole_piece(local));
+      spool->finish();
+      local = Mesh{};
+      vertex_edges = {};
+    });
+  }
 
   // Owners, offsets, seam ids from the neighbours.
   t = Clock::now();
-  std::unique_ptr<RankWeld> weld;
-  agree(comm, [&] { weld = std::make_unique<RankWeld>(partition, rank, vertex_edges); });
-  std::uint64_t counts[2] = {weld->own_vertices(), local.triangle_count()}, firsts[2] = {0, 0}, totals[2] = {0, 0};
+  agree(comm, [&] {
+    if (!weld) weld = std::make_unique<RankWeld>(partition, rank, vertex_edges);
+  });
+  std::uint64_t counts[2] = {weld->own_vertices(), ply ? spool->triangles() : local.triangle_count()};
+  std::uint64_t firsts[2] = {0, 0}, totals[2] = {0, 0};
   MPI_Exscan(counts, firsts, 2, MPI_UINT64_T, MPI_SUM, comm);
   if (rank == 0) firsts[0] = firsts[1] = 0;  // MPI_Exscan leaves rank 0's undefined
   MPI_Allreduce(counts, totals, 2, MPI_UINT64_T, MPI_SUM, comm);
@@ -196,6 +224,20 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
     me.weld_seconds = seconds_since(t);
     t = Clock::now();
     write_pieces(comm, rank, job, *source, grid, options, local, vertex_edges, per_brick, output);
+    me.write_seconds = seconds_since(t);
+  } else if (ply) {
+    agree(comm, [&] { weld->exchange(comm, firsts[0]); });
+    me.weld_seconds = seconds_since(t);
+    t = Clock::now();
+    agree(comm, [&] {
+      if (totals[0] > std::numeric_limits<std::uint32_t>::max())
+        throw Error(ErrorCode::Unsupported, "the mesh would have more than 2^32 - 1 vertices");
+    });
+    agree(comm, [&] { write_ply_streamed(comm, output.temporary(), *spool, totals[0], totals[1]); });
+    agree(comm, [&] {
+      if (rank == 0) output.commit();
+    });
+    me.spooled_bytes = double(spool->spooled_bytes());
     me.write_seconds = seconds_since(t);
   } else {
     agree(comm, [&] { weld->exchange(comm, firsts[0]); });
@@ -207,21 +249,15 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
     });
     me.weld_seconds = seconds_since(t);
 
-    // One file.
+    // One file, on rank 0.
     t = Clock::now();
-    if (ply) {
-      agree(comm, [&] { write_ply_collective(comm, output.temporary(), part); });
-      agree(comm, [&] {
-        if (rank == 0) output.commit();
-      });
-    } else {
-      std::vector<RankPart> parts = gather_parts(comm, std::move(part));
-      agree(comm, [&] {
-        if (rank == 0) write_gathered(parts, job.output, job.write);
-      });
-    }
+    std::vector<RankPart> parts = gather_parts(comm, std::move(part));
+    agree(comm, [&] {
+      if (rank == 0) write_gathered(parts, job.output, job.write);
+    });
     me.write_seconds = seconds_since(t);
   }
+  me.seam_held_bytes = double(weld->held_bytes());
   const SeamTraffic& seam = weld->traffic();
   me.vertices = double(counts[0]);
   me.triangles = double(counts[1]);

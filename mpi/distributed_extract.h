@@ -58,6 +58,10 @@ struct RankReport {
   double halo_bricks = 0, halo_bytes_read = 0, halo_file_bytes_read = 0, repair_bytes_sent = 0, repair_bytes_received = 0;
   double ranges_seconds = 0, extract_seconds = 0, repair_seconds = 0, weld_seconds = 0, write_seconds = 0, seconds = 0;
   double max_rss_bytes = 0;
+  // The output path's hold on the mesh: the largest mesh piece held at once (the
+  // pipeline's largest with a plain PLY, which streams; the rank's whole mesh and its
+  // edges otherwise), the seam lists of its weld, the bytes it spooled (PLY).
+  double held_mesh_bytes = 0, seam_held_bytes = 0, spooled_bytes = 0;
   double threads = 0;
 };
 

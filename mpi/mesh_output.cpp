@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <limits>
@@ -19,6 +20,8 @@ namespace {
 
 // Messages and MPI-IO calls move at most this much at once (counts are ints).
 constexpr std::size_t kChunkBytes = std::size_t(1) << 28;
+// A rank's spooled records go to the file this much at a time (mpi/rank_spool.h).
+constexpr std::size_t kCopyBytes = std::size_t(8) << 20;
 
 std::string mpi_error_text(int err) {
   char text[MPI_MAX_ERROR_STRING];
@@ -28,18 +31,17 @@ std::string mpi_error_text(int err) {
 }
 
 // Which fields every record has: what the single-process sink fixes from the first
-// piece with vertices (normals) and the first with triangles (face groups).
-io::RecordLayout job_layout(MPI_Comm comm, const RankPart& part) {
-  int mine[2] = {part.vertex_count() > 0 && !part.normals.empty(), part.triangle_count() > 0 && !part.face_groups.empty()};
+// piece with vertices (normals) and the first with triangles (face groups). The ranks
+// with vertices (triangles) agree on it, their options being the same.
+io::RecordLayout job_layout(MPI_Comm comm, const RankSpool& spool) {
+  const io::RecordLayout own = spool.layout();
+  int mine[2] = {spool.any_vertices() && own.normals, spool.any_triangles() && own.face_groups};
   int any[2] = {0, 0};
   MPI_Allreduce(mine, any, 2, MPI_INT, MPI_LOR, comm);
-  return {any[0] != 0, any[1] != 0};
-}
-
-std::string formatted(const std::function<void(const io::WriteBytes&)>& write) {
-  std::string bytes;
-  write([&](const char* data, std::size_t size) { bytes.append(data, size); });
-  return bytes;
+  const io::RecordLayout job{any[0] != 0, any[1] != 0};
+  if ((spool.any_vertices() && own.normals != job.normals) || (spool.any_triangles() && own.face_groups != job.face_groups))
+    throw Error(ErrorCode::Internal, "the ranks' mesh records differ in their fields");
+  return job;
 }
 
 template <class T>
@@ -138,26 +140,59 @@ void OutputReservation::commit() {
   owner_ = false;
 }
 
-void write_ply_collective(MPI_Comm comm, const std::string& temporary, const RankPart& part) {
+void write_ply_streamed(MPI_Comm comm, const std::string& temporary, const RankSpool& spool,
+                        std::uint64_t total_vertices, std::uint64_t total_triangles) {
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
-  const io::RecordLayout layout = job_layout(comm, part);
-  const MeshPiece piece = part.piece();
-  const std::string header = io::ply_header(part.total_vertices, part.total_triangles, layout);
-  const std::string vertices = formatted([&](const io::WriteBytes& w) { io::write_vertex_records(w, piece, layout); });
-  const std::string faces = formatted([&](const io::WriteBytes& w) { io::write_ply_faces(w, piece, layout); });
+  std::string failure;
+  io::RecordLayout layout;
+  try {
+    layout = job_layout(comm, spool);
+  } catch (const Error& e) {
+    failure = e.what();  // every rank still makes the collective calls below
+  }
+  const std::string header = io::ply_header(total_vertices, total_triangles, layout);
   // Where each rank's bytes go: its vertex records after the header and the earlier
   // ranks' vertex records, its face records after all vertex records and the earlier
   // ranks' face records.
-  std::uint64_t mine[2] = {vertices.size(), faces.size()}, before[2] = {0, 0}, total[2] = {0, 0};
+  std::uint64_t mine[2] = {spool.vertex_bytes(), spool.triangles() * io::ply_face_record_bytes(layout)};
+  std::uint64_t before[2] = {0, 0}, total[2] = {0, 0};
   MPI_Exscan(mine, before, 2, MPI_UINT64_T, MPI_SUM, comm);
   if (rank == 0) before[0] = before[1] = 0;  // MPI_Exscan leaves rank 0's undefined
   MPI_Allreduce(mine, total, 2, MPI_UINT64_T, MPI_SUM, comm);
-  std::vector<Chunk> chunks;
-  if (rank == 0) add_chunks(chunks, 0, header);
-  add_chunks(chunks, MPI_Offset(header.size() + before[0]), vertices);
-  add_chunks(chunks, MPI_Offset(header.size() + total[0] + before[1]), faces);
-  write_chunks_collective(comm, temporary, chunks);
+  const MPI_Offset vertices_at = MPI_Offset(header.size() + before[0]);
+  const MPI_Offset faces_at = MPI_Offset(header.size() + total[0] + before[1]);
+
+  // A file size limit (ulimit -f) is an I/O error here, like a full disk, not a signal
+  // that kills the rank in the middle of the job.
+  std::signal(SIGXFSZ, SIG_IGN);
+  auto check = [&](int err, const char* what) {
+    if (err != MPI_SUCCESS && failure.empty()) failure = std::string(what) + ": " + mpi_error_text(err);
+  };
+  MPI_File file;
+  const int opened = MPI_File_open(comm, temporary.c_str(), MPI_MODE_WRONLY, MPI_INFO_NULL, &file);
+  // Opening is collective and fails on every rank or none (the same file for all).
+  if (opened != MPI_SUCCESS) throw Error(ErrorCode::IoError, "cannot write " + temporary + ": " + mpi_error_text(opened));
+  // Independent writes: each rank copies its records in chunks as it reads them.
+  auto write_at = [&](MPI_Offset at, const char* data, std::size_t size) {
+    if (!failure.empty()) return;
+    MPI_Status status;
+    check(MPI_File_write_at(file, at, data, int(size), MPI_BYTE, &status), "write");
+  };
+  try {
+    if (rank == 0) write_at(0, header.data(), header.size());
+    if (failure.empty())
+      spool.copy_vertices([&](std::uint64_t at, const char* d, std::size_t n) { write_at(vertices_at + MPI_Offset(at), d, n); },
+                          kCopyBytes);
+    if (failure.empty())
+      spool.copy_faces([&](std::uint64_t at, const char* d, std::size_t n) { write_at(faces_at + MPI_Offset(at), d, n); },
+                       layout, kCopyBytes);
+  } catch (const Error& e) {
+    if (failure.empty()) failure = e.what();
+  }
+  check(MPI_File_sync(file), "sync");
+  check(MPI_File_close(&file), "close");
+  if (!failure.empty()) throw Error(ErrorCode::IoError, "cannot write " + temporary + ": " + failure);
 }
 
 void write_bytes_collective(MPI_Comm comm, const std::string& temporary, const std::string& bytes) {

@@ -1,13 +1,17 @@
-// Writing the job's mesh. Binary PLY is written collectively with MPI-IO: every rank
-// formats its part (mpi/rank_part.h) with the single-process writer's record formatters
-// (io/mesh_formats.h) and writes it at its offset (MPI_Exscan of the parts' bytes),
-// rank 0 the header too, so the file is byte-identical to the single-process one. Other
-// formats (.drc, .obj, .stl) are gathered to rank 0 and written there by the
-// single-process sink (rank 0 then holds the whole mesh). Either way the bytes go to a
-// temporary file beside the target that rank 0 renames over it once every rank is done,
-// and removes otherwise. A pieces directory (io/precomputed_mesh.h): every rank writes its
-// bricks' fragments into the data file at its offset (MPI_Exscan), rank 0 gathers their
-// sizes and writes the manifest.
+// Writing the job's mesh. Binary PLY is written with MPI-IO without any rank holding its
+// part: every rank's pipeline streams its mesh into a spool (mpi/rank_spool.h: its owned
+// vertices as finished PLY vertex records, its triangles in rank-local ids, in two
+// unlinked files beside the target); then the ranks' record bytes are known, each
+// rank's offsets come from MPI_Exscan, and every rank copies its spool into the file in
+// chunks of 8 MiB (its faces put into global ids as they go, mpi/rank_weld.h),
+// rank 0 the header too, with the single-process writer's record formatters
+// (io/mesh_formats.h), so the file is byte-identical to the single-process one. Other
+// formats (.drc, .obj, .stl) are gathered to rank 0 (mpi/rank_part.h) and written there
+// by the single-process sink (rank 0 then holds the whole mesh). Either way the bytes go
+// to a temporary file beside the target that rank 0 renames over it once every rank is
+// done, and removes otherwise. A pieces directory (io/precomputed_mesh.h): every rank
+// writes its bricks' fragments into the data file at its offset (MPI_Exscan), rank 0
+// gathers their sizes and writes the manifest.
 #pragma once
 
 #include <mpi.h>
@@ -18,6 +22,7 @@
 #include "edgegroups/edgegroups.h"
 #include "io/precomputed_mesh.h"
 #include "mpi/rank_part.h"
+#include "mpi/rank_spool.h"
 
 namespace eg::mpi {
 
@@ -45,13 +50,16 @@ class OutputReservation {
   bool owner_ = false;  // this rank created the file
 };
 
-// Collective: writes every rank's part into the (reserved, empty) file `temporary` as
-// one binary PLY. Throws Error(IoError) on the ranks whose writes failed, after every
-// rank has made the same MPI-IO calls.
-void write_ply_collective(MPI_Comm comm, const std::string& temporary, const RankPart& part);
+// Collective: every rank's spooled records (finished, and its weld exchanged) into the
+// (reserved, empty) file `temporary` as one binary PLY of the job's totals. Holds at
+// a few 8 MiB chunks besides the spool. A file size limit gives
+// EFBIG here, not SIGXFSZ (ignored from the first call on). Throws Error(IoError) on the
+// ranks whose writes failed, after every rank has made the same MPI-IO calls.
+void write_ply_streamed(MPI_Comm comm, const std::string& temporary, const RankSpool& spool,
+                        std::uint64_t total_vertices, std::uint64_t total_triangles);
 
 // Collective: every rank's `bytes` into the (reserved, empty) file `temporary`, one
-// after another in rank order. Throws as write_ply_collective.
+// after another in rank order. Throws as write_ply_streamed.
 void write_bytes_collective(MPI_Comm comm, const std::string& temporary, const std::string& bytes);
 
 // Collective: every rank's fragment entries, received by rank 0 in rank order (empty on

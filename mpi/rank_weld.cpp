@@ -12,45 +12,68 @@ constexpr int kSeamTag = 17001;
 
 }  // namespace
 
-RankWeld::RankWeld(const BrickPartition& partition, int rank, const Buffer<std::uint64_t>& vertex_edges)
-    : partition_(partition), rank_(rank), own_(vertex_edges.size(), 1), global_(vertex_edges.size(), 0), neighbours_(partition.neighbours(rank)),
-      send_(neighbours_.size()) {
-  const BrickGrid& grid = partition.grid();
-  for (std::size_t v = 0; v < vertex_edges.size(); ++v) {
-    std::int64_t bricks[4];
-    const int n = grid.edge_bricks(decode_edge(vertex_edges[v], grid.dims()), bricks);
-    if (n == 1) {  // inside a brick: no other rank can have it
-      ++own_count_;
-      continue;
-    }
-    std::int64_t first = -1;
-    int ranks[4];
-    for (int i = 0; i < n; ++i) {
-      const std::int64_t p = partition.position(bricks[i]);
-      ranks[i] = p < 0 ? -1 : partition.rank_at(p);
-      if (p >= 0 && (first < 0 || p < first)) first = p;
-    }
-    const int owner = partition.rank_at(first);  // a brick of this rank holds it, so first >= 0
-    if (owner != rank) {
-      own_[v] = 0;
-      foreign_.push_back({vertex_edges[v], v});
-      continue;
-    }
-    ++own_count_;
-    for (int i = 0; i < n; ++i) {
-      if (ranks[i] < 0 || ranks[i] == rank) continue;
-      const auto it = std::lower_bound(neighbours_.begin(), neighbours_.end(), ranks[i]);
-      std::vector<Shared>& list = send_[std::size_t(it - neighbours_.begin())];
-      if (list.empty() || list.back().local != v) list.push_back({vertex_edges[v], v});
-    }
-  }
+RankWeld::RankWeld(const BrickPartition& partition, int rank)
+    : partition_(partition), rank_(rank), neighbours_(partition.neighbours(rank)), send_(neighbours_.size()) {
   traffic_.neighbours = int(neighbours_.size());
 }
 
+RankWeld::RankWeld(const BrickPartition& partition, int rank, const Buffer<std::uint64_t>& vertex_edges)
+    : RankWeld(partition, rank) {
+  for (std::uint64_t edge : vertex_edges) add(edge);
+}
+
+bool RankWeld::add(std::uint64_t edge) {
+  const std::uint64_t v = count_++;
+  const BrickGrid& grid = partition_.grid();
+  std::int64_t bricks[4];
+  const int n = grid.edge_bricks(decode_edge(edge, grid.dims()), bricks);
+  if (n == 1) return true;  // inside a brick: no other rank can have it
+  std::int64_t first = -1;
+  int ranks[4];
+  for (int i = 0; i < n; ++i) {
+    const std::int64_t p = partition_.position(bricks[i]);
+    ranks[i] = p < 0 ? -1 : partition_.rank_at(p);
+    if (p >= 0 && (first < 0 || p < first)) first = p;
+  }
+  const int owner = partition_.rank_at(first);  // a brick of this rank holds it, so first >= 0
+  if (owner != rank_) {
+    foreign_.push_back({edge, v});
+    return false;
+  }
+  for (int i = 0; i < n; ++i) {
+    if (ranks[i] < 0 || ranks[i] == rank_) continue;
+    const auto it = std::lower_bound(neighbours_.begin(), neighbours_.end(), ranks[i]);
+    std::vector<Shared>& list = send_[std::size_t(it - neighbours_.begin())];
+    if (list.empty() || list.back().local != v) list.push_back({edge, v});
+  }
+  return true;
+}
+
+std::size_t RankWeld::foreign_at(std::uint64_t local) const {
+  const auto it = std::lower_bound(foreign_.begin(), foreign_.end(), local,
+                                   [](const Shared& s, std::uint64_t v) { return s.local < v; });
+  return it != foreign_.end() && it->local == local ? std::size_t(it - foreign_.begin()) : foreign_.size();
+}
+
+std::uint64_t RankWeld::own_id(std::uint64_t local) const {
+  const auto before = std::lower_bound(foreign_.begin(), foreign_.end(), local,
+                                       [](const Shared& s, std::uint64_t v) { return s.local < v; });
+  return first_ + local - std::uint64_t(before - foreign_.begin());
+}
+
+std::uint64_t RankWeld::global_id(std::size_t local) const {
+  const std::size_t f = foreign_at(local);
+  return f < foreign_.size() ? foreign_id_[f] : own_id(local);
+}
+
+std::size_t RankWeld::held_bytes() const {
+  std::size_t bytes = foreign_.capacity() * sizeof(Shared) + foreign_id_.capacity() * sizeof(std::uint64_t);
+  for (const std::vector<Shared>& list : send_) bytes += list.capacity() * sizeof(Shared);
+  return bytes;
+}
+
 void RankWeld::exchange(MPI_Comm comm, std::uint64_t first_vertex) {
-  std::uint64_t next = first_vertex;
-  for (std::size_t v = 0; v < global_.size(); ++v)
-    if (own_[v]) global_[v] = next++;
+  first_ = first_vertex;
 
   // Later neighbours get (edge, id) pairs of the vertices this rank owns, sorted by edge.
   std::vector<std::vector<std::uint64_t>> out(neighbours_.size());
@@ -60,7 +83,7 @@ void RankWeld::exchange(MPI_Comm comm, std::uint64_t first_vertex) {
     std::vector<Shared>& list = send_[i];
     std::sort(list.begin(), list.end(), [](const Shared& a, const Shared& b) { return a.key < b.key; });
     out[i].reserve(2 * list.size());
-    for (const Shared& s : list) out[i].insert(out[i].end(), {s.key, global_[s.local]});
+    for (const Shared& s : list) out[i].insert(out[i].end(), {s.key, own_id(s.local)});
     requests.emplace_back();
     MPI_Isend(out[i].data(), int(out[i].size()), MPI_UINT64_T, neighbours_[i], kSeamTag, comm, &requests.back());
     traffic_.pairs_sent += list.size();
@@ -86,13 +109,14 @@ void RankWeld::exchange(MPI_Comm comm, std::uint64_t first_vertex) {
   for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = {pairs[2 * i], pairs[2 * i + 1]};
   std::sort(ids.begin(), ids.end());
   std::size_t missing = 0;
-  for (const Shared& f : foreign_) {
-    const auto it = std::lower_bound(ids.begin(), ids.end(), std::make_pair(f.key, std::uint64_t(0)));
-    if (it == ids.end() || it->first != f.key) {
+  foreign_id_.assign(foreign_.size(), 0);
+  for (std::size_t i = 0; i < foreign_.size(); ++i) {
+    const auto it = std::lower_bound(ids.begin(), ids.end(), std::make_pair(foreign_[i].key, std::uint64_t(0)));
+    if (it == ids.end() || it->first != foreign_[i].key) {
       ++missing;
       continue;
     }
-    global_[f.local] = it->second;
+    foreign_id_[i] = it->second;
   }
   if (missing > 0)
     throw Error(ErrorCode::Unsupported,

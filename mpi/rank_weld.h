@@ -26,38 +26,53 @@ struct SeamTraffic {
 
 class RankWeld {
  public:
-  // `vertex_edges`: the grid edge of each of this rank's welded vertices.
+  // Vertices come with add(), in local id order (the rank's welded vertices, as its
+  // pipeline numbers them). Only the seam vertices are kept (the foreign ones and the
+  // own ones a neighbour shares), so the weld's memory follows the rank's seams, not
+  // its mesh: an owned vertex's global id is first_vertex plus its local id less the
+  // foreign vertices before it.
+  RankWeld(const BrickPartition& partition, int rank);
+  // The same, with add() of every edge of `vertex_edges` (a mesh held whole).
   RankWeld(const BrickPartition& partition, int rank, const Buffer<std::uint64_t>& vertex_edges);
 
+  // The next local vertex lies on grid edge `edge`: whether this rank owns it.
+  bool add(std::uint64_t edge);
+
+  std::uint64_t vertices() const { return count_; }  // added so far
   // Vertices this rank owns (numbered in its local order, which is the global order).
-  std::uint64_t own_vertices() const { return own_count_; }
-  bool owns(std::size_t local) const { return own_[local] != 0; }
+  std::uint64_t own_vertices() const { return count_ - foreign_.size(); }
+  bool owns(std::size_t local) const { return foreign_at(local) == foreign_.size(); }
 
   // Gives the owned vertices their global ids (first_vertex: how many the ranks before
   // own, from MPI_Exscan), then exchanges seam ids with the neighbours. Every rank must
-  // call it. A seam vertex its owner did not report (a brick that dropped it because its
-  // cells around the edge have NaN corners) throws Error(Unsupported) after the
-  // exchange, so no rank is left waiting.
+  // call it, after the last add(). A seam vertex its owner did not report (a brick that
+  // dropped it because its cells around the edge have NaN corners) throws
+  // Error(Unsupported) after the exchange, so no rank is left waiting.
   void exchange(MPI_Comm comm, std::uint64_t first_vertex);
 
   // The global id of local vertex `local` (after exchange()).
-  std::uint64_t global_id(std::size_t local) const { return global_[local]; }
+  std::uint64_t global_id(std::size_t local) const;
   const SeamTraffic& traffic() const { return traffic_; }
+  // The bytes the seam lists take (they follow the seams, not the mesh).
+  std::size_t held_bytes() const;
 
  private:
   struct Shared {
     std::uint64_t key;
     std::uint64_t local;
   };
+  // The index in foreign_ of local vertex `local`, or foreign_.size() when it is owned.
+  std::size_t foreign_at(std::uint64_t local) const;
+  // The global id of an owned vertex.
+  std::uint64_t own_id(std::uint64_t local) const;
 
   const BrickPartition& partition_;
   int rank_;
-  std::vector<std::uint8_t> own_;      // per local vertex: 1 when this rank owns it
-  std::vector<std::uint64_t> global_;  // local -> global id (after exchange())
-  std::uint64_t own_count_ = 0;
+  std::uint64_t count_ = 0, first_ = 0;
   std::vector<int> neighbours_;
   std::vector<std::vector<Shared>> send_;  // per neighbour: own vertices it shares
-  std::vector<Shared> foreign_;            // vertices an earlier rank owns
+  std::vector<Shared> foreign_;            // vertices an earlier rank owns, by local id
+  std::vector<std::uint64_t> foreign_id_;  // their global ids (after exchange())
   SeamTraffic traffic_;
 };
 

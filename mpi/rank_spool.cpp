@@ -1,0 +1,161 @@
+#include "mpi/rank_spool.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+
+namespace eg::mpi {
+namespace {
+
+// Appends are buffered up to this much before a write(2).
+constexpr std::size_t kSpoolBuffer = std::size_t(4) << 20;
+
+// A triangle in the face spool: its three rank-local vertex ids (native order: the file
+// is read back by the process that wrote it), then its face group when it has one.
+std::size_t raw_face_bytes(bool groups) { return 3 * sizeof(std::uint32_t) + (groups ? 1 : 0); }
+
+}  // namespace
+
+SpoolFile::SpoolFile(const std::string& path, std::string context) : context_(std::move(context)) {
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+  if (fd_ < 0) fail("cannot create the spool file " + path);
+  if (::unlink(path.c_str()) != 0) {
+    const int err = errno;
+    ::close(fd_);
+    fd_ = -1;
+    errno = err;
+    fail("cannot unlink the spool file " + path);
+  }
+}
+
+SpoolFile::~SpoolFile() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void SpoolFile::fail(const std::string& what) const {
+  throw Error(ErrorCode::IoError, context_ + ": " + what + ": " + std::strerror(errno));
+}
+
+void SpoolFile::append(const char* data, std::size_t size) {
+  buffer_.append(data, size);
+  size_ += size;
+  if (buffer_.size() >= kSpoolBuffer) flush();
+}
+
+void SpoolFile::flush() {
+  for (std::size_t done = 0; done < buffer_.size();) {
+    const ssize_t n = ::write(fd_, buffer_.data() + done, buffer_.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) fail("spool write");
+    done += std::size_t(n);
+  }
+  buffer_.clear();
+}
+
+void SpoolFile::read(std::uint64_t at, char* out, std::size_t size) const {
+  for (std::size_t done = 0; done < size;) {
+    const ssize_t n = ::pread(fd_, out + done, size - done, off_t(at + done));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      if (n == 0) errno = EIO;  // shorter than what was written
+      fail("spool read");
+    }
+    done += std::size_t(n);
+  }
+}
+
+RankSpool::RankSpool(const std::string& prefix, const std::string& context, RankWeld& weld,
+                     Buffer<std::uint64_t>& vertex_edges)
+    : weld_(weld), edges_(vertex_edges), tally_(context), context_(context), vertices_(prefix + ".vertices", context),
+      faces_(prefix + ".faces", context) {}
+
+void RankSpool::append(const MeshPiece& piece) {
+  const io::RecordLayout layout = tally_.check(piece);
+  if (piece.values) throw Error(ErrorCode::Internal, context_ + ": a distributed extraction samples no values");
+  if (edges_.size() < piece.vertex_count)
+    throw Error(ErrorCode::Internal, context_ + ": a piece came without its vertices' grid edges");
+  const std::uint64_t* edges = edges_.data() + (edges_.size() - piece.vertex_count);
+  held_bytes_ = std::max(held_bytes_, piece.vertex_count * (3 * sizeof(float) * (layout.normals ? 2 : 1) + 8) +
+                                          piece.triangle_count * (3 * sizeof(std::uint32_t) + 1));
+
+  // The owned vertices, as the file has them.
+  positions_.clear();
+  normals_.clear();
+  for (std::size_t v = 0; v < piece.vertex_count; ++v) {
+    if (!weld_.add(edges[v])) continue;
+    positions_.insert(positions_.end(), piece.positions + 3 * v, piece.positions + 3 * v + 3);
+    if (layout.normals) normals_.insert(normals_.end(), piece.normals + 3 * v, piece.normals + 3 * v + 3);
+  }
+  edges_.clear();
+  MeshPiece owned;
+  owned.vertex_count = positions_.size() / 3;
+  owned.positions = positions_.data();
+  owned.normals = layout.normals ? normals_.data() : nullptr;
+  io::write_vertex_records([&](const char* data, std::size_t size) { vertices_.append(data, size); }, owned, layout);
+
+  // The triangles, in local ids until the seam ids are known.
+  const std::size_t record = raw_face_bytes(layout.face_groups);
+  raw_.resize(piece.triangle_count * record);
+  for (std::size_t t = 0; t < piece.triangle_count; ++t) {
+    char* out = raw_.data() + t * record;
+    std::memcpy(out, piece.triangles + 3 * t, 3 * sizeof(std::uint32_t));
+    if (layout.face_groups) out[3 * sizeof(std::uint32_t)] = char(piece.face_groups[t]);
+  }
+  faces_.append(raw_.data(), raw_.size());
+}
+
+void RankSpool::finish() {
+  tally_.finish();
+  vertices_.flush();
+  faces_.flush();
+  positions_ = {};
+  normals_ = {};
+  raw_ = std::string();
+}
+
+void RankSpool::copy_vertices(const WriteAt& write, std::size_t chunk) const {
+  std::string bytes;
+  for (std::uint64_t at = 0; at < vertices_.size(); at += chunk) {
+    bytes.resize(std::size_t(std::min<std::uint64_t>(chunk, vertices_.size() - at)));
+    vertices_.read(at, bytes.data(), bytes.size());
+    write(at, bytes.data(), bytes.size());
+  }
+}
+
+void RankSpool::copy_faces(const WriteAt& write, io::RecordLayout layout, std::size_t chunk) const {
+  if (tally_.triangles() == 0) return;
+  if (layout.face_groups != tally_.layout().face_groups)
+    throw Error(ErrorCode::Internal, context_ + ": this rank's triangles and the job's differ in face groups");
+  const std::size_t record = raw_face_bytes(layout.face_groups);
+  const std::size_t per_chunk = std::max<std::size_t>(1, chunk / io::ply_face_record_bytes(layout));
+  std::string raw, bytes;
+  Buffer<std::uint32_t> triangles;
+  Buffer<std::uint8_t> groups;
+  std::uint64_t written = 0;
+  for (std::uint64_t first = 0; first < tally_.triangles(); first += per_chunk) {
+    const std::size_t n = std::size_t(std::min<std::uint64_t>(per_chunk, tally_.triangles() - first));
+    raw.resize(n * record);
+    faces_.read(first * record, raw.data(), raw.size());
+    triangles.resize(3 * n);
+    groups.resize(layout.face_groups ? n : 0);
+    for (std::size_t t = 0; t < n; ++t) {
+      std::uint32_t local[3];
+      std::memcpy(local, raw.data() + t * record, sizeof local);
+      for (int k = 0; k < 3; ++k) triangles[3 * t + std::size_t(k)] = std::uint32_t(weld_.global_id(local[k]));
+      if (layout.face_groups) groups[t] = std::uint8_t(raw[t * record + sizeof local]);
+    }
+    MeshPiece piece;
+    piece.triangle_count = n;
+    piece.triangles = triangles.data();
+    piece.face_groups = layout.face_groups ? groups.data() : nullptr;
+    bytes.clear();
+    io::write_ply_faces([&](const char* data, std::size_t size) { bytes.append(data, size); }, piece, layout);
+    write(written, bytes.data(), bytes.size());
+    written += bytes.size();
+  }
+}
+
+}  // namespace eg::mpi

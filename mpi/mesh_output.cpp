@@ -1,12 +1,14 @@
 #include "mpi/mesh_output.h"
 
 #include <fcntl.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <new>
@@ -69,6 +71,17 @@ void recv_array(MPI_Comm comm, Buffer<T>& a, int from, int tag) {
   }
 }
 
+// What a write at `at` of `size` bytes that returned `err` with `status` failed of ("" when
+// it did not): MPI-IO may report a write cut short (a full disk, a file size limit) as a
+// success with fewer bytes.
+std::string write_failure(int err, const MPI_Status& status, std::size_t size) {
+  if (err != MPI_SUCCESS) return "write: " + mpi_error_text(err);
+  int count = 0;
+  MPI_Get_count(&status, MPI_BYTE, &count);
+  if (count != int(size)) return "write: " + std::to_string(count) + " of " + std::to_string(size) + " bytes written";
+  return {};
+}
+
 struct Chunk {
   MPI_Offset at;
   const char* data;
@@ -97,10 +110,10 @@ void write_chunks_collective(MPI_Comm comm, const std::string& temporary, const 
   if (opened != MPI_SUCCESS) throw Error(ErrorCode::IoError, "cannot write " + temporary + ": " + mpi_error_text(opened));
   for (std::uint64_t i = 0; i < most; ++i) {
     MPI_Status status;
-    if (i < chunks.size())
-      check(MPI_File_write_at_all(file, chunks[i].at, chunks[i].data, int(chunks[i].size), MPI_BYTE, &status), "write");
-    else
-      check(MPI_File_write_at_all(file, 0, nullptr, 0, MPI_BYTE, &status), "write");
+    const Chunk c = i < chunks.size() ? chunks[i] : Chunk{0, nullptr, 0};
+    const std::string failed =
+        write_failure(MPI_File_write_at_all(file, c.at, c.data, int(c.size), MPI_BYTE, &status), status, c.size);
+    if (failure.empty()) failure = failed;
   }
   check(MPI_File_sync(file), "sync");
   check(MPI_File_close(&file), "close");
@@ -166,6 +179,14 @@ void write_ply_streamed(MPI_Comm comm, const std::string& temporary, const RankS
   // A file size limit (ulimit -f) is an I/O error here, like a full disk, not a signal
   // that kills the rank in the middle of the job.
   std::signal(SIGXFSZ, SIG_IGN);
+  // Tests make the copy fail half way (tests/test_mpi.cpp): a file size limit from here
+  // on, which MPI_Init's own files need not meet.
+  if (const char* limit = std::getenv("EG_MPI_TEST_FILE_SIZE_LIMIT")) {
+    rlimit r{};
+    getrlimit(RLIMIT_FSIZE, &r);
+    r.rlim_cur = rlim_t(std::strtoull(limit, nullptr, 10));
+    setrlimit(RLIMIT_FSIZE, &r);
+  }
   auto check = [&](int err, const char* what) {
     if (err != MPI_SUCCESS && failure.empty()) failure = std::string(what) + ": " + mpi_error_text(err);
   };
@@ -177,7 +198,7 @@ void write_ply_streamed(MPI_Comm comm, const std::string& temporary, const RankS
   auto write_at = [&](MPI_Offset at, const char* data, std::size_t size) {
     if (!failure.empty()) return;
     MPI_Status status;
-    check(MPI_File_write_at(file, at, data, int(size), MPI_BYTE, &status), "write");
+    failure = write_failure(MPI_File_write_at(file, at, data, int(size), MPI_BYTE, &status), status, size);
   };
   try {
     if (rank == 0) write_at(0, header.data(), header.size());

@@ -53,7 +53,8 @@ class OutputReservation {
 // Collective: every rank's spooled records (finished, and its weld exchanged) into the
 // (reserved, empty) file `temporary` as one binary PLY of the job's totals. Holds at
 // a few 8 MiB chunks besides the spool. A file size limit gives
-// EFBIG here, not SIGXFSZ (ignored from the first call on). Throws Error(IoError) on the
+// EFBIG here, not SIGXFSZ (ignored from the first call on); the environment variable
+// EG_MPI_TEST_FILE_SIZE_LIMIT (bytes), for tests, sets one before the copy. Throws Error(IoError) on the
 // ranks whose writes failed, after every rank has made the same MPI-IO calls.
 void write_ply_streamed(MPI_Comm comm, const std::string& temporary, const RankSpool& spool,
                         std::uint64_t total_vertices, std::uint64_t total_triangles);

@@ -21,6 +21,7 @@
 #include "engine/repair.h"
 #include "mpi/partition.h"
 #include "mpi/rank_repair.h"
+#include "mpi/rank_spool.h"
 #include "mpi/repair_state.h"
 #include "support/pieces_check.h"
 #include "support/test_support.h"
@@ -30,9 +31,9 @@ namespace {
 
 using test::TempDir;
 
-test::CliResult run_mpi(int ranks, const std::string& args) {
-  return test::run_command(std::string("'") + EG_MPIEXEC + "' --allow-run-as-root --oversubscribe -np " +
-                           std::to_string(ranks) + " '" + EG_MPI_CLI + "' " + args);
+test::CliResult run_mpi(int ranks, const std::string& args, const std::string& mpirun_flags = "") {
+  return test::run_command(std::string("'") + EG_MPIEXEC + "' --allow-run-as-root --oversubscribe " + mpirun_flags +
+                           "-np " + std::to_string(ranks) + " '" + EG_MPI_CLI + "' " + args);
 }
 
 std::string write_raw(const TempDir& tmp, const std::string& name, const std::vector<float>& field) {
@@ -290,6 +291,75 @@ TEST(Mpi, ADamagedBrickOnOneRankStopsEveryRank) {
   // (Which error the damage makes is OpenVDB's: a decompression error, or a size read
   // from damaged bytes too large to allocate.)
   expect_clean_failure(r, out, "edgegroups-mpi: rank 1: ", true);
+}
+
+// A PLY part is streamed, not held: each rank's output path holds at most the
+// pipeline's largest piece (a brick's), far less than its part of the mesh, and the
+// rank's records went through its spool; the file is still the single process's. In
+// the default mode the rank holds its mesh for the pass, and --stats says so.
+TEST(Mpi, PlyPartIsStreamedThroughTheSpool) {
+  for (int ranks : {1, 2, 3})
+    for (const char* mode : {"--plain", ""}) {
+      SCOPED_TRACE(std::to_string(ranks) + " " + mode);
+      TempDir tmp;
+      const std::string common = "extract '" + volumes().closed + "' -q --iso 0 --brick 8 --memory-limit 64M " + mode;
+      ASSERT_EQ(test::run_cli(common + " -o '" + tmp.file("ref.ply") + "'").exit_code, 0);
+      const auto m = run_mpi(ranks, common + " -o '" + tmp.file("mpi.ply") + "' --stats '" + tmp.file("s.json") + "'");
+      ASSERT_EQ(m.exit_code, 0) << m.err;
+      EXPECT_TRUE(test::read_file(tmp.file("ref.ply")) == test::read_file(tmp.file("mpi.ply")));
+      EXPECT_EQ(test::list_dir(tmp.path()).size(), 3u);  // no spool file, no temporary
+      const auto j = nlohmann::json::parse(test::read_file(tmp.file("s.json")));
+      for (const auto& r : j["mpi"]["per_rank"]) {
+        const double part = 12 * r["vertices"].get<double>() + 12 * r["triangles"].get<double>();
+        EXPECT_GE(r["spooled_bytes"].get<double>(), part);  // positions and corners, at least
+        EXPECT_GT(r["held_mesh_bytes"].get<double>(), 0);
+        if (std::string(mode) == "--plain") EXPECT_LT(r["held_mesh_bytes"].get<double>(), part / 8);
+        else EXPECT_GE(r["held_mesh_bytes"].get<double>(), part);  // held for the repair pass
+        EXPECT_LT(r["seam_held_bytes"].get<double>(), part);
+      }
+    }
+}
+
+// A write failure half way through the copy into the job's file (a file size limit set
+// before the copy, EG_MPI_TEST_FILE_SIZE_LIMIT, below the file's size but above any spool
+// file's: MPI-IO gets EFBIG): every rank exits non-zero, one message, and neither the
+// output, nor its temporary, nor a spool file is left.
+TEST(Mpi, AWriteFailureMidCopyLeavesNoFile) {
+  TempDir ref_dir;
+  const std::string common = "extract '" + volumes().closed + "' -q --iso 0 --brick 8 --memory-limit 64M --plain";
+  const std::string ref = ref_dir.file("ref.ply");
+  ASSERT_EQ(test::run_cli(common + " -o '" + ref + "' --stats '" + ref_dir.file("ref.json") + "'").exit_code, 0);
+  const std::size_t size = test::read_file(ref).size();
+  const auto vertices = nlohmann::json::parse(test::read_file(ref_dir.file("ref.json")))["vertices"].get<std::size_t>();
+  // The largest spool file is one rank's faces (12 bytes a triangle): below this.
+  const std::size_t limit = size - 6 * vertices;
+  for (int ranks : {1, 2, 3}) {
+    SCOPED_TRACE(ranks);
+    TempDir out;
+    const auto r = run_mpi(ranks, "extract '" + volumes().closed + "' -q --iso 0 --brick 8 --memory-limit 64M --plain -o '" +
+                                      out.file("m.ply") + "'",
+                           "-x EG_MPI_TEST_FILE_SIZE_LIMIT=" + std::to_string(limit) + " ");
+    expect_clean_failure(r, out, "cannot write", true);
+  }
+}
+
+// A spool file has no path from the moment it exists, and reads back what was appended.
+TEST(MpiSpool, SpoolFileHasNoPathAndReadsBack) {
+  TempDir tmp;
+  const std::string path = tmp.file(".m.ply.spool");
+  mpi::SpoolFile f(path, "cannot write m.ply");
+  EXPECT_TRUE(test::list_dir(tmp.path()).empty());
+  std::string data(5u << 20, '\0');  // past the append buffer
+  for (std::size_t i = 0; i < data.size(); ++i) data[i] = char(i * 131 % 251);
+  f.append(data.data(), 1000);
+  f.append(data.data() + 1000, data.size() - 1000);
+  f.flush();
+  EXPECT_EQ(f.size(), data.size());
+  std::string back(3000, '\0');
+  f.read(data.size() - 3000, back.data(), back.size());
+  EXPECT_TRUE(back == data.substr(data.size() - 3000));
+  EXPECT_THROW(f.read(data.size() - 10, back.data(), 20), Error);  // past its end
+  EXPECT_THROW(mpi::SpoolFile(tmp.file("no/dir/x"), "cannot write x"), Error);
 }
 
 TEST(MpiPartition, RunsAreContiguousAndBalanced) {

@@ -12,6 +12,8 @@ namespace {
 
 // Appends are buffered up to this much before a write(2).
 constexpr std::size_t kSpoolBuffer = std::size_t(4) << 20;
+// A piece's vertices and triangles are spooled this many at a time.
+constexpr std::size_t kBlock = std::size_t(1) << 16;
 
 // A triangle in the face spool: its three rank-local vertex ids (native order: the file
 // is read back by the process that wrote it), then its face group when it has one.
@@ -81,30 +83,36 @@ void RankSpool::append(const MeshPiece& piece) {
   held_bytes_ = std::max(held_bytes_, piece.vertex_count * (3 * sizeof(float) * (layout.normals ? 2 : 1) + 8) +
                                           piece.triangle_count * (3 * sizeof(std::uint32_t) + 1));
 
-  // The owned vertices, as the file has them.
-  positions_.clear();
-  normals_.clear();
-  for (std::size_t v = 0; v < piece.vertex_count; ++v) {
-    if (!weld_.add(edges[v])) continue;
-    positions_.insert(positions_.end(), piece.positions + 3 * v, piece.positions + 3 * v + 3);
-    if (layout.normals) normals_.insert(normals_.end(), piece.normals + 3 * v, piece.normals + 3 * v + 3);
+  // The owned vertices, as the file has them, and the triangles, in local ids until the
+  // seam ids are known: a block at a time, so that a piece as large as a rank's whole
+  // mesh (the default mode's, mpi/distributed_extract.h) takes no copy of its size.
+  for (std::size_t begin = 0; begin < piece.vertex_count; begin += kBlock) {
+    const std::size_t end = std::min(piece.vertex_count, begin + kBlock);
+    positions_.clear();
+    normals_.clear();
+    for (std::size_t v = begin; v < end; ++v) {
+      if (!weld_.add(edges[v])) continue;
+      positions_.insert(positions_.end(), piece.positions + 3 * v, piece.positions + 3 * v + 3);
+      if (layout.normals) normals_.insert(normals_.end(), piece.normals + 3 * v, piece.normals + 3 * v + 3);
+    }
+    MeshPiece owned;
+    owned.vertex_count = positions_.size() / 3;
+    owned.positions = positions_.data();
+    owned.normals = layout.normals ? normals_.data() : nullptr;
+    io::write_vertex_records([&](const char* data, std::size_t size) { vertices_.append(data, size); }, owned, layout);
   }
   edges_.clear();
-  MeshPiece owned;
-  owned.vertex_count = positions_.size() / 3;
-  owned.positions = positions_.data();
-  owned.normals = layout.normals ? normals_.data() : nullptr;
-  io::write_vertex_records([&](const char* data, std::size_t size) { vertices_.append(data, size); }, owned, layout);
-
-  // The triangles, in local ids until the seam ids are known.
   const std::size_t record = raw_face_bytes(layout.face_groups);
-  raw_.resize(piece.triangle_count * record);
-  for (std::size_t t = 0; t < piece.triangle_count; ++t) {
-    char* out = raw_.data() + t * record;
-    std::memcpy(out, piece.triangles + 3 * t, 3 * sizeof(std::uint32_t));
-    if (layout.face_groups) out[3 * sizeof(std::uint32_t)] = char(piece.face_groups[t]);
+  for (std::size_t begin = 0; begin < piece.triangle_count; begin += kBlock) {
+    const std::size_t end = std::min(piece.triangle_count, begin + kBlock);
+    raw_.resize((end - begin) * record);
+    for (std::size_t t = begin; t < end; ++t) {
+      char* out = raw_.data() + (t - begin) * record;
+      std::memcpy(out, piece.triangles + 3 * t, 3 * sizeof(std::uint32_t));
+      if (layout.face_groups) out[3 * sizeof(std::uint32_t)] = char(piece.face_groups[t]);
+    }
+    faces_.append(raw_.data(), raw_.size());
   }
-  faces_.append(raw_.data(), raw_.size());
 }
 
 void RankSpool::finish() {

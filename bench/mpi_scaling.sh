@@ -12,8 +12,10 @@
 # Per run: wall seconds, whether the file equals the single-process one (cmp), and from
 # --stats per rank: bricks, estimated cost, extraction and repair seconds, bytes read
 # (its bricks + the repair halo's), seam bytes sent, repair chain bytes received, peak
-# RSS; balance = slowest rank's extraction time / mean, and the same of the ranks' whole
-# times; the repair pass's vertices changed.
+# RSS, mesh bytes the output path held at once (held_mesh_bytes: the largest piece when a
+# .ply streams through the rank's spool, the rank's mesh with the repair pass); balance =
+# slowest rank's extraction time / mean, and the same of the ranks' whole times; the
+# repair pass's vertices changed.
 . "$(dirname "$0")/lib.sh"
 bench_build "${1:-}"
 bench_require_cli
@@ -29,7 +31,7 @@ wall() {  # CMD...: wall seconds of CMD
   bench_wall_seconds "$tmp/time.txt"
 }
 
-echo "| N | mode | ranks | wall s | same bytes | triangles | repair: vertices changed | per rank: bricks / est. cost share / extract s / repair s / read MiB (+ halo) / seam KiB sent / chain B received / peak RSS MiB | balance: extract / whole |"
+echo "| N | mode | ranks | wall s | same bytes | triangles | repair: vertices changed | per rank: bricks / est. cost share / extract s / repair s / read MiB (+ halo) / seam KiB sent / chain B received / peak RSS MiB / held MiB | balance: extract / whole |"
 echo "|---|---|---|---|---|---|---|---|---|"
 for n in ${SIZES:-512 1024}; do
   raw=$(bench_gauss_raw "$n")
@@ -48,7 +50,7 @@ for n in ${SIZES:-512 1024}; do
           --iso "$iso" $flag -q --memory-limit "$limit" --stats "$stats")
       same=$(cmp -s "$ref" "$out" && echo yes || echo NO)
       per=$(jq -r '[.mpi.per_rank[] as $r | (.mpi.per_rank | map(.estimated_cost) | add) as $c |
-                   "\($r.bricks) / \($r.estimated_cost / $c * 100 | floor)% / \($r.seconds.extract * 100 | round / 100) / \($r.seconds.repair * 100 | round / 100) / \($r.bytes_read / 1048576 | round) (+ \($r.halo_bytes_read / 1048576 | round)) / \($r.seam_bytes_sent / 1024 | round) / \($r.repair_bytes_received) / \($r.max_rss_bytes / 1048576 | round)"] | join("; ")' "$stats")
+                   "\($r.bricks) / \($r.estimated_cost / $c * 100 | floor)% / \($r.seconds.extract * 100 | round / 100) / \($r.seconds.repair * 100 | round / 100) / \($r.bytes_read / 1048576 | round) (+ \($r.halo_bytes_read / 1048576 | round)) / \($r.seam_bytes_sent / 1024 | round) / \($r.repair_bytes_received) / \($r.max_rss_bytes / 1048576 | round) / \(($r.held_mesh_bytes // 0) / 1048576 * 10 | round / 10)"] | join("; ")' "$stats")
       whole=$(jq '[.mpi.per_rank[].seconds.total] | (max / (add / length)) * 100 | round / 100' "$stats")
       changed=$(jq -r '.repair.vertices_changed // "-"' "$stats")
       echo "| $n | $mode | $ranks | $s | $same | $(jq .triangles "$stats") | $changed | $per | $(jq '.mpi.load_balance * 100 | round / 100' "$stats") / $whole |"

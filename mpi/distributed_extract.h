@@ -5,10 +5,13 @@
 //   then allgathered), the active bricks in the global order (accel/brick_order.h) cut
 //   into balanced contiguous runs (mpi/partition.h)
 //   ─► each rank extracts and welds its run with the out-of-core pipeline (accel/),
-//   reading only its bricks and their halos
-//   ─► seam vertex ids from their owners, neighbours only (mpi/rank_weld.h)
-//   ─► one output file: PLY with MPI-IO at MPI_Exscan offsets, other formats gathered
-//   to rank 0 (mpi/mesh_output.h)
+//   reading only its bricks and their halos; for a PLY the pieces stream into the
+//   rank's spool as they come (mpi/rank_spool.h), so the rank holds no mesh part
+//   (with the repair pass: the mesh is held for the pass, then spooled)
+//   ─► seam vertex ids from their owners, neighbours only (mpi/rank_weld.h, which keeps
+//   only the seam vertices)
+//   ─► one output file: PLY with MPI-IO, each rank copying its spool at its MPI_Exscan
+//   offsets in bounded chunks; other formats gathered to rank 0 (mpi/mesh_output.h)
 //   ─► or, with `pieces`, a neuroglancer directory (io/precomputed_mesh.h): each rank
 //   encodes its own bricks' Draco fragments (no seam exchange: a fragment is one
 //   brick's triangles) and writes them with MPI-IO, rank 0 the manifest

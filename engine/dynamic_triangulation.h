@@ -44,6 +44,37 @@ inline float radius_ratio_f(const float* a, const float* b, const float* c) noex
   return radius_ratio_from_sides_f(side(b, c), side(c, a), side(a, b));
 }
 
+// Triangles gathered one at a time (their corners copied from float positions) and rated
+// by radius_ratio_f in one loop per batch, which vectorizes; the same bits as one call per
+// triangle. The kernel rates every lone triangle it writes for the repair pass's list.
+template <std::size_t Capacity>
+struct TriangleRatioBatch {
+  std::size_t count = 0;
+  float x[3][Capacity], y[3][Capacity], z[3][Capacity];
+  std::uint64_t cell[Capacity];  // the caller's tag of each (the kernel: its cell)
+  float ratio[Capacity];         // rate()'s output
+
+  // Adds triangle (a, b, c) of `positions` (x, y, z per vertex); true when the batch is full.
+  bool add(const float* positions, std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint64_t tag) {
+    const std::uint32_t v[3] = {a, b, c};
+    for (int k = 0; k < 3; ++k) {
+      const float* p = positions + 3 * std::size_t(v[k]);
+      x[k][count] = p[0], y[k][count] = p[1], z[k][count] = p[2];
+    }
+    cell[count] = tag;
+    return ++count == Capacity;
+  }
+  void rate() {
+    auto side = [&](int i, int j, std::size_t t) {
+      const float dx = x[i][t] - x[j][t], dy = y[i][t] - y[j][t], dz = z[i][t] - z[j][t];
+      return std::sqrt(dx * dx + dy * dy + dz * dz);
+    };
+    const std::size_t n = count;
+    _Pragma("omp simd")
+    for (std::size_t t = 0; t < n; ++t) ratio[t] = radius_ratio_from_sides_f(side(1, 2, t), side(2, 0, t), side(0, 1, t));
+  }
+};
+
 // Polygons of one size n (4..7) with their corners in structure-of-arrays form.
 template <std::size_t Capacity>
 struct PolygonBatch {

@@ -133,6 +133,12 @@ struct Scratch {
     return *w;
   }
   std::vector<std::uint64_t> bad;  // cells holding a triangle below the repair threshold
+  // Lone triangles waiting for their radius ratio (the bad-cell test), made on first use.
+  std::unique_ptr<TriangleRatioBatch<128>> lone;
+  TriangleRatioBatch<128>& lone_triangles() {
+    if (!lone) lone = std::make_unique<TriangleRatioBatch<128>>();
+    return *lone;
+  }
   std::size_t batch_id[EdgeBatch<double>::kSize];  // vertex id of each batch entry
   std::array<std::int32_t, 4> batch_edge[EdgeBatch<double>::kSize];  // box x, y, z and axis
   template <class Real>
@@ -206,6 +212,7 @@ class Kernel {
         [&](Scratch& s) { place_batch(s, mesh); }, 8 * kTileRows);
     for_rows(rows, [&](std::int64_t r, Scratch& s) { emit_triangles(r, s, mesh); }, [&](Scratch& s) {
       flush_all_polygons(s, mesh);
+      rate_lone_triangles(s);
       keep_bad_cells(s);
     });
     // An active edge all of whose cells touch a NaN got a vertex that no triangle uses.
@@ -703,12 +710,10 @@ class Kernel {
 
   void emit_fixed(int c, const std::uint32_t (&id)[12], TriangleWriter& out, const Mesh& mesh, Scratch& scratch) const {
     const std::int8_t* tri = table_.triangles[c].data();
-    bool bad = false;
     for (int t = 0; t < table_.triangle_count[c]; ++t, tri += 3) {
       out.put(id[tri[0]], id[tri[1]], id[tri[2]], table_.groups[c][t]);
-      if (bad_cells_) bad |= triangle_ratio(mesh, id[tri[0]], id[tri[1]], id[tri[2]]) < bad_threshold_;
+      if (bad_cells_) rate_later(id[tri[0]], id[tri[1]], id[tri[2]], out.cell, mesh, scratch);
     }
-    if (bad) scratch.bad.push_back(out.cell);
   }
 
   // Each polygon of four or more corners gets its triangulation by the dynamic table's
@@ -722,7 +727,7 @@ class Kernel {
       if (poly.size == 3) {
         const std::uint32_t a = id[poly.edges[0]], b = id[poly.edges[1]], c3 = id[poly.edges[2]];
         out.put(a, b, c3, face_groups_ ? edge_group(poly.edges[0], poly.edges[1], poly.edges[2]) : 0);
-        if (bad_cells_ && triangle_ratio(mesh, a, b, c3) < bad_threshold_) scratch.bad.push_back(out.cell);
+        if (bad_cells_) rate_later(a, b, c3, out.cell, mesh, scratch);
         continue;
       }
       PolygonWork& work = scratch.polygon_work(poly.size);
@@ -771,10 +776,20 @@ class Kernel {
       if (work) flush_polygons(*work, mesh, scratch);
   }
 
-  // The radius ratio of a written triangle, as the dynamic table rates it (float).
-  static float triangle_ratio(const Mesh& mesh, std::uint32_t a, std::uint32_t b, std::uint32_t c) {
-    const float* p = mesh.positions.data();
-    return radius_ratio_f(p + 3 * std::size_t(a), p + 3 * std::size_t(b), p + 3 * std::size_t(c));
+  // Triangle (a, b, c) of `cell` waits in the task's batch for its radius ratio, as the
+  // dynamic table rates triangles (float); the batch is rated when full and when the task
+  // ends (rate_lone_triangles), and a triangle below the threshold lists its cell.
+  void rate_later(std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint64_t cell, const Mesh& mesh,
+                  Scratch& scratch) const {
+    if (scratch.lone_triangles().add(mesh.positions.data(), a, b, c, cell)) rate_lone_triangles(scratch);
+  }
+  void rate_lone_triangles(Scratch& scratch) const {
+    if (!scratch.lone || scratch.lone->count == 0) return;
+    TriangleRatioBatch<128>& t = *scratch.lone;
+    t.rate();
+    for (std::size_t i = 0; i < t.count; ++i)
+      if (t.ratio[i] < bad_threshold_) scratch.bad.push_back(t.cell[i]);
+    t.count = 0;
   }
 
   void keep_bad_cells(Scratch& scratch) {

@@ -35,8 +35,7 @@
 // still reaches about 0.97x the paper, a consistent warp (value offset = the move) only
 // 0.76x (docs/macet_warp.md). Every step is +, -, *, /, sqrt and selects (warp_cut
 // without branches, so the kernel's loop over a batch of edges vectorizes and gives the
-// bits of the scalar path; warp_point, made once per point, skips the divisions whose
-// results cannot count).
+// bits of the scalar path; so does warp_point, in the loop of engine/point_batch.h).
 #pragma once
 
 #include <algorithm>
@@ -87,8 +86,12 @@ struct WarpPoint {
 // spacing h, and the bounds lo <= move <= hi that keep it inside the grid (0 toward a
 // boundary it lies on, else unbounded).
 template <class Real>
-inline WarpPoint<Real> warp_point(Real v, const Real (&n)[6], const Real (&g)[3], const Real (&h)[3], const Real (&lo)[3],
-                                  const Real (&hi)[3], const WarpConstants<Real>& c) {
+[[gnu::always_inline]] inline WarpPoint<Real> warp_point(Real v, const Real (&n)[6], const Real (&g)[3], const Real (&h)[3],
+                                                        const Real (&lo)[3], const Real (&hi)[3],
+                                                        const WarpConstants<Real>& c) {
+  // Without branches (selects only), so that the kernel's loop over a block of points
+  // vectorizes; a quotient that does not count is computed and discarded (the results
+  // are the bits of the rule above).
   const Real inf = std::numeric_limits<Real>::infinity();
   const Real f = v - c.iso;
   const bool below = f < Real(0);
@@ -96,9 +99,8 @@ inline WarpPoint<Real> warp_point(Real v, const Real (&n)[6], const Real (&g)[3]
   for (int k = 0; k < 6; ++k) {
     const Real fq = n[k] - c.iso;
     const bool active = ((fq < Real(0)) != below) & (fq == fq);  // a NaN end is never active
-    if (!active) continue;  // most are not: no division for them
     const Real cut = f / (f - fq) * h[k / 2];
-    tmin = cut < tmin ? cut : tmin;
+    tmin = (active & (cut < tmin)) ? cut : tmin;
   }
   const Real length = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
   const bool usable = (length > Real(kWarpMinGradient)) & (length < inf);
@@ -109,13 +111,13 @@ inline WarpPoint<Real> warp_point(Real v, const Real (&n)[6], const Real (&g)[3]
   w.gradient_length = length;
   Real sigma = (usable & (dd < c.distance)) ? c.distance - dd : Real(0);
   // (No deficit: the signed zero the division would give, without it.)
-  const Real s = sigma > Real(0) ? (below ? -c.fraction : c.fraction) * sigma / safe_length : (below ? -Real(0) : Real(0));
+  const Real side = below ? -c.fraction : c.fraction;
+  const Real s = sigma > Real(0) ? side * sigma / safe_length : (below ? -Real(0) : Real(0));
   Real over = Real(1);  // the largest |move_k| / cap_k, when above 1
   for (int a = 0; a < 3; ++a) {
     const Real m = std::fabs(s * g[a]);
-    if (!(m > c.cap[a])) continue;  // then m / cap <= 1: no division (and a NaN m changes nothing)
     const Real r = m / c.cap[a];
-    over = r > over ? r : over;
+    over = ((m > c.cap[a]) & (r > over)) ? r : over;  // m <= cap: r <= 1 (and a NaN m changes nothing)
   }
   const Real scale = over > Real(1) ? Real(1) / over : Real(1);
   sigma = sigma * scale;

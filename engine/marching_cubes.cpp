@@ -27,6 +27,7 @@
 #include "engine/dynamic_triangulation.h"
 #include "engine/edge_groups.h"
 #include "engine/kernel_box.h"
+#include "engine/point_batch.h"
 #include "engine/quality.h"
 #include "engine/row_cache.h"
 #include "engine/cut_policy.h"
@@ -118,6 +119,18 @@ struct Scratch {
     }();
     if (!c) c = std::make_unique<RowCache<Real>>(stride, arrays);
     return *c;
+  }
+  // One batch of grid points (engine/point_batch.h), made on first use.
+  std::unique_ptr<PointBatch<float>> float_points;
+  std::unique_ptr<PointBatch<double>> double_points;
+  template <class Real>
+  PointBatch<Real>& points() {
+    auto& p = [&]() -> std::unique_ptr<PointBatch<Real>>& {
+      if constexpr (std::is_same_v<Real, float>) return float_points;
+      else return double_points;
+    }();
+    if (!p) p = std::make_unique<PointBatch<Real>>();
+    return *p;
   }
   // One batch of edges to place (engine/vertex_placement.h), made on first use.
   std::unique_ptr<EdgeBatch<float>> float_batch;
@@ -362,7 +375,7 @@ class Kernel {
     return field_.data - field_.offset[0] + field_.local[0] * ((gy - field_.offset[1]) + field_.local[1] * (gz - field_.offset[2]));
   }
 
-  // What point_values reads of one row at global (gy, gz), found once per row: its
+  // What gather_point reads of one row at global (gy, gz), found once per row: its
   // samples and its y and z neighbour rows (a missing one, on the grid boundary, given as
   // the row itself), all indexed by box x, the y and z gradient spans and whether the row
   // lies on the grid's y and z faces.
@@ -389,33 +402,6 @@ class Kernel {
                       has[3] ? inf : Real(0)};
   }
 
-  // The central-difference gradient (vertex_placement.h's rule: one-sided on the grid
-  // boundary) of the sample at box x of a row and, under the warp, its warp
-  // (engine/macet_warp.h), into the arrays of a cache row (engine/row_cache.h): 0-2 the
-  // gradient, 3 the deficit, 4 the gradient's length, 5-7 the move.
-  template <bool Warp>
-  void point_values(const RowSamples& r, std::int64_t x, Real* out, std::size_t stride) const {
-    const std::int64_t g = box_lo_[0] + x;
-    const bool has_xm = g > 0, has_xp = g + 1 < field_.grid[0];
-    const Real v = Real(r.row[x]);
-    // The six neighbours, a missing one given as the point itself.
-    const Real nb[6] = {Real(r.row[has_xm ? x - 1 : x]), Real(r.row[has_xp ? x + 1 : x]), Real(r.ym[x]),
-                        Real(r.yp[x]),                    Real(r.zm[x]),                    Real(r.zp[x])};
-    const Real span_x = (has_xm & has_xp) ? span_x2_ : ((has_xm | has_xp) ? span_x1_ : Real(0));
-    const Real grad[3] = {gradient_component(nb[0], nb[1], span_x), gradient_component(nb[2], nb[3], r.span_y),
-                          gradient_component(nb[4], nb[5], r.span_z)};
-    for (int a = 0; a < 3; ++a) out[std::size_t(a) * stride + std::size_t(x)] = grad[a];
-    if constexpr (Warp) {
-      const Real inf = std::numeric_limits<Real>::infinity();
-      const Real lo[3] = {has_xm ? -inf : Real(0), r.lo_y, r.lo_z};
-      const Real hi[3] = {has_xp ? inf : Real(0), r.hi_y, r.hi_z};
-      const WarpPoint<Real> w = warp_point(v, nb, grad, warp_h_, lo, hi, warp_);
-      out[3 * stride + std::size_t(x)] = w.sigma;
-      out[4 * stride + std::size_t(x)] = w.gradient_length;
-      for (int a = 0; a < 3; ++a) out[std::size_t(5 + a) * stride + std::size_t(x)] = w.move[a];
-    }
-  }
-
   // Pass 4: one vertex per active edge whose lower end is in row r: the edges from the
   // state bits, their samples and gradients from rows of the view, into the task's batch
   // (engine/vertex_placement.h), which is placed and written whenever it fills up and
@@ -427,7 +413,7 @@ class Kernel {
     const std::int64_t y = r % Y_, z = r / Y_;
     const std::int64_t gy = box_lo_[1] + y, gz = box_lo_[2] + z;
     const bool gradients = rule_.needs_gradients(normals_);
-    // The gradients of the edges' ends and, under the warp, their warp (point_values),
+    // The gradients of the edges' ends and, under the warp, their warp (fill_points),
     // in the row and its y+1 and z+1 rows (k = 0, 1,
     // 2), each grid point's made once for all its edges (engine/row_cache.h).
     const bool warp = cut_.macet == Macet::Warp;
@@ -506,10 +492,11 @@ class Kernel {
 
   // The gradients and warp of every point of the row (gy, gz) and its y+1 and z+1 rows
   // (cached[0..2]) that an edge of the row reads (x of the three axes' edges: xs0, xs1,
-  // xs2) and no earlier row filled: first the list of them per row, then one loop over
-  // each list. Points are independent, so the loop overlaps their long chains of
-  // divisions and square roots, which filling each point as its first edge asked for it
-  // did not.
+  // xs2) and no earlier row filled: first the list of them per row, then the points of
+  // each list in batches (engine/point_batch.h): gathered, computed in one vectorized
+  // loop, scattered into the cache rows (0-2 the gradient, 3 the deficit, 4 the
+  // gradient's length, 5-7 the move). Filling each point as its first edge asked for it
+  // left its long chain of divisions and square roots unoverlapped.
   void fill_points(std::int64_t gy, std::int64_t gz, const std::int32_t* xs0, const std::int32_t* xs1,
                    const std::int32_t* xs2, const std::size_t (&counts)[3], typename RowCache<Real>::Row (&cached)[3],
                    bool warp, std::size_t stride, Scratch& scratch) const {
@@ -521,17 +508,44 @@ class Kernel {
     for (std::size_t e = 0; e < counts[0]; ++e) claim(0, xs0[e]), claim(0, xs0[e] + 1);
     for (std::size_t e = 0; e < counts[1]; ++e) claim(0, xs1[e]), claim(1, xs1[e]);
     for (std::size_t e = 0; e < counts[2]; ++e) claim(0, xs2[e]), claim(2, xs2[e]);
+    PointBatch<Real>& b = scratch.points<Real>();
     for (int k = 0; k < 3; ++k) {
       if (np[k] == 0) continue;
       const RowSamples rs = row_samples(gy + (k == 1), gz + (k == 2));
-      const std::int32_t* xs = pending[k];
+      const PointRow<Real> row{rs.span_y, rs.span_z, rs.lo_y, rs.hi_y, rs.lo_z, rs.hi_z,
+                               {warp_h_[0], warp_h_[1], warp_h_[2]}};
       Real* out = cached[k].values;
-      if (warp) {
-        for (std::size_t i = 0; i < np[k]; ++i) point_values<true>(rs, xs[i], out, stride);
-      } else {
-        for (std::size_t i = 0; i < np[k]; ++i) point_values<false>(rs, xs[i], out, stride);
+      for (std::size_t first = 0; first < np[k]; first += PointBatch<Real>::kSize) {
+        b.count = std::min(PointBatch<Real>::kSize, np[k] - first);
+        const std::int32_t* xs = pending[k] + first;
+        for (std::size_t i = 0; i < b.count; ++i) gather_point(rs, xs[i], b, i);
+        place_point_batch(b, row, warp, warp_);
+        for (std::size_t i = 0; i < b.count; ++i) {
+          const std::size_t x = std::size_t(xs[i]);
+          for (int a = 0; a < 3; ++a) out[std::size_t(a) * stride + x] = b.gradient[a][i];
+          if (!warp) continue;
+          out[3 * stride + x] = b.sigma[i];
+          out[4 * stride + x] = b.length[i];
+          for (int a = 0; a < 3; ++a) out[std::size_t(5 + a) * stride + x] = b.move[a][i];
+        }
       }
     }
+  }
+
+  // The samples of the point at box x of a row, into entry i of a point batch: its value,
+  // its six neighbours (a missing one, on the grid boundary, given as the point itself),
+  // its x gradient span and x move bounds (vertex_placement.h's and macet_warp.h's rules).
+  void gather_point(const RowSamples& r, std::int64_t x, PointBatch<Real>& b, std::size_t i) const {
+    const std::int64_t g = box_lo_[0] + x;
+    const bool has_xm = g > 0, has_xp = g + 1 < field_.grid[0];
+    const Real inf = std::numeric_limits<Real>::infinity();
+    b.v[i] = Real(r.row[x]);
+    b.nb[0][i] = Real(r.row[has_xm ? x - 1 : x]), b.nb[1][i] = Real(r.row[has_xp ? x + 1 : x]);
+    b.nb[2][i] = Real(r.ym[x]), b.nb[3][i] = Real(r.yp[x]);
+    b.nb[4][i] = Real(r.zm[x]), b.nb[5][i] = Real(r.zp[x]);
+    b.span_x[i] = (has_xm & has_xp) ? span_x2_ : ((has_xm | has_xp) ? span_x1_ : Real(0));
+    b.lo_x[i] = has_xm ? -inf : Real(0);
+    b.hi_x[i] = has_xp ? inf : Real(0);
   }
 
   // The vertex pass reads the samples of a row and of its y+1 and z+1 rows (and, for

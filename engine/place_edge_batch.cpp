@@ -1,12 +1,14 @@
-// place_edge_batch: place_edges and move_distances (engine/vertex_placement.h) compiled
-// twice, for AVX2 and for baseline x86-64, the copy chosen once at load time by the CPU
-// (GCC's target_clones: an ifunc; one clone per listed target). The batch loops are
+// place_edge_batch: place_edges and move_distances (engine/vertex_placement.h), and
+// place_point_batch: place_points (engine/point_batch.h), each compiled twice, for AVX2
+// and for baseline x86-64, the copy chosen once at load time by the CPU (GCC's
+// target_clones: an ifunc; one clone per listed target). The batch loops are
 // written for the compiler to vectorize, and AVX2 runs them twice as wide. Both copies
 // give the same bits: they use only +, -, *, /, sqrt and selects, which IEEE 754 rounds
 // the same at any width, and the engine is compiled without contraction into fused
 // multiply-adds (-ffp-contract=off; the AVX2 clone has no FMA either).
 // tests/test_place_edge_batch.cpp checks the bits against the baseline loops; it fails
 // when the clone is built with FMA contraction.
+#include "engine/point_batch.h"
 #include "engine/vertex_placement.h"
 
 namespace eg {
@@ -25,6 +27,16 @@ EG_CLONES void place_edge_batch(EdgeBatch<float>& b, float iso, const PlacementR
 EG_CLONES void place_edge_batch(EdgeBatch<double>& b, double iso, const PlacementRule<double>& rule, bool want_normal) {
   place_edges(b, iso, rule, want_normal);
   move_distances(b);
+}
+
+EG_CLONES void place_point_batch(PointBatch<float>& b, const PointRow<float>& row, bool warp,
+                                 const WarpConstants<float>& c) {
+  place_points(b, row, warp, c);
+}
+
+EG_CLONES void place_point_batch(PointBatch<double>& b, const PointRow<double>& row, bool warp,
+                                 const WarpConstants<double>& c) {
+  place_points(b, row, warp, c);
 }
 
 }  // namespace eg

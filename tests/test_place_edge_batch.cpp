@@ -1,5 +1,5 @@
-// place_edge_batch (engine/place_edge_batch.cpp) runs the copy of the batch placement
-// compiled for the CPU's widest vectors (AVX2 where there is one). It must give the bits
+// place_edge_batch and place_point_batch (engine/place_edge_batch.cpp) run the copy of
+// the batch loops compiled for the CPU's widest vectors (AVX2 where there is one). It must give the bits
 // of the same loops compiled here for baseline x86-64 (SSE2, no FMA), for every cut
 // policy, so that the output does not depend on the CPU. On a CPU without AVX2 both are
 // the baseline copy and the test checks nothing more than determinism.
@@ -10,6 +10,7 @@
 #include <memory>
 #include <random>
 
+#include "engine/point_batch.h"
 #include "engine/vertex_placement.h"
 
 namespace eg {
@@ -77,6 +78,47 @@ TEST(PlaceEdgeBatch, GivesTheBaselineLoopsBitsForEveryPolicy) {
       expect_same_bits<float>(cut, normals);
       expect_same_bits<double>(cut, normals);
     }
+}
+
+template <class Real>
+void expect_same_point_bits(bool warp) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> value(-1.0, 1.0), share(0.0, 1.0);
+  CutPolicy cut;
+  cut.macet = Macet::Warp;
+  const WarpConstants<Real> c = warp_constants<Real>(cut, {1.0, 0.5, 2.0}, 0.0);
+  const Real inf = std::numeric_limits<Real>::infinity();
+  const PointRow<Real> row{Real(1.0), Real(4.0), -inf, inf, Real(0), inf, {Real(1.0), Real(0.5), Real(2.0)}};
+  auto wide = std::make_unique<PointBatch<Real>>(), base = std::make_unique<PointBatch<Real>>();
+  const std::size_t n = PointBatch<Real>::kSize - 3;
+  wide->count = n;
+  for (std::size_t i = 0; i < n; ++i) {
+    // Points near the isovalue 0 (the warp moves them), some on it, some flat, some NaN.
+    wide->v[i] = Real(i % 17 == 0 ? 0.0 : 0.3 * value(rng));
+    for (int k = 0; k < 6; ++k) wide->nb[k][i] = i % 13 == 1 ? wide->v[i] : Real(value(rng));
+    if (i % 29 == 7) wide->nb[3][i] = std::numeric_limits<Real>::quiet_NaN();
+    const bool face = i % 19 == 2;
+    wide->span_x[i] = Real(face ? 1.0 : 2.0);
+    wide->lo_x[i] = face ? Real(0) : -inf, wide->hi_x[i] = inf;
+  }
+  std::memcpy(base.get(), wide.get(), sizeof(PointBatch<Real>));
+  place_point_batch(*wide, row, warp, c);
+  place_points(*base, row, warp, c);
+  for (int a = 0; a < 3; ++a) EXPECT_EQ(std::memcmp(wide->gradient[a], base->gradient[a], n * sizeof(Real)), 0);
+  if (!warp) return;
+  for (int a = 0; a < 3; ++a) EXPECT_EQ(std::memcmp(wide->move[a], base->move[a], n * sizeof(Real)), 0);
+  EXPECT_EQ(std::memcmp(wide->sigma, base->sigma, n * sizeof(Real)), 0);
+  EXPECT_EQ(std::memcmp(wide->length, base->length, n * sizeof(Real)), 0);
+  std::size_t moved = 0;
+  for (std::size_t i = 0; i < n; ++i) moved += base->sigma[i] > 0;
+  EXPECT_GT(moved, n / 10);  // the batch exercises the warp, not only points that stay
+}
+
+TEST(PlacePointBatch, GivesTheBaselineLoopsBits) {
+  for (bool warp : {false, true}) {
+    expect_same_point_bits<float>(warp);
+    expect_same_point_bits<double>(warp);
+  }
 }
 
 TEST(PlaceEdgeBatch, MoveDistancesAreTheDisplacementInCells) {

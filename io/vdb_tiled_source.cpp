@@ -141,12 +141,18 @@ class TiledSource final : public VolumeSource {
     const openvdb::GridBase::Ptr grid = reader_->read_grid(index, nodes);
     const auto& gd = reader_->grids()[index];
     file_bytes_ += std::uint64_t(gd.getEndPos() - gd.getGridPos());
-    const auto* lo = meta<openvdb::Vec3IMetadata>(*grid, kBoxMinKey);
-    const auto* hi = meta<openvdb::Vec3IMetadata>(*grid, kBoxMaxKey);
+    check_box(*grid, t);
+    return grid;
+  }
+
+  // That grid `grid` of tile t holds the samples the layout gives it.
+  void check_box(const openvdb::GridBase& grid, const Dims& t) const {
+    const IndexBox held = held_box(t);
+    const auto* lo = meta<openvdb::Vec3IMetadata>(grid, kBoxMinKey);
+    const auto* hi = meta<openvdb::Vec3IMetadata>(grid, kBoxMaxKey);
     for (int axis = 0; axis < 3; ++axis)
       if (!lo || !hi || lo->value()[axis] != held.lo[axis] || hi->value()[axis] != held.hi[axis])
-        bad_metadata("grid '" + grid->getName() + "' does not hold the box of its tile");
-    return grid;
+        bad_metadata("grid '" + grid.getName() + "' does not hold the box of its tile");
   }
 
   // Tile t, whole, from the cache or read into it.
@@ -230,6 +236,12 @@ class TiledSource final : public VolumeSource {
     const openvdb::GridBase::Ptr last = reader_->read_metadata(grids.size() - 1);
     if (const auto* text = meta<openvdb::StringMetadata>(*last, kRangesKey))
       ranges_ = parse_ranges(text->value(), brick->value());
+    // The layout (tile and apron keys) against the boxes of the first and the last tile,
+    // here, before any read: a grid that fails this check while other threads read their
+    // tiles left OpenVDB trees unfreed (LeakSanitizer), and a layout that does not match
+    // its grids is one bad file, better said at once.
+    check_box(first, {0, 0, 0});
+    check_box(*last, {tiles_[0] - 1, tiles_[1] - 1, tiles_[2] - 1});
   }
 
   // Format 3's apron widths: each at most a tile (a tile's held samples, which a read

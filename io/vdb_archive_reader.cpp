@@ -107,6 +107,12 @@ ArchiveReader::ArchiveReader(const std::string& path) : path_(path) {
     ::close(fd_);
     throw;
   }
+  // From here on the reads are whole grids, a tile each, skipping the inactive ones: the
+  // kernel's own read-ahead (8 MiB windows on this VM's disk) also read the tiles between
+  // them. Measured on 1024^3 with a cold page cache: 848-892 MB read from the disk without
+  // this hint, 639-696 MB with it, for 348 MB of active tiles (bench/results/out_of_core.md,
+  // "Cold cache"). A hint: its failure changes nothing but speed.
+  (void)::posix_fadvise(fd_, 0, 0, POSIX_FADV_RANDOM);
 }
 
 ArchiveReader::~ArchiveReader() {

@@ -33,9 +33,11 @@ class Cursor {
   Cursor(const std::string& path, std::string context, std::int64_t begin, std::int64_t end, std::string_view bytes)
       : path_(path), context_(std::move(context)), pos_(begin), end_(std::min(end, begin + std::int64_t(bytes.size()))),
         declared_end_(end), data_(bytes.data()), data_begin_(begin), data_end_(begin + std::int64_t(bytes.size())) {}
-  Cursor(const std::string& path, std::string context, std::int64_t begin, std::int64_t end, const ByteReader& reader)
+  // Reads through `reader`, buffer_bytes at a time.
+  Cursor(const std::string& path, std::string context, std::int64_t begin, std::int64_t end, const ByteReader& reader,
+         std::int64_t buffer_bytes = kBufferBytes)
       : path_(path), context_(std::move(context)), pos_(begin), end_(std::min(end, reader.size())),
-        declared_end_(end), reader_(&reader), buffer_(std::size_t(kBufferBytes)) {
+        declared_end_(end), reader_(&reader), buffer_(std::size_t(buffer_bytes)) {
     data_ = buffer_.data();
     data_begin_ = data_end_ = begin;
   }
@@ -100,7 +102,7 @@ class Cursor {
   void available() {
     if (pos_ >= data_begin_ && pos_ < data_end_) return;
     if (!reader_) corrupt("internal: read outside the bytes given");
-    const std::size_t want = std::size_t(std::min(kBufferBytes, end_ - pos_));
+    const std::size_t want = std::size_t(std::min(std::int64_t(buffer_.size()), end_ - pos_));
     const std::size_t got = reader_->read(pos_, buffer_.data(), want);
     if (got == 0) corrupt("the file ends inside it (it shrank while being read?)");
     data_begin_ = pos_;
@@ -444,9 +446,13 @@ std::string grid_name(const GridEntry& grid) { return grid.unique_name.substr(0,
 
 bool is_scalar_grid_type(std::string_view type) { return value_layout(std::string(type), false).has_value(); }
 
+constexpr std::int64_t kDescriptorReadBytes = 4096;
+
 FileLayout check_file(const std::string& path, const ByteReader& reader) {
   const std::int64_t size = reader.size();
-  Cursor c(path, "header: ", 0, size, reader);
+  // Small reads: the descriptors are spread over the file, one before each grid, and a
+  // 1 MiB buffer read the whole file from the disk to find them.
+  Cursor c(path, "header: ", 0, size, reader, kDescriptorReadBytes);
   if (size < 8 || c.get<std::int64_t>() != kMagic)
     fail(ErrorCode::InvalidInput, path, "not an OpenVDB file (bad magic number)");
   FileLayout layout;

@@ -71,6 +71,22 @@ std::vector<std::uint64_t> grid_bytes(const std::string& path) {
   return bytes;
 }
 
+// A ByteReader over another that counts the bytes it read.
+class CountingReader final : public io::vdb::ByteReader {
+ public:
+  explicit CountingReader(const io::vdb::ByteReader& inner) : inner_(inner) {}
+  std::size_t read(std::int64_t at, char* dst, std::size_t n) const override {
+    const std::size_t got = inner_.read(at, dst, n);
+    bytes += got;
+    return got;
+  }
+  std::int64_t size() const override { return inner_.size(); }
+  mutable std::size_t bytes = 0;
+
+ private:
+  const io::vdb::ByteReader& inner_;
+};
+
 // The file's grids, whole, in file order (tiles x fastest).
 openvdb::GridPtrVec file_grids(const std::string& path, const Dims& tiles) {
   openvdb::io::File file(path);
@@ -196,6 +212,23 @@ TEST(VdbApron, ADefaultModeExtractionReadsEachActiveTileOnce) {
   BrickStats plain_stats;
   extract_bricked(*plain_source, ExtractOptions::plain(kIso), bricks, &plain_stats);
   EXPECT_EQ(plain_stats.file_bytes_read, expected);
+}
+
+// Opening a converted file finds the grid descriptors, one before each grid, with small
+// reads: a 1 MiB buffer read the whole file (from the disk, with a cold page cache)
+// before the first tile.
+TEST(VdbApron, FindingTheGridsReadsLittleOfTheFile) {
+  Files f;
+  const std::int64_t size = std::int64_t(read_file(f.vdb).size());
+  const int fd = ::open(f.vdb.c_str(), O_RDONLY);
+  ASSERT_GE(fd, 0);
+  const io::vdb::FileByteReader file(fd, size, f.vdb);
+  const CountingReader counting(file);
+  const io::vdb::FileLayout layout = io::vdb::check_file(f.vdb, counting);
+  ::close(fd);
+  EXPECT_EQ(layout.grids.size(), 36u);
+  EXPECT_LE(counting.bytes, std::size_t(37 * 4096));  // the header's, then one small read per grid
+  EXPECT_LT(std::int64_t(counting.bytes) * 4, size);
 }
 
 TEST(VdbApron, ABoxInsideOneTilesHeldSamplesReadsThatTileOnly) {

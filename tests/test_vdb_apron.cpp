@@ -3,7 +3,8 @@
 // default-mode extraction out of core reads each active tile once and no other; a box
 // that fits in one tile's held samples reads that one tile, and boxes crossing tile
 // corners are exact; files of format 2 (one sample above, none below) still read the
-// same; hostile apron metadata is refused with one line (exit 2 from the CLI).
+// same; hostile apron metadata is refused with one line (exit 2 from the CLI); finding
+// the grids when opening a file reads little of it.
 #include <gtest/gtest.h>
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>

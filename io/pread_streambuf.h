@@ -36,7 +36,10 @@ class PreadStreambuf : public std::streambuf {
   // error (the istream rethrows it when badbit is in its exceptions()).
   void fill(std::int64_t at, std::int64_t n);
 
-  static constexpr std::int64_t kChunk = 64 << 10;  // read ahead outside a window
+  // Read ahead outside a window: what OpenVDB's walk over the grid descriptors reads at
+  // each descriptor (a few hundred bytes, then a seek past the grid). At 64 KiB that walk
+  // read 257 MB of a 1024^3 .vdb whose active tiles are 348 MB (strace); at 4 KiB, 16 MB.
+  static constexpr std::int64_t kChunk = 4 << 10;
   int fd_;
   std::string path_;
   std::int64_t begin_ = 0, limit_ = 0;  // readable range of the file

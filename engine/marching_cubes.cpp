@@ -17,7 +17,6 @@
 #include <limits>
 #include <memory>
 #include <mutex>
-#include <optional>
 #include <type_traits>
 #include <vector>
 
@@ -98,14 +97,13 @@ struct PolygonWork {
 // cell cases of one row. Rows are padded to whole words of state bits.
 struct Scratch {
   explicit Scratch(std::int64_t X)
-      : stride(padded(X)), states(4 * stride), cases(std::size_t(X)), edges(std::size_t(X)),
-        axis_edges(3 * std::size_t(X)), pending(3 * std::size_t(X)) {}
+      : stride(padded(X)), states(4 * stride), cases(std::size_t(X)), edges(3 * std::size_t(X)),
+        pending(3 * std::size_t(X)) {}
   static std::size_t padded(std::int64_t X) { return std::size_t((X + 63) & ~std::int64_t(63)); }
   std::size_t stride;
   Buffer<std::uint8_t> states;
   Buffer<std::uint8_t> cases;
-  Buffer<std::int32_t> edges;  // x of the active edges of one axis of a row
-  Buffer<std::int32_t> axis_edges;  // the same for the three axes (X each), when placed in batches
+  Buffer<std::int32_t> edges;  // x of the active edges of a row, per axis (X each)
   Buffer<std::int32_t> pending;     // per cache row (X each): the points to fill (fill_points)
   // The gradients (and the warp) of the sample rows the vertex pass reads
   // (engine/row_cache.h), in the placement precision, made on first use.
@@ -430,21 +428,21 @@ class Kernel {
     const T* row0 = view_row(gy, gz) + box_lo_[0];
     EdgeBatch<Real>& b = scratch.batch<Real>();
     const bool projection = cut_.macet == Macet::Projection;
-    // The edges of the three axes (one list at a time for plain cut points).
+    // The edges of the three axes, first all of them (their ends' points are filled
+    // together: fill_points).
+    std::int32_t* lists[3];
     std::size_t counts[3] = {0, 0, 0};
-    auto edges_of = [&](int axis, std::int32_t* xs) {
-      if ((axis == 1 && !n.has_y) || (axis == 2 && !n.has_z)) return std::size_t(0);
-      return axis == 0 ? bits_.active_x(r, info.lo, info.hi, xs)
-                       : bits_.active_between(r, axis == 1 ? r + 1 : r + Y_, n.first, n.last, xs);
-    };
-    auto list = [&](int axis) { return linear_ ? scratch.edges.data() : scratch.axis_edges.data() + std::size_t(axis) * X_; };
-    if (!linear_)
-      for (int axis = 0; axis < 3; ++axis) counts[axis] = edges_of(axis, list(axis));
-    if (cache) fill_points(gy, gz, list(0), list(1), list(2), counts, cached, warp, stride, scratch);
     for (int axis = 0; axis < 3; ++axis) {
+      std::int32_t* xs = lists[axis] = scratch.edges.data() + std::size_t(axis) * std::size_t(X_);
       if ((axis == 1 && !n.has_y) || (axis == 2 && !n.has_z)) continue;
-      std::int32_t* xs = list(axis);
-      const std::size_t count = linear_ ? edges_of(axis, xs) : counts[axis];
+      counts[axis] = axis == 0 ? bits_.active_x(r, info.lo, info.hi, xs)
+                               : bits_.active_between(r, axis == 1 ? r + 1 : r + Y_, n.first, n.last, xs);
+    }
+    if (cache) fill_points(gy, gz, lists, counts, cached, warp, stride, scratch);
+    for (int axis = 0; axis < 3; ++axis) {
+      if (counts[axis] == 0) continue;
+      const std::int32_t* xs = lists[axis];
+      const std::size_t count = counts[axis];
       const T* row1 = axis == 0 ? row0 + 1 : (axis == 1 ? view_row(gy + 1, gz) : view_row(gy, gz + 1)) + box_lo_[0];
       const std::int64_t step = axis == 0 ? 1 : 0;  // the upper end's gradient row and x
       const int k1 = axis == 0 ? 0 : axis;
@@ -491,23 +489,22 @@ class Kernel {
   }
 
   // The gradients and warp of every point of the row (gy, gz) and its y+1 and z+1 rows
-  // (cached[0..2]) that an edge of the row reads (x of the three axes' edges: xs0, xs1,
-  // xs2) and no earlier row filled: first the list of them per row, then the points of
+  // (cached[0..2]) that an edge of the row reads (x of the three axes' edges: xs[0..2])
+  // and no earlier row filled: first the list of them per row, then the points of
   // each list in batches (engine/point_batch.h): gathered, computed in one vectorized
   // loop, scattered into the cache rows (0-2 the gradient, 3 the deficit, 4 the
   // gradient's length, 5-7 the move). Filling each point as its first edge asked for it
   // left its long chain of divisions and square roots unoverlapped.
-  void fill_points(std::int64_t gy, std::int64_t gz, const std::int32_t* xs0, const std::int32_t* xs1,
-                   const std::int32_t* xs2, const std::size_t (&counts)[3], typename RowCache<Real>::Row (&cached)[3],
-                   bool warp, std::size_t stride, Scratch& scratch) const {
+  void fill_points(std::int64_t gy, std::int64_t gz, std::int32_t* const (&xs)[3], const std::size_t (&counts)[3],
+                   typename RowCache<Real>::Row (&cached)[3], bool warp, std::size_t stride, Scratch& scratch) const {
     std::int32_t* pending[3] = {scratch.pending.data(), scratch.pending.data() + X_, scratch.pending.data() + 2 * X_};
     std::size_t np[3] = {0, 0, 0};
     auto claim = [&](int k, std::int32_t x) {
       if (cached[k].claim(x)) pending[k][np[k]++] = x;
     };
-    for (std::size_t e = 0; e < counts[0]; ++e) claim(0, xs0[e]), claim(0, xs0[e] + 1);
-    for (std::size_t e = 0; e < counts[1]; ++e) claim(0, xs1[e]), claim(1, xs1[e]);
-    for (std::size_t e = 0; e < counts[2]; ++e) claim(0, xs2[e]), claim(2, xs2[e]);
+    for (std::size_t e = 0; e < counts[0]; ++e) claim(0, xs[0][e]), claim(0, xs[0][e] + 1);
+    for (std::size_t e = 0; e < counts[1]; ++e) claim(0, xs[1][e]), claim(1, xs[1][e]);
+    for (std::size_t e = 0; e < counts[2]; ++e) claim(0, xs[2][e]), claim(2, xs[2][e]);
     PointBatch<Real>& b = scratch.points<Real>();
     for (int k = 0; k < 3; ++k) {
       if (np[k] == 0) continue;
@@ -517,11 +514,11 @@ class Kernel {
       Real* out = cached[k].values;
       for (std::size_t first = 0; first < np[k]; first += PointBatch<Real>::kSize) {
         b.count = std::min(PointBatch<Real>::kSize, np[k] - first);
-        const std::int32_t* xs = pending[k] + first;
-        for (std::size_t i = 0; i < b.count; ++i) gather_point(rs, xs[i], b, i);
+        const std::int32_t* batch = pending[k] + first;
+        for (std::size_t i = 0; i < b.count; ++i) gather_point(rs, batch[i], b, i);
         place_point_batch(b, row, warp, warp_);
         for (std::size_t i = 0; i < b.count; ++i) {
-          const std::size_t x = std::size_t(xs[i]);
+          const std::size_t x = std::size_t(batch[i]);
           for (int a = 0; a < 3; ++a) out[std::size_t(a) * stride + x] = b.gradient[a][i];
           if (!warp) continue;
           out[3 * stride + x] = b.sigma[i];

@@ -29,6 +29,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <tuple>
 #include <vector>
 
 #include "engine/grid_keys.h"
@@ -382,9 +383,11 @@ class Kernel {
       out[a] = float(origin_[a] + ia[a] * spacing_[a] + double(t * Real((ib[a] - ia[a]) * spacing_[a])));
       len2 += (ib[a] - ia[a]) * (ib[a] - ia[a]);
     }
+    ExtractStats shared;  // what a vertex another brick counts adds to
+    ExtractStats& mine = counted(type, x, y, z) ? tally : shared;
     if (t != t_plain) {
-      ++tally.vertices_moved;
-      tally.max_displacement = std::max(tally.max_displacement, std::abs(t - t_plain) * std::sqrt(len2));
+      ++mine.vertices_moved;
+      mine.max_displacement = std::max(mine.max_displacement, std::abs(t - t_plain) * std::sqrt(len2));
     }
     if (!normals_) return;
     double g0[3], g1[3], n[3];
@@ -398,7 +401,7 @@ class Kernel {
     len = std::sqrt(len);
     if (!(len > 1e-12) || !std::isfinite(len)) {
       // Flat field: along the edge, from the above end toward the below end.
-      ++tally.flat_gradients;
+      ++mine.flat_gradients;
       len = 0;
       for (int a = 0; a < 3; ++a) {
         n[a] = (ib[a] - ia[a]) * spacing_[a] * (f0 < f1 ? -1.0 : 1.0);
@@ -408,6 +411,31 @@ class Kernel {
     }
     float* nout = mesh.normals.data() + 3 * id;
     for (int a = 0; a < 3; ++a) nout[a] = float(n[a] / len);
+  }
+
+  // Whether the vertex of the lattice edge (type, x, y, z) counts in this box's statistics:
+  // several bricks make a vertex whose tetrahedra lie in several of them, and only the one
+  // holding the lowest such cell (z, then y, then x) counts it, so bricked statistics equal
+  // the whole grid's (the cube kernel's `counted`, for any lattice).
+  bool counted(int type, std::int64_t x, std::int64_t y, std::int64_t z) const {
+    const std::int64_t p[3] = {x, y, z};
+    std::int64_t best[3] = {0, 0, 0};
+    bool found = false;
+    for (const tet::Occurrence& o : lat_.occurrences[std::size_t(type)]) {
+      const tet::LatticeTet& t = lat_.tets[std::size_t(o.tet)];
+      std::int64_t c[3];
+      bool exists = true;
+      for (int a = 0; a < 3; ++a) {
+        c[a] = p[a] + o.cell[a];
+        exists = exists && c[a] + O_[a] >= 0 && c[a] + O_[a] + t.lim[a] < G_[a];
+      }
+      if (!exists) continue;
+      if (!found || std::make_tuple(c[2], c[1], c[0]) < std::make_tuple(best[2], best[1], best[0])) {
+        std::copy(c, c + 3, best);
+        found = true;
+      }
+    }
+    return found && in_box(0, best[0]) && in_box(1, best[1]) && in_box(2, best[2]);
   }
 
   void place_vertices(std::int64_t r, Scratch& s, Mesh& mesh) const {

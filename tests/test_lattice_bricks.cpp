@@ -55,7 +55,8 @@ void expect_bricked_equals_in_core(const VolumeView& view, const std::vector<Ext
                                    const std::vector<std::int64_t>& bricks, bool closed) {
   const auto source = view_source(view);
   for (const ExtractOptions& o : sets) {
-    const Mesh in_core = extract(view, o);
+    ExtractStats guards_in_core;
+    const Mesh in_core = extract(view, o, &guards_in_core);
     ASSERT_GT(in_core.triangle_count(), 0u);
     if (closed) expect_closed(in_core);
     for (std::int64_t brick : bricks)
@@ -72,6 +73,10 @@ void expect_bricked_equals_in_core(const VolumeView& view, const std::vector<Ext
         EXPECT_EQ(report.quality.boundary_edges, q.boundary_edges);
         EXPECT_EQ(report.quality.euler_characteristic, q.euler_characteristic);
         EXPECT_EQ(report.quality.triangles, in_core.triangle_count());
+        // A vertex several bricks make is counted once, as in core.
+        EXPECT_EQ(report.stats.vertices_moved, guards_in_core.vertices_moved);
+        EXPECT_EQ(report.stats.flat_gradients, guards_in_core.flat_gradients);
+        EXPECT_EQ(report.stats.max_displacement, guards_in_core.max_displacement);
       }
   }
 }

@@ -490,9 +490,9 @@ class Kernel {
 
   // The gradients and warp of every point of the row (gy, gz) and its y+1 and z+1 rows
   // (cached[0..2]) that an edge of the row reads (x of the three axes' edges: xs[0..2])
-  // and no earlier row filled: first the list of them per row, then the points of
-  // each list in batches (engine/point_batch.h): gathered, computed in one vectorized
-  // loop, scattered into the cache rows (0-2 the gradient, 3 the deficit, 4 the
+  // and no earlier row filled: first the list of them per row, then all of them in
+  // batches (engine/point_batch.h): gathered, computed in one vectorized loop,
+  // scattered into the cache rows (0-2 the gradient, 3 the deficit, 4 the
   // gradient's length, 5-7 the move). Filling each point as its first edge asked for it
   // left its long chain of divisions and square roots unoverlapped.
   void fill_points(std::int64_t gy, std::int64_t gz, std::int32_t* const (&xs)[3], const std::size_t (&counts)[3],
@@ -505,33 +505,40 @@ class Kernel {
     for (std::size_t e = 0; e < counts[0]; ++e) claim(0, xs[0][e]), claim(0, xs[0][e] + 1);
     for (std::size_t e = 0; e < counts[1]; ++e) claim(0, xs[1][e]), claim(1, xs[1][e]);
     for (std::size_t e = 0; e < counts[2]; ++e) claim(0, xs[2][e]), claim(2, xs[2][e]);
+    // The three rows' points share batches (a row alone often has a few).
     PointBatch<Real>& b = scratch.points<Real>();
+    std::int32_t x_of[PointBatch<Real>::kSize];
+    std::uint8_t row_of[PointBatch<Real>::kSize];
+    b.count = 0;
+    auto flush = [&] {
+      place_point_batch(b, warp_h_, warp, warp_);
+      for (std::size_t i = 0; i < b.count; ++i) {
+        const std::size_t x = std::size_t(x_of[i]);
+        Real* out = cached[row_of[i]].values;
+        for (int a = 0; a < 3; ++a) out[std::size_t(a) * stride + x] = b.gradient[a][i];
+        if (!warp) continue;
+        out[3 * stride + x] = b.sigma[i];
+        out[4 * stride + x] = b.length[i];
+        for (int a = 0; a < 3; ++a) out[std::size_t(5 + a) * stride + x] = b.move[a][i];
+      }
+      b.count = 0;
+    };
     for (int k = 0; k < 3; ++k) {
       if (np[k] == 0) continue;
       const RowSamples rs = row_samples(gy + (k == 1), gz + (k == 2));
-      const PointRow<Real> row{rs.span_y, rs.span_z, rs.lo_y, rs.hi_y, rs.lo_z, rs.hi_z,
-                               {warp_h_[0], warp_h_[1], warp_h_[2]}};
-      Real* out = cached[k].values;
-      for (std::size_t first = 0; first < np[k]; first += PointBatch<Real>::kSize) {
-        b.count = std::min(PointBatch<Real>::kSize, np[k] - first);
-        const std::int32_t* batch = pending[k] + first;
-        for (std::size_t i = 0; i < b.count; ++i) gather_point(rs, batch[i], b, i);
-        place_point_batch(b, row, warp, warp_);
-        for (std::size_t i = 0; i < b.count; ++i) {
-          const std::size_t x = std::size_t(batch[i]);
-          for (int a = 0; a < 3; ++a) out[std::size_t(a) * stride + x] = b.gradient[a][i];
-          if (!warp) continue;
-          out[3 * stride + x] = b.sigma[i];
-          out[4 * stride + x] = b.length[i];
-          for (int a = 0; a < 3; ++a) out[std::size_t(5 + a) * stride + x] = b.move[a][i];
-        }
+      for (std::size_t j = 0; j < np[k]; ++j) {
+        const std::size_t i = b.count++;
+        x_of[i] = pending[k][j], row_of[i] = std::uint8_t(k);
+        gather_point(rs, pending[k][j], b, i);
+        if (b.count == PointBatch<Real>::kSize) flush();
       }
     }
+    if (b.count) flush();
   }
 
   // The samples of the point at box x of a row, into entry i of a point batch: its value,
   // its six neighbours (a missing one, on the grid boundary, given as the point itself),
-  // its x gradient span and x move bounds (vertex_placement.h's and macet_warp.h's rules).
+  // its gradient spans and move bounds (vertex_placement.h's and macet_warp.h's rules).
   void gather_point(const RowSamples& r, std::int64_t x, PointBatch<Real>& b, std::size_t i) const {
     const std::int64_t g = box_lo_[0] + x;
     const bool has_xm = g > 0, has_xp = g + 1 < field_.grid[0];
@@ -540,9 +547,11 @@ class Kernel {
     b.nb[0][i] = Real(r.row[has_xm ? x - 1 : x]), b.nb[1][i] = Real(r.row[has_xp ? x + 1 : x]);
     b.nb[2][i] = Real(r.ym[x]), b.nb[3][i] = Real(r.yp[x]);
     b.nb[4][i] = Real(r.zm[x]), b.nb[5][i] = Real(r.zp[x]);
-    b.span_x[i] = (has_xm & has_xp) ? span_x2_ : ((has_xm | has_xp) ? span_x1_ : Real(0));
-    b.lo_x[i] = has_xm ? -inf : Real(0);
-    b.hi_x[i] = has_xp ? inf : Real(0);
+    b.span[0][i] = (has_xm & has_xp) ? span_x2_ : ((has_xm | has_xp) ? span_x1_ : Real(0));
+    b.span[1][i] = r.span_y, b.span[2][i] = r.span_z;
+    b.lo[0][i] = has_xm ? -inf : Real(0), b.hi[0][i] = has_xp ? inf : Real(0);
+    b.lo[1][i] = r.lo_y, b.hi[1][i] = r.hi_y;
+    b.lo[2][i] = r.lo_z, b.hi[2][i] = r.hi_z;
   }
 
   // The vertex pass reads the samples of a row and of its y+1 and z+1 rows (and, for

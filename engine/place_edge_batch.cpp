@@ -29,14 +29,14 @@ EG_CLONES void place_edge_batch(EdgeBatch<double>& b, double iso, const Placemen
   move_distances(b);
 }
 
-EG_CLONES void place_point_batch(PointBatch<float>& b, const PointRow<float>& row, bool warp,
+EG_CLONES void place_point_batch(PointBatch<float>& b, const float (&spacing)[3], bool warp,
                                  const WarpConstants<float>& c) {
-  place_points(b, row, warp, c);
+  place_points(b, spacing, warp, c);
 }
 
-EG_CLONES void place_point_batch(PointBatch<double>& b, const PointRow<double>& row, bool warp,
+EG_CLONES void place_point_batch(PointBatch<double>& b, const double (&spacing)[3], bool warp,
                                  const WarpConstants<double>& c) {
-  place_points(b, row, warp, c);
+  place_points(b, spacing, warp, c);
 }
 
 }  // namespace eg

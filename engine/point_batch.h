@@ -16,54 +16,59 @@ namespace eg {
 template <class Real>
 struct PointBatch {
   static constexpr std::size_t kSize = 256;
+  static constexpr std::size_t kLanes = 8;  // the widest vector of floats (AVX2)
+  static std::size_t padded(std::size_t n) { return (n + kLanes - 1) / kLanes * kLanes; }
   std::size_t count = 0;
   // Inputs per point: its value, its neighbours {x-, x+, y-, y+, z-, z+} (a missing one
-  // given as the value itself), the x gradient span and the x move bounds (0 toward a grid
-  // face the point lies on, else unbounded).
-  Real v[kSize], nb[6][kSize], span_x[kSize], lo_x[kSize], hi_x[kSize];
+  // given as the value itself), its gradient spans per axis and its move bounds per axis
+  // (0 toward a grid face the point lies on, else unbounded). Points of several rows
+  // share a batch.
+  Real v[kSize], nb[6][kSize], span[3][kSize], lo[3][kSize], hi[3][kSize];
   // Outputs.
   Real gradient[3][kSize];
   Real sigma[kSize], length[kSize], move[3][kSize];  // the warp (warp only)
 };
 
-// What the points of a batch share: they lie on one grid row.
+// The loops run over the batch rounded up to whole vectors (kLanes points): the batches
+// of the vertex pass are often a few points, and the scalar remainder loop took most of
+// the time (`perf annotate` of the warp on Bonsai). The extra lanes compute from whatever
+// their inputs hold (zeros or an earlier batch's points: finite, and read by nobody).
+// h is the spacing (the warp's cut distances).
 template <class Real>
-struct PointRow {
-  Real span_y = 0, span_z = 0;          // gradient spans
-  Real lo_y = 0, hi_y = 0, lo_z = 0, hi_z = 0;  // move bounds
-  Real h[3] = {0, 0, 0};                // spacing (the warp's cut distances)
-};
-
-template <class Real>
-[[gnu::always_inline]] inline void place_points(PointBatch<Real>& b, const PointRow<Real>& row, bool warp,
+[[gnu::always_inline]] inline void place_points(PointBatch<Real>& b, const Real (&spacing)[3], bool warp,
                                                 const WarpConstants<Real>& c) {
-  const std::size_t n = b.count;
-  if (!warp) {
-    _Pragma("omp simd")
-    for (std::size_t i = 0; i < n; ++i) {
-      b.gradient[0][i] = gradient_component(b.nb[0][i], b.nb[1][i], b.span_x[i]);
-      b.gradient[1][i] = gradient_component(b.nb[2][i], b.nb[3][i], row.span_y);
-      b.gradient[2][i] = gradient_component(b.nb[4][i], b.nb[5][i], row.span_z);
-    }
-    return;
-  }
-  // Locals, so that the loop reads no shared value through a pointer its stores could alias.
-  const WarpConstants<Real> k = c;
-  const Real span_y = row.span_y, span_z = row.span_z, h[3] = {row.h[0], row.h[1], row.h[2]};
-  const Real lo_y = row.lo_y, hi_y = row.hi_y, lo_z = row.lo_z, hi_z = row.hi_z;
-  const Real* __restrict v = b.v;
+  const std::size_t n = PointBatch<Real>::padded(b.count);
   const Real* __restrict n0 = b.nb[0];
   const Real* __restrict n1 = b.nb[1];
   const Real* __restrict n2 = b.nb[2];
   const Real* __restrict n3 = b.nb[3];
   const Real* __restrict n4 = b.nb[4];
   const Real* __restrict n5 = b.nb[5];
-  const Real* __restrict sx = b.span_x;
-  const Real* __restrict lx = b.lo_x;
-  const Real* __restrict hx = b.hi_x;
+  const Real* __restrict sx = b.span[0];
+  const Real* __restrict sy = b.span[1];
+  const Real* __restrict sz = b.span[2];
   Real* __restrict g0 = b.gradient[0];
   Real* __restrict g1 = b.gradient[1];
   Real* __restrict g2 = b.gradient[2];
+  if (!warp) {
+    _Pragma("omp simd")
+    for (std::size_t i = 0; i < n; ++i) {
+      g0[i] = gradient_component(n0[i], n1[i], sx[i]);
+      g1[i] = gradient_component(n2[i], n3[i], sy[i]);
+      g2[i] = gradient_component(n4[i], n5[i], sz[i]);
+    }
+    return;
+  }
+  // Locals, so that the loop reads no shared value through a pointer its stores could alias.
+  const WarpConstants<Real> k = c;
+  const Real h[3] = {spacing[0], spacing[1], spacing[2]};
+  const Real* __restrict v = b.v;
+  const Real* __restrict lx = b.lo[0];
+  const Real* __restrict ly = b.lo[1];
+  const Real* __restrict lz = b.lo[2];
+  const Real* __restrict hx = b.hi[0];
+  const Real* __restrict hy = b.hi[1];
+  const Real* __restrict hz = b.hi[2];
   Real* __restrict m0 = b.move[0];
   Real* __restrict m1 = b.move[1];
   Real* __restrict m2 = b.move[2];
@@ -72,9 +77,9 @@ template <class Real>
   _Pragma("omp simd")
   for (std::size_t i = 0; i < n; ++i) {
     const Real nb[6] = {n0[i], n1[i], n2[i], n3[i], n4[i], n5[i]};
-    const Real g[3] = {gradient_component(nb[0], nb[1], sx[i]), gradient_component(nb[2], nb[3], span_y),
-                       gradient_component(nb[4], nb[5], span_z)};
-    const Real lo[3] = {lx[i], lo_y, lo_z}, hi[3] = {hx[i], hi_y, hi_z};
+    const Real g[3] = {gradient_component(nb[0], nb[1], sx[i]), gradient_component(nb[2], nb[3], sy[i]),
+                       gradient_component(nb[4], nb[5], sz[i])};
+    const Real lo[3] = {lx[i], ly[i], lz[i]}, hi[3] = {hx[i], hy[i], hz[i]};
     const WarpPoint<Real> w = warp_point(v[i], nb, g, h, lo, hi, k);
     g0[i] = g[0], g1[i] = g[1], g2[i] = g[2];
     m0[i] = w.move[0], m1[i] = w.move[1], m2[i] = w.move[2];
@@ -84,7 +89,7 @@ template <class Real>
 }
 
 // place_points in the widest vector instructions the CPU has (engine/place_edge_batch.cpp).
-void place_point_batch(PointBatch<float>& b, const PointRow<float>& row, bool warp, const WarpConstants<float>& c);
-void place_point_batch(PointBatch<double>& b, const PointRow<double>& row, bool warp, const WarpConstants<double>& c);
+void place_point_batch(PointBatch<float>& b, const float (&spacing)[3], bool warp, const WarpConstants<float>& c);
+void place_point_batch(PointBatch<double>& b, const double (&spacing)[3], bool warp, const WarpConstants<double>& c);
 
 }  // namespace eg

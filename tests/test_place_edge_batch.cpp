@@ -88,7 +88,7 @@ void expect_same_point_bits(bool warp) {
   cut.macet = Macet::Warp;
   const WarpConstants<Real> c = warp_constants<Real>(cut, {1.0, 0.5, 2.0}, 0.0);
   const Real inf = std::numeric_limits<Real>::infinity();
-  const PointRow<Real> row{Real(1.0), Real(4.0), -inf, inf, Real(0), inf, {Real(1.0), Real(0.5), Real(2.0)}};
+  const Real spacing[3] = {Real(1.0), Real(0.5), Real(2.0)};
   auto wide = std::make_unique<PointBatch<Real>>(), base = std::make_unique<PointBatch<Real>>();
   const std::size_t n = PointBatch<Real>::kSize - 3;
   wide->count = n;
@@ -98,12 +98,14 @@ void expect_same_point_bits(bool warp) {
     for (int k = 0; k < 6; ++k) wide->nb[k][i] = i % 13 == 1 ? wide->v[i] : Real(value(rng));
     if (i % 29 == 7) wide->nb[3][i] = std::numeric_limits<Real>::quiet_NaN();
     const bool face = i % 19 == 2;
-    wide->span_x[i] = Real(face ? 1.0 : 2.0);
-    wide->lo_x[i] = face ? Real(0) : -inf, wide->hi_x[i] = inf;
+    wide->span[0][i] = Real(face ? 1.0 : 2.0), wide->span[1][i] = Real(1.0), wide->span[2][i] = Real(4.0);
+    wide->lo[0][i] = face ? Real(0) : -inf, wide->hi[0][i] = inf;
+    wide->lo[1][i] = -inf, wide->hi[1][i] = inf;
+    wide->lo[2][i] = Real(0), wide->hi[2][i] = inf;
   }
   std::memcpy(base.get(), wide.get(), sizeof(PointBatch<Real>));
-  place_point_batch(*wide, row, warp, c);
-  place_points(*base, row, warp, c);
+  place_point_batch(*wide, spacing, warp, c);
+  place_points(*base, spacing, warp, c);
   for (int a = 0; a < 3; ++a) EXPECT_EQ(std::memcmp(wide->gradient[a], base->gradient[a], n * sizeof(Real)), 0);
   if (!warp) return;
   for (int a = 0; a < 3; ++a) EXPECT_EQ(std::memcmp(wide->move[a], base->move[a], n * sizeof(Real)), 0);

@@ -98,13 +98,13 @@ struct PolygonWork {
 struct Scratch {
   explicit Scratch(std::int64_t X)
       : stride(padded(X)), states(4 * stride), cases(std::size_t(X)), edges(3 * std::size_t(X)),
-        pending(3 * std::size_t(X)) {}
+        pending(3 * std::size_t(X + 1)) {}
   static std::size_t padded(std::int64_t X) { return std::size_t((X + 63) & ~std::int64_t(63)); }
   std::size_t stride;
   Buffer<std::uint8_t> states;
   Buffer<std::uint8_t> cases;
   Buffer<std::int32_t> edges;  // x of the active edges of a row, per axis (X each)
-  Buffer<std::int32_t> pending;     // per cache row (X each): the points to fill (fill_points)
+  Buffer<std::int32_t> pending;     // per cache row (X + 1 each: room for a discarded append): the points to fill (fill_points)
   // The gradients (and the warp) of the sample rows the vertex pass reads
   // (engine/row_cache.h), in the placement precision, made on first use.
   std::unique_ptr<RowCache<float>> float_rows;
@@ -497,10 +497,11 @@ class Kernel {
   // left its long chain of divisions and square roots unoverlapped.
   void fill_points(std::int64_t gy, std::int64_t gz, std::int32_t* const (&xs)[3], const std::size_t (&counts)[3],
                    typename RowCache<Real>::Row (&cached)[3], bool warp, std::size_t stride, Scratch& scratch) const {
-    std::int32_t* pending[3] = {scratch.pending.data(), scratch.pending.data() + X_, scratch.pending.data() + 2 * X_};
+    std::int32_t* pending[3] = {scratch.pending.data(), scratch.pending.data() + (X_ + 1), scratch.pending.data() + 2 * (X_ + 1)};
     std::size_t np[3] = {0, 0, 0};
-    auto claim = [&](int k, std::int32_t x) {
-      if (cached[k].claim(x)) pending[k][np[k]++] = x;
+    auto claim = [&](int k, std::int32_t x) {  // appends x, kept when fresh: no branch
+      pending[k][np[k]] = x;
+      np[k] += cached[k].claim(x);
     };
     for (std::size_t e = 0; e < counts[0]; ++e) claim(0, xs[0][e]), claim(0, xs[0][e] + 1);
     for (std::size_t e = 0; e < counts[1]; ++e) claim(0, xs[1][e]), claim(1, xs[1][e]);

@@ -48,10 +48,12 @@ class RowCache {
     std::uint32_t* filled;
     std::uint32_t generation;
     // Whether point x still has to be filled; marks it filled (the caller fills it).
+    // Without a branch: whether a point is claimed already is data-dependent, and the
+    // mispredictions cost more than the store (`perf` of the warp on Bonsai).
     bool claim(std::int64_t x) {
-      if (filled[x] == generation) return false;
+      const bool fresh = filled[x] != generation;
       filled[x] = generation;
-      return true;
+      return fresh;
     }
   };
 

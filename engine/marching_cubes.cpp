@@ -356,9 +356,24 @@ class Kernel {
     if (n.has_z) info.nz = count_pair(s0, scratch.row(2, X_), n.first, n.last);
     if (!(n.has_y && n.has_z)) return;
     cell_cases(n, scratch);
+    info.triangles = row_triangles(scratch.cases.data(), n.first, n.last);
+  }
+
+  // The triangles of the cells [first, last) of a row with these cases. Eight cells at a
+  // time are skipped when none is cut (every case 0 or 255: each byte its low bit times
+  // 0xff), which most cells of a sparse surface are: the table lookups were a tenth of
+  // plain mode on a 256^3 gyroid (`perf`).
+  std::uint32_t row_triangles(const std::uint8_t* cases, std::int64_t first, std::int64_t last) const {
     std::uint32_t t = 0;
-    for (std::int64_t x = n.first; x < n.last; ++x) t += table_.triangle_count[scratch.cases[x]];
-    info.triangles = t;
+    std::int64_t x = first;
+    for (; x + 8 <= last; x += 8) {
+      std::uint64_t w;
+      std::memcpy(&w, cases + x, 8);
+      if ((w & 0x0101010101010101ull) * 0xff == w) continue;
+      for (int k = 0; k < 8; ++k) t += table_.triangle_count[cases[x + k]];
+    }
+    for (; x < last; ++x) t += table_.triangle_count[cases[x]];
+    return t;
   }
 
   // Pass 3: offsets (engine/row_passes.h).

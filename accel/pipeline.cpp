@@ -366,10 +366,12 @@ class Pipeline {
         triangle_cells_.insert(triangle_cells_.end(), piece.triangle_cells.begin(), piece.triangle_cells.end());
         bad_cells_.insert(bad_cells_.end(), piece.bad_cells.begin(), piece.bad_cells.end());
       } else if (keys_only_) {
-        stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, run_.vertex_edges);
+        // The keys first, so that the sink finds the piece's triangle cells at the end of
+        // the buffer when the stitcher passes the piece on (RunRepairKeys).
         RunRepairKeys& keys = *run_.repair_keys;
         keys.triangle_cells.insert(keys.triangle_cells.end(), piece.triangle_cells.begin(), piece.triangle_cells.end());
         keys.bad_cells.insert(keys.bad_cells.end(), piece.bad_cells.begin(), piece.bad_cells.end());
+        stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, run_.vertex_edges);
       } else if (options_.repair) {
         window_->begin_brick(piece.brick);
         stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, &window_->vertex_edges());

@@ -20,6 +20,8 @@ struct BrickTriangles {
 // (mpi/rank_repair.h): the cell of each triangle, and the cells holding a triangle below
 // the pass's threshold (the kernels' float rating).
 struct RunRepairKeys {
+  // Appended before the piece reaches the sink, so that a sink may take each piece's
+  // from the end and empty the buffer (mpi/rank_spool.h), as with BrickRun::vertex_edges.
   Buffer<std::uint64_t> triangle_cells;
   std::vector<std::uint64_t> bad_cells;  // in brick order, each brick's ascending
 };

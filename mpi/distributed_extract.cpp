@@ -160,33 +160,45 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
   RunRepairKeys repair_keys;
   std::unique_ptr<RankWeld> weld;
   std::unique_ptr<RankSpool> spool;
-  const bool spooled = ply && !options.repair;  // the pipeline's pieces go to the spool as they come
+  // With the repair pass the pieces come in the kernels' frame, unrepaired: a PLY's are
+  // oriented on their way into the spool, which keeps their keys for the pass's patches.
+  const VolumeInfo& info = source->info();
+  const Orientation orientation(info.origin, info.direction, info.level_set);
+  std::unique_ptr<MeshSink> oriented;
   agree(comm, [&] {
     if (ply) {
       weld = std::make_unique<RankWeld>(partition, rank);
       spool = std::make_unique<RankSpool>(output.temporary() + ".rank" + std::to_string(rank),
-                                          "cannot write " + job.output, *weld, vertex_edges);
+                                          "cannot write " + job.output, *weld, vertex_edges,
+                                          options.repair ? &repair_keys.triangle_cells : nullptr,
+                                          options.face_groups || !options.repair);
+      if (options.repair) oriented = oriented_sink(*spool, orientation);
     }
     BrickStats stats;
-    const std::unique_ptr<MeshSink> memory = spooled ? nullptr : mesh_memory_sink(local);
+    const std::unique_ptr<MeshSink> memory = ply ? nullptr : mesh_memory_sink(local);
     extract_brick_run(*source, options, bricks,
                       BrickRun{&mine, &vertex_edges, job.pieces ? &per_brick : nullptr,
                                options.repair ? &repair_keys : nullptr},
-                      spooled ? static_cast<MeshSink&>(*spool) : *memory, &stats);
+                      oriented ? *oriented : ply ? static_cast<MeshSink&>(*spool) : *memory, &stats);
     me.bytes_read = double(stats.bytes_read);
     me.file_bytes_read = double(stats.file_bytes_read);
   });
   me.extract_seconds = seconds_since(t);
 
-  // The repair pass across the ranks (mpi/rank_repair.h), then to world space as the
-  // single process orients the repaired pieces.
+  // The repair pass across the ranks (mpi/rank_repair.h), its changes patched into the
+  // spool, or applied to the mesh held whole, then oriented as the single process
+  // orients the repaired pieces.
   if (options.repair) {
     const RankRepairReport repaired =
-        repair_across_ranks(comm, partition, *source, options, bricks, RankMesh{local, vertex_edges, repair_keys});
+        ply ? repair_chain(comm, partition, *source, options, bricks, repair_keys.bad_cells)
+            : repair_across_ranks(comm, partition, *source, options, bricks, RankMesh{local, vertex_edges, repair_keys});
     repair_keys = RunRepairKeys{};
     agree(comm, [&] {
-      const VolumeInfo& info = source->info();
-      Orientation(info.origin, info.direction, info.level_set).apply(local);
+      if (ply) {
+        spool->patch(spool_patch(repaired.changes, info.dims, orientation));
+        return;
+      }
+      orientation.apply(local);
       if (!options.face_groups) local.face_groups = {};
     });
     report.repair = repaired.stats;
@@ -196,18 +208,12 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
     me.repair_bytes_sent = repaired.bytes_sent;
     me.repair_bytes_received = repaired.bytes_received;
     me.repair_seconds = repaired.seconds;
+    me.repair_steps = repaired.steps;
+    me.repair_step_held_bytes = repaired.step_held_bytes;
   }
   // What the output path holds of the mesh: the pipeline's largest piece when it
-  // streamed, else the rank's whole mesh with its edges.
-  me.held_mesh_bytes = spooled ? double(spool->held_bytes()) : double(mesh_bytes(local) + 8 * vertex_edges.size());
-  if (ply && !spooled) {  // the repaired mesh, final now, out of memory
-    agree(comm, [&] {
-      spool->append(whole_piece(local));
-      spool->finish();
-      local = Mesh{};
-      vertex_edges = {};
-    });
-  }
+  // streamed (a PLY), else the rank's whole mesh with its edges.
+  me.held_mesh_bytes = ply ? double(spool->held_bytes()) : double(mesh_bytes(local) + 8 * vertex_edges.size());
 
   // Owners, offsets, seam ids from the neighbours.
   t = Clock::now();

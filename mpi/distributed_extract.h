@@ -59,6 +59,8 @@ struct RankReport {
   double neighbours = 0, seam_pairs_sent = 0, seam_pairs_received = 0, seam_bytes_sent = 0, seam_bytes_received = 0;
   // The repair pass: bricks of other ranks extracted again for it, the chain's bytes.
   double halo_bricks = 0, halo_bytes_read = 0, halo_file_bytes_read = 0, repair_bytes_sent = 0, repair_bytes_received = 0;
+  // The pass's steps on this rank (mpi/rank_repair.h) and the most mesh one held.
+  double repair_steps = 0, repair_step_held_bytes = 0;
   double ranges_seconds = 0, extract_seconds = 0, repair_seconds = 0, weld_seconds = 0, write_seconds = 0, seconds = 0;
   double max_rss_bytes = 0;
   // The output path's hold on the mesh: the largest mesh piece held at once (the

@@ -8,11 +8,10 @@
 #include <iterator>
 #include <limits>
 #include <memory>
-#include <optional>
 #include <string>
-#include <unordered_map>
 
 #include "accel/source_field.h"
+#include "engine/cube.h"
 #include "engine/extract_options.h"
 #include "engine/grid_keys.h"
 #include "engine/repair.h"
@@ -24,7 +23,6 @@ namespace eg::mpi {
 namespace {
 
 constexpr int kForwardTag = 17101, kBackTag = 17102;
-constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 
 // Point to point; a transfer that breaks leaves the peer waiting, so it ends the job.
 void send_state(MPI_Comm comm, int to, int tag, const PassState& s, RankRepairReport& report) {
@@ -51,97 +49,30 @@ PassState receive_state(MPI_Comm comm, int from, int tag, RankRepairReport& repo
   }
 }
 
-// The brick of the grid holding cell `id`.
-std::int64_t brick_of_cell(const BrickGrid& grid, std::uint64_t id) {
-  std::int64_t q[3];
-  decode_cell(id, grid.dims(), q);
-  Dims c;
-  for (int a = 0; a < 3; ++a) c[a] = std::min(q[a] / grid.brick(), grid.counts()[a] - 1);
-  return grid.index(c);
-}
-
-// This rank's own mesh joined with its halo's, and its part of the pass.
-class RankPass {
+// A part of the job's mesh in the kernels' frame, keyed: the bricks a step reaches,
+// extracted again, or a rank's own mesh held whole.
+class Region {
  public:
-  RankPass(const BrickPartition& partition, int rank, RankMesh own, const SampleField& field, double isovalue,
-           TiledRepair& pass)
-      : grid_(partition.grid()), own_(own), field_(field), iso_(isovalue), pass_(pass),
-        own_vertices_(own.mesh.vertex_count()), own_triangles_(own.mesh.triangle_count()),
-        own_bad_cells_(own.keys.bad_cells.size()), own_brick_(std::size_t(grid_.size()), 0) {
-    for (std::uint32_t b : partition.bricks_of(rank)) own_brick_[b] = 1;
+  Region(Mesh& mesh, Buffer<std::uint64_t>& edges, Buffer<std::uint64_t>& cells, const SampleField& field,
+         double isovalue)
+      : mesh_(mesh), edges_(edges), cells_(cells), field_(field), iso_(isovalue) {}
+
+  RepairMesh& target() {
+    if (!target_) target_ = keyed_repair_mesh(mesh_, edges_, cells_, field_, iso_);
+    return *target_;
   }
 
-  // Welds the halo's mesh to the own one by grid edge: its new vertices and its
-  // triangles go after the own ones (whose ids and order stay).
-  void join(const RepairHalo& bricks, Mesh& halo, const Buffer<std::uint64_t>& edges, const RunRepairKeys& keys) {
-    halo_grid_.emplace(grid_.dims(), bricks.brick);
-    halo_brick_.assign(std::size_t(halo_grid_->size()), 0);
-    for (std::uint32_t b : bricks.bricks) halo_brick_[b] = 1;
-    Mesh& m = own_.mesh;
-    std::unordered_map<std::uint64_t, std::uint32_t> index;  // halo vertex by edge
-    index.reserve(edges.size());
-    for (std::size_t i = 0; i < edges.size(); ++i) index.emplace(edges[i], std::uint32_t(i));
-    std::vector<std::uint32_t> to(edges.size(), kNone);
-    for (std::size_t v = 0; v < own_vertices_; ++v) {
-      const auto it = index.find(own_.vertex_edges[v]);
-      if (it != index.end()) to[it->second] = std::uint32_t(v);
-    }
-    if (m.vertex_count() + edges.size() >= kNone)
-      throw Error(ErrorCode::Unsupported, "a rank's mesh with its repair halo would have more than 2^32 - 1 vertices");
-    for (std::size_t i = 0; i < edges.size(); ++i) {
-      if (to[i] != kNone) continue;
-      to[i] = std::uint32_t(m.vertex_count());
-      m.positions.insert(m.positions.end(), &halo.positions[3 * i], &halo.positions[3 * i] + 3);
-      if (!halo.normals.empty()) m.normals.insert(m.normals.end(), &halo.normals[3 * i], &halo.normals[3 * i] + 3);
-      own_.vertex_edges.push_back(edges[i]);
-    }
-    for (std::uint32_t v : halo.triangles) m.triangles.push_back(to[v]);
-    m.face_groups.insert(m.face_groups.end(), halo.face_groups.begin(), halo.face_groups.end());
-    own_.keys.triangle_cells.insert(own_.keys.triangle_cells.end(), keys.triangle_cells.begin(), keys.triangle_cells.end());
-    own_.keys.bad_cells.insert(own_.keys.bad_cells.end(), keys.bad_cells.begin(), keys.bad_cells.end());
-    halo = Mesh{};
-  }
-
-  // Before the chain (in parallel with the other ranks): the kernels' bad cells in this
-  // rank's tiles, and when there are any, the keyed mesh the tiles need.
-  void prepare(std::uint64_t tile_begin, std::uint64_t tile_end) {
-    for (std::uint64_t id : own_.keys.bad_cells) {
-      std::int64_t q[3];
-      decode_cell(id, grid_.dims(), q);
-      const std::uint64_t t = repair_tile_of(grid_.dims(), q);
-      if (t >= tile_begin && t < tile_end) seeds_.push_back(id);
-    }
-    if (!seeds_.empty()) target();
-  }
-
-  // Rank r's step of the chain: the state of the ranks before, then its tiles.
-  void run(PassState& s, std::uint64_t tile_begin, std::uint64_t tile_end) {
-    apply(s);
-    seeds_.insert(seeds_.end(), s.pending.begin(), s.pending.end());
-    if (!seeds_.empty()) {
-      pass_.add_bad_cells(seeds_);
-      pass_.run_tiles(target(), tile_begin, tile_end);
-    }
-    record(s, tile_end);
-  }
-
-  // The whole pass's changes, where they meet this rank's mesh.
+  // The pass's changes so far, where they meet this part.
   void apply(const PassState& s) {
-    std::unordered_map<std::uint64_t, std::uint32_t> local;  // logged edge -> vertex here
-    for (const auto& entry : s.vertices) local.emplace(entry.first, kNone);
-    for (std::size_t v = 0; v < own_.vertex_edges.size() && !s.vertices.empty(); ++v) {
-      const auto it = local.find(own_.vertex_edges[v]);
-      if (it != local.end()) it->second = std::uint32_t(v);
-    }
-    Mesh& m = own_.mesh;
-    for (const auto& [key, logged] : s.vertices) {
-      const std::uint32_t v = local[key];
-      if (v == kNone) continue;
-      std::copy(logged.position.begin(), logged.position.end(), m.positions.data() + 3 * std::size_t(v));
-      if (!m.normals.empty()) std::copy(logged.normal.begin(), logged.normal.end(), m.normals.data() + 3 * std::size_t(v));
-    }
+    if (!s.vertices.empty())
+      for (std::size_t v = 0; v < edges_.size(); ++v) {
+        const auto it = s.vertices.find(edges_[v]);
+        if (it == s.vertices.end()) continue;
+        const PassState::Vertex& logged = it->second;
+        std::copy(logged.position.begin(), logged.position.end(), mesh_.positions.data() + 3 * v);
+        if (!mesh_.normals.empty()) std::copy(logged.normal.begin(), logged.normal.end(), mesh_.normals.data() + 3 * v);
+      }
     for (const auto& [id, logged] : s.cells) {
-      if (!held(id)) continue;
       CellLayout layout;
       if (!locate(id, layout) || layout.triangle_count == 0) continue;
       if (layout.triangle_count != logged.count)
@@ -151,78 +82,48 @@ class RankPass {
         for (int k = 0; k < 3; ++k) {
           const std::uint32_t v = layout.vertex[logged.edges[std::size_t(3 * t + k)]];
           if (v == kNoVertex) throw Error(ErrorCode::Internal, "repair chain: a logged triangle corner is not here");
-          m.triangles[3 * slot + std::uint64_t(k)] = v;
+          mesh_.triangles[3 * slot + std::uint64_t(k)] = v;
         }
-        if (!m.face_groups.empty()) m.face_groups[slot] = logged.groups[std::size_t(t)];
+        if (!mesh_.face_groups.empty()) mesh_.face_groups[slot] = logged.groups[std::size_t(t)];
       }
     }
   }
 
-  // Fold-overs left in this rank's own bricks' visited cells.
-  std::size_t own_foldovers(const std::vector<std::uint64_t>& visited) {
-    std::vector<std::uint64_t> cells;
-    for (std::uint64_t id : visited)
-      if (own_brick_[std::size_t(brick_of_cell(grid_, id))]) cells.push_back(id);
-    return cells.empty() ? 0 : pass_.foldovers(target(), cells);
-  }
-
-  // Back to the own mesh and keys.
-  void drop_halo() {
-    target_.reset();
-    Mesh& m = own_.mesh;
-    m.positions.resize(3 * own_vertices_);
-    if (!m.normals.empty()) m.normals.resize(3 * own_vertices_);
-    m.triangles.resize(3 * own_triangles_);
-    if (!m.face_groups.empty()) m.face_groups.resize(own_triangles_);
-    own_.vertex_edges.resize(own_vertices_);
-    own_.keys.triangle_cells.resize(own_triangles_);
-    own_.keys.bad_cells.resize(own_bad_cells_);
-  }
-
- private:
-  // Whether the joined mesh has cell `id` (its own bricks' and its halo's).
-  bool held(std::uint64_t id) const {
-    return own_brick_[std::size_t(brick_of_cell(grid_, id))] ||
-           (halo_grid_ && halo_brick_[std::size_t(brick_of_cell(*halo_grid_, id))]);
-  }
-
-  RepairMesh& target() {
-    if (!target_) target_ = keyed_repair_mesh(own_.mesh, own_.vertex_edges, own_.keys.triangle_cells, field_, iso_);
-    return *target_;
-  }
-
-  bool locate(std::uint64_t id, CellLayout& layout) {
-    std::int64_t q[3];
-    decode_cell(id, grid_.dims(), q);
-    return target().locate(q, layout);
-  }
-
-  // This rank's moves into the state, and what later tiles wait for.
-  void record(PassState& s, std::uint64_t tile_end) {
-    const Mesh& m = own_.mesh;
-    for (const auto& [v, original] : pass_.moved()) {
-      const std::uint64_t key = own_.vertex_edges[v];
+  // The moves of `pass` (run on this part) into the state, and what tiles from tile_end
+  // on wait for.
+  void record(PassState& s, const TiledRepair& pass, std::uint64_t tile_end) {
+    const Dims& grid = field_.dims();
+    for (const auto& [v, original] : pass.moved()) {
+      const std::uint64_t key = edges_[v];
       const auto [it, fresh] = s.vertices.try_emplace(key);
-      if (fresh) it->second.original = original;  // else an earlier rank moved it first
-      std::copy(m.positions.data() + 3 * std::size_t(v), m.positions.data() + 3 * std::size_t(v) + 3,
+      if (fresh) it->second.original = original;  // else an earlier step moved it first
+      std::copy(mesh_.positions.data() + 3 * std::size_t(v), mesh_.positions.data() + 3 * std::size_t(v) + 3,
                 it->second.position.begin());
-      if (!m.normals.empty())
-        std::copy(m.normals.data() + 3 * std::size_t(v), m.normals.data() + 3 * std::size_t(v) + 3, it->second.normal.begin());
+      if (!mesh_.normals.empty())
+        std::copy(mesh_.normals.data() + 3 * std::size_t(v), mesh_.normals.data() + 3 * std::size_t(v) + 3,
+                  it->second.normal.begin());
       std::uint64_t around[4];
       int edge_in_cell[4];
-      const int n = repair::cells_around(decode_edge(key, grid_.dims()), grid_.dims(), around, edge_in_cell);
+      const int n = repair::cells_around(decode_edge(key, grid), grid, around, edge_in_cell);
       for (int k = 0; k < n; ++k) record_cell(s, around[k]);
     }
-    s.pending = pass_.pending_from(tile_end);
+    s.pending = pass.pending_from(tile_end);
     std::sort(s.pending.begin(), s.pending.end());
     s.pending.erase(std::unique(s.pending.begin(), s.pending.end()), s.pending.end());
-    const std::vector<std::uint64_t> visited = pass_.visited();
+    const std::vector<std::uint64_t> visited = pass.visited();
     std::vector<std::uint64_t> merged;
     std::set_union(s.visited.begin(), s.visited.end(), visited.begin(), visited.end(), std::back_inserter(merged));
     s.visited.swap(merged);
-    const ExtractStats::Repair stats = pass_.stats();
+    const ExtractStats::Repair stats = pass.stats();
     s.passes = std::max(s.passes, stats.passes);
     s.seconds += stats.seconds;
+  }
+
+ private:
+  bool locate(std::uint64_t id, CellLayout& layout) {
+    std::int64_t q[3];
+    decode_cell(id, field_.dims(), q);
+    return target().locate(q, layout);
   }
 
   void record_cell(PassState& s, std::uint64_t id) {
@@ -230,33 +131,210 @@ class RankPass {
     if (!locate(id, layout) || layout.triangle_count == 0) return;
     PassState::Cell c;
     c.count = layout.triangle_count;
-    const Mesh& m = own_.mesh;
     for (int t = 0; t < c.count; ++t) {
       const std::uint64_t slot = target().slot(layout, t);
       for (int k = 0; k < 3; ++k) {
-        const std::uint32_t v = m.triangles[3 * slot + std::uint64_t(k)];
+        const std::uint32_t v = mesh_.triangles[3 * slot + std::uint64_t(k)];
         int e = 0;
         while (e < 12 && layout.vertex[std::size_t(e)] != v) ++e;
         if (e == 12) throw Error(ErrorCode::Internal, "repair chain: a triangle corner off its cell's edges");
         c.edges[std::size_t(3 * t + k)] = std::uint8_t(e);
       }
-      c.groups[std::size_t(t)] = m.face_groups.empty() ? 0 : m.face_groups[slot];
+      c.groups[std::size_t(t)] = mesh_.face_groups.empty() ? 0 : mesh_.face_groups[slot];
     }
     s.cells[id] = c;
   }
 
-  const BrickGrid& grid_;
-  RankMesh own_;
+  Mesh& mesh_;
+  Buffer<std::uint64_t>& edges_;
+  Buffer<std::uint64_t>& cells_;
   const SampleField& field_;
   const double iso_;
-  TiledRepair& pass_;
-  const std::size_t own_vertices_, own_triangles_, own_bad_cells_;
-  std::vector<std::uint8_t> own_brick_;  // per brick: this rank's own
-  std::optional<BrickGrid> halo_grid_;   // the halo's bricks
-  std::vector<std::uint8_t> halo_brick_;  // per brick of halo_grid_: in the halo
-  std::unique_ptr<RepairMesh> target_;   // the joined mesh, keyed (built when needed)
-  std::vector<std::uint64_t> seeds_;     // the cells the tiles start from
+  std::unique_ptr<RepairMesh> target_;  // built when first needed
 };
+
+// Bricks of a finer grid (repair_halo_brick) extracted again: a step's reach, or the
+// bricks of the visited cells.
+struct Extracted {
+  Mesh mesh;
+  Buffer<std::uint64_t> edges;
+  RunRepairKeys keys;
+};
+
+// What a rank's part of the pass works with.
+class RankSteps {
+ public:
+  RankSteps(const BrickPartition& partition, const VolumeSource& source, const ExtractOptions& options,
+            const BrickOptions& bricks, const SampleField& field, RankRepairReport& report)
+      : grid_(partition.grid()), fine_(grid_.dims(), repair_halo_brick(grid_.brick())), source_(source),
+        options_(options), bricks_(bricks), plan_(plan_extraction(options)), field_(field), report_(report),
+        active_(std::size_t(grid_.size()), 0), tiles_(repair_tile_counts(grid_.dims())) {
+    for (std::uint32_t b : partition.order()) active_[b] = 1;
+    fine_bricks_ = bricks;
+    fine_bricks_.brick = fine_.brick();
+  }
+
+  std::unique_ptr<TiledRepair> pass() const {
+    return std::make_unique<TiledRepair>(*plan_.cubes.table, plan_.cubes.isovalue, plan_.cubes.cut, field_,
+                                         plan_.repair_params);
+  }
+
+  // Rank r's step of the chain: its tiles [begin, end) a step at a time, from `seeds`
+  // (the kernels' bad cells in them) and the state of the ranks before.
+  void run(PassState& s, std::vector<std::uint64_t> seeds, std::uint64_t begin, std::uint64_t end) {
+    auto tile = [&](std::uint64_t id) {
+      std::int64_t q[3];
+      decode_cell(id, grid_.dims(), q);
+      return repair_tile_of(grid_.dims(), q);
+    };
+    std::sort(seeds.begin(), seeds.end(), [&](std::uint64_t a, std::uint64_t b) { return tile(a) < tile(b); });
+    std::size_t next_seed = 0;
+    for (std::uint64_t at = begin; at < end;) {
+      // The next tile with work: a seed's, or a waiting cell's.
+      while (next_seed < seeds.size() && tile(seeds[next_seed]) < at) ++next_seed;
+      std::uint64_t first = next_seed < seeds.size() ? std::min(end, tile(seeds[next_seed])) : end;
+      for (std::uint64_t id : s.pending) {
+        const std::uint64_t t = tile(id);
+        if (t >= at && t < first) first = t;
+      }
+      if (first >= end) break;
+      const std::uint64_t row_end = (first / std::uint64_t(tiles_[0]) + 1) * std::uint64_t(tiles_[0]);
+      const std::uint64_t last = std::min({end, row_end, first + kStepTiles});
+      std::vector<std::uint64_t> cells(s.pending);
+      for (std::size_t i = next_seed; i < seeds.size() && tile(seeds[i]) < last; ++i) cells.push_back(seeds[i]);
+      Extracted part;
+      extract(reach(first, last), part);
+      Region region(part.mesh, part.edges, part.keys.triangle_cells, field_, plan_.cubes.isovalue);
+      region.apply(s);
+      const std::unique_ptr<TiledRepair> step = pass();
+      step->add_bad_cells(cells);
+      step->run_tiles(region.target(), first, last);
+      region.record(s, *step, last);
+      report_.steps += 1;
+      at = last;
+    }
+  }
+
+  // Fold-overs left in the rank's own bricks' visited cells, with the final state.
+  std::size_t own_foldovers(const PassState& done, const std::vector<std::uint8_t>& own) {
+    std::vector<std::uint64_t> cells;
+    std::vector<std::uint32_t> bricks;
+    for (std::uint64_t id : done.visited) {
+      std::int64_t q[3];
+      decode_cell(id, grid_.dims(), q);
+      if (!own[std::size_t(brick_of(grid_, q))]) continue;
+      cells.push_back(id);
+      bricks.push_back(std::uint32_t(brick_of(fine_, q)));
+    }
+    if (cells.empty()) return 0;
+    std::sort(bricks.begin(), bricks.end());
+    bricks.erase(std::unique(bricks.begin(), bricks.end()), bricks.end());
+    Extracted part;
+    extract(bricks, part);
+    Region region(part.mesh, part.edges, part.keys.triangle_cells, field_, plan_.cubes.isovalue);
+    region.apply(done);
+    return pass()->foldovers(region.target(), cells);
+  }
+
+ private:
+  static std::int64_t brick_of(const BrickGrid& grid, const std::int64_t q[3]) {
+    Dims c;
+    for (int a = 0; a < 3; ++a) c[a] = std::min(q[a] / grid.brick(), grid.counts()[a] - 1);
+    return grid.index(c);
+  }
+
+  // The active fine bricks holding a cell within kRepairMargin of tiles [first, last) of
+  // one tile row, ascending.
+  std::vector<std::uint32_t> reach(std::uint64_t first, std::uint64_t last) const {
+    const std::int64_t n0 = tiles_[0], n1 = tiles_[1];
+    const std::int64_t x0 = std::int64_t(first) % n0, x1 = std::int64_t(last - 1) % n0;
+    const std::int64_t y = std::int64_t(first) / n0 % n1, z = std::int64_t(first) / (n0 * n1);
+    const std::int64_t lo[3] = {x0 * kRepairTile, y * kRepairTile, z * kRepairTile};
+    const std::int64_t hi[3] = {(x1 + 1) * kRepairTile, (y + 1) * kRepairTile, (z + 1) * kRepairTile};
+    std::int64_t from[3], to[3];  // fine brick coordinates, inclusive
+    for (int a = 0; a < 3; ++a) {
+      from[a] = std::max<std::int64_t>(0, lo[a] - kRepairMargin) / fine_.brick();
+      to[a] = std::min(fine_.counts()[a] - 1, (hi[a] - 1 + kRepairMargin) / fine_.brick());
+    }
+    std::vector<std::uint32_t> out;
+    for (std::int64_t k = from[2]; k <= to[2]; ++k)
+      for (std::int64_t j = from[1]; j <= to[1]; ++j)
+        for (std::int64_t i = from[0]; i <= to[0]; ++i) {
+          const std::int64_t f = fine_.index({i, j, k});
+          const std::int64_t corner[3] = {i * fine_.brick(), j * fine_.brick(), k * fine_.brick()};
+          if (active_[std::size_t(brick_of(grid_, corner))]) out.push_back(std::uint32_t(f));
+        }
+    return out;  // ascending: z, then y, then x
+  }
+
+  void extract(const std::vector<std::uint32_t>& bricks, Extracted& out) {
+    if (bricks.empty()) return;
+    BrickStats stats;
+    const std::unique_ptr<MeshSink> sink = mesh_memory_sink(out.mesh);
+    extract_brick_run(source_, options_, fine_bricks_, BrickRun{&bricks, &out.edges, nullptr, &out.keys}, *sink, &stats);
+    report_.halo_bricks += double(bricks.size());
+    report_.halo_bytes_read += double(stats.bytes_read);
+    report_.halo_file_bytes_read += double(stats.file_bytes_read);
+    const Mesh& m = out.mesh;
+    report_.step_held_bytes = std::max(report_.step_held_bytes,
+                                       double(4 * (m.positions.size() + m.normals.size() + m.triangles.size()) +
+                                              m.face_groups.size() + 8 * (out.edges.size() + out.keys.triangle_cells.size())));
+  }
+
+  const BrickGrid& grid_;
+  const BrickGrid fine_;
+  const VolumeSource& source_;
+  const ExtractOptions& options_;
+  const BrickOptions& bricks_;
+  BrickOptions fine_bricks_;
+  const ExtractionPlan plan_;
+  const SampleField& field_;
+  RankRepairReport& report_;
+  std::vector<std::uint8_t> active_;  // per brick of the job's grid
+  const Dims tiles_;
+};
+
+// The kernels' bad cells each rank's tiles start from: this rank's own, and those other
+// ranks' bricks have in its tiles (sent to it; ranks with none to send send nothing but
+// a count).
+std::vector<std::uint64_t> exchange_bad_cells(MPI_Comm comm, const BrickGrid& grid,
+                                              const std::vector<std::uint64_t>& runs,
+                                              const std::vector<std::uint64_t>& bad_cells, RankRepairReport& report) {
+  int size = 1;
+  MPI_Comm_size(comm, &size);
+  std::vector<std::vector<std::uint64_t>> to(static_cast<std::size_t>(size));
+  for (std::uint64_t id : bad_cells) {
+    std::int64_t q[3];
+    decode_cell(id, grid.dims(), q);
+    const std::uint64_t t = repair_tile_of(grid.dims(), q);
+    const auto r = std::upper_bound(runs.begin(), runs.end(), t) - runs.begin() - 1;  // runs[r] <= t < runs[r + 1]
+    to[std::size_t(std::clamp<std::ptrdiff_t>(r, 0, size - 1))].push_back(id);
+  }
+  const std::size_t ranks = std::size_t(size);
+  std::vector<int> send_counts(ranks, 0), send_at(ranks, 0), receive_counts(ranks, 0), receive_at(ranks, 0);
+  std::vector<std::uint64_t> sent;
+  for (int r = 0; r < size; ++r) {
+    send_at[std::size_t(r)] = int(sent.size());
+    send_counts[std::size_t(r)] = int(to[std::size_t(r)].size());
+    sent.insert(sent.end(), to[std::size_t(r)].begin(), to[std::size_t(r)].end());
+  }
+  if (sent.size() > std::size_t(std::numeric_limits<int>::max())) abort_job(comm, "repair: over 2^31 bad cells on a rank");
+  MPI_Alltoall(send_counts.data(), 1, MPI_INT, receive_counts.data(), 1, MPI_INT, comm);
+  std::size_t total = 0;
+  for (int r = 0; r < size; ++r) {
+    receive_at[std::size_t(r)] = int(total);
+    total += std::size_t(receive_counts[std::size_t(r)]);
+  }
+  if (total > std::size_t(std::numeric_limits<int>::max())) abort_job(comm, "repair: over 2^31 bad cells for a rank");
+  std::vector<std::uint64_t> received(total);
+  MPI_Alltoallv(sent.data(), send_counts.data(), send_at.data(), MPI_UINT64_T, received.data(), receive_counts.data(),
+                receive_at.data(), MPI_UINT64_T, comm);
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);  // (what a rank keeps for itself is not traffic)
+  report.bytes_sent += 8.0 * double(sent.size() - to[std::size_t(rank)].size());
+  report.bytes_received += 8.0 * double(total - std::size_t(receive_counts[std::size_t(rank)]));
+  return received;
+}
 
 }  // namespace
 
@@ -320,8 +398,9 @@ RepairHalo repair_halo(const BrickPartition& partition, const std::vector<std::u
   return out;
 }
 
-RankRepairReport repair_across_ranks(MPI_Comm comm, const BrickPartition& partition, const VolumeSource& source,
-                                     const ExtractOptions& options, const BrickOptions& bricks, RankMesh own) {
+RankRepairReport repair_chain(MPI_Comm comm, const BrickPartition& partition, const VolumeSource& source,
+                              const ExtractOptions& options, const BrickOptions& bricks,
+                              const std::vector<std::uint64_t>& bad_cells) {
   const auto start = std::chrono::steady_clock::now();
   int rank = 0, size = 1;
   MPI_Comm_rank(comm, &rank);
@@ -330,33 +409,14 @@ RankRepairReport repair_across_ranks(MPI_Comm comm, const BrickPartition& partit
   const std::vector<std::uint64_t> runs = repair_tile_runs(partition);
   const ExtractionPlan plan = plan_extraction(options);
   std::unique_ptr<SampleField> field;
-  std::unique_ptr<TiledRepair> pass;
-  std::unique_ptr<RankPass> part;
+  std::unique_ptr<RankSteps> steps;
   tbb::task_arena arena(plan.threads);
-
-  // The halo: the other ranks' bricks this rank's tiles reach, extracted again here.
+  std::vector<std::uint64_t> seeds;
   agree(comm, [&] {
     field = source_sample_field(source, repair_field_bytes(bricks.memory_limit));
-    pass = std::make_unique<TiledRepair>(*plan.cubes.table, plan.cubes.isovalue, plan.cubes.cut, *field,
-                                         plan.repair_params);
-    part = std::make_unique<RankPass>(partition, rank, own, *field, plan.cubes.isovalue, *pass);
-    const RepairHalo halo = repair_halo(partition, runs, rank);
-    report.halo_bricks = double(halo.bricks.size());
-    if (!halo.bricks.empty()) {
-      Mesh mesh;
-      Buffer<std::uint64_t> edges;
-      RunRepairKeys keys;
-      BrickStats stats;
-      BrickOptions fine = bricks;
-      fine.brick = halo.brick;
-      const std::unique_ptr<MeshSink> sink = mesh_memory_sink(mesh);
-      extract_brick_run(source, options, fine, BrickRun{&halo.bricks, &edges, nullptr, &keys}, *sink, &stats);
-      report.halo_bytes_read = double(stats.bytes_read);
-      report.halo_file_bytes_read = double(stats.file_bytes_read);
-      part->join(halo, mesh, edges, keys);
-    }
-    arena.execute([&] { part->prepare(runs[std::size_t(rank)], runs[std::size_t(rank) + 1]); });
+    steps = std::make_unique<RankSteps>(partition, source, options, bricks, *field, report);
   });
+  seeds = exchange_bad_cells(comm, partition.grid(), runs, bad_cells, report);
 
   // The chain: forward through the ranks' tile runs, then the whole pass's changes back.
   PassState done;
@@ -365,7 +425,8 @@ RankRepairReport repair_across_ranks(MPI_Comm comm, const BrickPartition& partit
     PassState s;
     if (rank > 0) s = receive_state(comm, rank - 1, kForwardTag, report);
     try {
-      if (!s.failed) arena.execute([&] { part->run(s, runs[std::size_t(rank)], runs[std::size_t(rank) + 1]); });
+      if (!s.failed)
+        arena.execute([&] { steps->run(s, std::move(seeds), runs[std::size_t(rank)], runs[std::size_t(rank) + 1]); });
     } catch (...) {
       failure = std::current_exception();
       s = PassState{};
@@ -384,11 +445,9 @@ RankRepairReport repair_across_ranks(MPI_Comm comm, const BrickPartition& partit
     if (rank > 0) send_state(comm, rank - 1, kBackTag, done, report);
     if (failure) std::rethrow_exception(failure);
     if (done.failed) return;  // the failing rank's error is the one agreed on
-    arena.execute([&] {
-      part->apply(done);
-      report.stats.foldovers = part->own_foldovers(done.visited);
-      part->drop_halo();
-    });
+    std::vector<std::uint8_t> own(std::size_t(partition.grid().size()), 0);
+    for (std::uint32_t b : partition.bricks_of(rank)) own[b] = 1;
+    arena.execute([&] { report.stats.foldovers = steps->own_foldovers(done, own); });
   });
   std::uint64_t folds = report.stats.foldovers, all_folds = 0;
   MPI_Allreduce(&folds, &all_folds, 1, MPI_UINT64_T, MPI_SUM, comm);
@@ -396,8 +455,50 @@ RankRepairReport repair_across_ranks(MPI_Comm comm, const BrickPartition& partit
   for (const auto& entry : done.vertices) report.stats.vertices_changed += entry.second.original != entry.second.position;
   report.stats.passes = done.passes;
   report.stats.seconds = done.seconds;
+  report.changes = std::move(done);
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
+}
+
+RankRepairReport repair_across_ranks(MPI_Comm comm, const BrickPartition& partition, const VolumeSource& source,
+                                     const ExtractOptions& options, const BrickOptions& bricks, RankMesh own) {
+  RankRepairReport report = repair_chain(comm, partition, source, options, bricks, own.keys.bad_cells);
+  agree(comm, [&] {
+    if (report.changes.vertices.empty() && report.changes.cells.empty()) return;
+    const std::unique_ptr<SampleField> field = source_sample_field(source, repair_field_bytes(bricks.memory_limit));
+    tbb::task_arena arena(plan_extraction(options).threads);
+    arena.execute([&] {
+      Region(own.mesh, own.vertex_edges, own.keys.triangle_cells, *field, plan_extraction(options).cubes.isovalue)
+          .apply(report.changes);
+    });
+  });
+  return report;
+}
+
+SpoolPatch spool_patch(const PassState& changes, const Dims& grid, const Orientation& orientation) {
+  SpoolPatch out;
+  for (const auto& [key, v] : changes.vertices) {
+    SpoolPatch::Vertex& p = out.vertices[key] = {v.position, v.normal};
+    if (orientation.identity()) continue;  // passed on as they are (oriented_sink)
+    orientation.positions(v.position.data(), 1, p.position.data());
+    orientation.normals(v.normal.data(), 1, p.normal.data());
+  }
+  for (const auto& [id, cell] : changes.cells) {
+    std::int64_t q[3];
+    decode_cell(id, grid, q);
+    std::vector<SpoolPatch::Triangle>& triangles = out.cells[id];
+    for (int t = 0; t < cell.count; ++t) {
+      SpoolPatch::Triangle& tri = triangles.emplace_back();
+      for (int k = 0; k < 3; ++k) {
+        const int e = cell.edges[std::size_t(3 * t + k)];
+        const auto& o = cube::kEdgeOrigin[std::size_t(e)];
+        tri.corners[std::size_t(k)] = edge_key(grid, q[0] + o[0], q[1] + o[1], q[2] + o[2], cube::kEdgeAxis[std::size_t(e)]);
+      }
+      if (orientation.flips_winding()) std::swap(tri.corners[1], tri.corners[2]);
+      tri.group = cell.groups[std::size_t(t)];
+    }
+  }
+  return out;
 }
 
 }  // namespace eg::mpi

@@ -69,19 +69,41 @@ void SpoolFile::read(std::uint64_t at, char* out, std::size_t size) const {
   }
 }
 
-RankSpool::RankSpool(const std::string& prefix, const std::string& context, RankWeld& weld,
-                     Buffer<std::uint64_t>& vertex_edges)
-    : weld_(weld), edges_(vertex_edges), tally_(context), context_(context), vertices_(prefix + ".vertices", context),
-      faces_(prefix + ".faces", context) {}
+void SpoolFile::write_at(std::uint64_t at, const char* data, std::size_t size) {
+  for (std::size_t done = 0; done < size;) {
+    const ssize_t n = ::pwrite(fd_, data + done, size - done, off_t(at + done));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) fail("spool write");
+    done += std::size_t(n);
+  }
+}
 
-void RankSpool::append(const MeshPiece& piece) {
+RankSpool::RankSpool(const std::string& prefix, const std::string& context, RankWeld& weld,
+                     Buffer<std::uint64_t>& vertex_edges, Buffer<std::uint64_t>* triangle_cells, bool face_groups)
+    : weld_(weld), edges_(vertex_edges), tally_(context), context_(context), vertices_(prefix + ".vertices", context),
+      faces_(prefix + ".faces", context), cells_(triangle_cells), face_groups_(face_groups) {
+  if (cells_) {
+    edge_keys_ = std::make_unique<SpoolFile>(prefix + ".edges", context);
+    cell_keys_ = std::make_unique<SpoolFile>(prefix + ".cells", context);
+  }
+}
+
+void RankSpool::append(const MeshPiece& given) {
+  MeshPiece piece = given;
+  if (!face_groups_) piece.face_groups = nullptr;
   const io::RecordLayout layout = tally_.check(piece);
   if (piece.values) throw Error(ErrorCode::Internal, context_ + ": a distributed extraction samples no values");
-  if (edges_.size() < piece.vertex_count)
-    throw Error(ErrorCode::Internal, context_ + ": a piece came without its vertices' grid edges");
+  if (edges_.size() < piece.vertex_count || (cells_ && cells_->size() < piece.triangle_count))
+    throw Error(ErrorCode::Internal, context_ + ": a piece came without its vertices' grid edges or its triangles' cells");
   const std::uint64_t* edges = edges_.data() + (edges_.size() - piece.vertex_count);
   held_bytes_ = std::max(held_bytes_, piece.vertex_count * (3 * sizeof(float) * (layout.normals ? 2 : 1) + 8) +
-                                          piece.triangle_count * (3 * sizeof(std::uint32_t) + 1));
+                                          piece.triangle_count * (3 * sizeof(std::uint32_t) + 1 + (cells_ ? 8 : 0)));
+  if (cells_) {  // the keys patch() finds records by
+    edge_keys_->append(reinterpret_cast<const char*>(edges), piece.vertex_count * sizeof(std::uint64_t));
+    cell_keys_->append(reinterpret_cast<const char*>(cells_->data() + (cells_->size() - piece.triangle_count)),
+                       piece.triangle_count * sizeof(std::uint64_t));
+    cells_->clear();
+  }
 
   // The owned vertices, as the file has them, and the triangles, in local ids until the
   // seam ids are known: a block at a time, so that a piece as large as a rank's whole
@@ -119,9 +141,72 @@ void RankSpool::finish() {
   tally_.finish();
   vertices_.flush();
   faces_.flush();
+  if (cells_) {
+    edge_keys_->flush();
+    cell_keys_->flush();
+  }
   positions_ = {};
   normals_ = {};
   raw_ = std::string();
+}
+
+void RankSpool::patch(const SpoolPatch& patch) {
+  if (patch.empty()) return;
+  if (!cells_) throw Error(ErrorCode::Internal, context_ + ": patching a spool without its keys");
+  const io::RecordLayout layout = tally_.layout();
+  constexpr std::uint32_t kNone = ~std::uint32_t(0);
+  // The vertices the patched triangles' corners are (local ids), found with the vertices.
+  std::unordered_map<std::uint64_t, std::uint32_t> corners;
+  for (const auto& [cell, triangles] : patch.cells)
+    for (const SpoolPatch::Triangle& t : triangles)
+      for (std::uint64_t key : t.corners) corners.emplace(key, kNone);
+  const std::size_t vertex_record = io::vertex_record_bytes(layout);
+  Buffer<std::uint64_t> keys;
+  std::string record;
+  const std::uint64_t vertex_count = edge_keys_->size() / sizeof(std::uint64_t);
+  for (std::uint64_t first = 0; first < vertex_count; first += kBlock) {
+    keys.resize(std::size_t(std::min<std::uint64_t>(kBlock, vertex_count - first)));
+    edge_keys_->read(first * sizeof(std::uint64_t), reinterpret_cast<char*>(keys.data()), keys.size() * sizeof(std::uint64_t));
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+      const std::size_t local = std::size_t(first + i);
+      if (const auto c = corners.find(keys[i]); c != corners.end()) c->second = std::uint32_t(local);
+      const auto v = patch.vertices.find(keys[i]);
+      if (v == patch.vertices.end() || !weld_.owns(local)) continue;
+      MeshPiece one;
+      one.vertex_count = 1;
+      one.positions = v->second.position.data();
+      one.normals = layout.normals ? v->second.normal.data() : nullptr;
+      record.clear();
+      io::write_vertex_records([&](const char* data, std::size_t size) { record.append(data, size); }, one, layout);
+      vertices_.write_at(weld_.own_index(local) * vertex_record, record.data(), record.size());
+    }
+  }
+  // A patched cell's k-th triangle here is its k-th in the patch.
+  std::unordered_map<std::uint64_t, std::size_t> seen;
+  const std::size_t face_record = raw_face_bytes(layout.face_groups);
+  for (std::uint64_t first = 0; first < tally_.triangles(); first += kBlock) {
+    keys.resize(std::size_t(std::min<std::uint64_t>(kBlock, tally_.triangles() - first)));
+    cell_keys_->read(first * sizeof(std::uint64_t), reinterpret_cast<char*>(keys.data()), keys.size() * sizeof(std::uint64_t));
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+      const auto cell = patch.cells.find(keys[i]);
+      if (cell == patch.cells.end()) continue;
+      const std::size_t k = seen[keys[i]]++;
+      if (k >= cell->second.size())
+        throw Error(ErrorCode::Internal, context_ + ": a repaired cell has more triangles here than the pass gave it");
+      const SpoolPatch::Triangle& t = cell->second[k];
+      char out[3 * sizeof(std::uint32_t) + 1];
+      for (int c = 0; c < 3; ++c) {
+        const std::uint32_t v = corners.at(t.corners[std::size_t(c)]);
+        if (v == kNone) throw Error(ErrorCode::Internal, context_ + ": a repaired triangle's corner has no vertex here");
+        std::memcpy(out + c * sizeof(std::uint32_t), &v, sizeof v);
+      }
+      out[3 * sizeof(std::uint32_t)] = char(t.group);
+      faces_.write_at((first + i) * face_record, out, face_record);
+    }
+  }
+  for (const auto& [id, count] : seen)
+    if (count != patch.cells.at(id).size())
+      throw Error(ErrorCode::Internal, context_ + ": a repaired cell has fewer triangles here than the pass gave it");
 }
 
 void RankSpool::copy_vertices(const WriteAt& write, std::size_t chunk) const {

@@ -7,13 +7,22 @@
 // in bounded chunks, the faces put into global ids as they go. So a rank holds the
 // pipeline's pieces in flight and its seam lists, never its mesh part.
 //
+// With the repair pass (the default mode) the pieces come unrepaired: the spool then
+// also keeps every local vertex's grid edge and every triangle's cell, and once the
+// pass's changes are known (mpi/rank_repair.h) rewrites the records they touch in place
+// (patch), so the rank holds its bad cells and the pass's changes, not its mesh.
+//
 // A spool file is unlinked as soon as it is opened (its data lives as long as its file
 // descriptor): no path is left behind on any exit, a killed rank's included.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
+#include <unordered_map>
+#include <vector>
 
 #include "edgegroups/edgegroups.h"
 #include "io/mesh_formats.h"
@@ -37,6 +46,8 @@ class SpoolFile {
   void flush();
   // Exactly `size` bytes from offset `at` (flushed ones).
   void read(std::uint64_t at, char* out, std::size_t size) const;
+  // Overwrites `size` flushed bytes at `at`.
+  void write_at(std::uint64_t at, const char* data, std::size_t size);
   std::uint64_t size() const { return size_; }
 
  private:
@@ -52,6 +63,21 @@ class SpoolFile {
 // (the rank's vertex records, or its face records).
 using WriteAt = std::function<void(std::uint64_t at, const char* data, std::size_t size)>;
 
+// Final values of some spooled records, in the file's frame (the repair pass's changes,
+// mpi/rank_repair.h: spool_patch).
+struct SpoolPatch {
+  struct Vertex {
+    std::array<float, 3> position{}, normal{};
+  };
+  struct Triangle {
+    std::array<std::uint64_t, 3> corners{};  // grid edges, in the file's winding
+    std::uint8_t group = 0;
+  };
+  std::unordered_map<std::uint64_t, Vertex> vertices;              // by grid edge
+  std::unordered_map<std::uint64_t, std::vector<Triangle>> cells;  // by cell id: its triangles in order
+  bool empty() const { return vertices.empty() && cells.empty(); }
+};
+
 class RankSpool final : public MeshSink {
  public:
   // `prefix`: the spool files are `prefix` + ".vertices" and ".faces" (beside the
@@ -60,7 +86,12 @@ class RankSpool final : public MeshSink {
   // piece's new vertices' grid edges to before the piece reaches this sink
   // (BrickRun::vertex_edges); the sink takes the piece's edges from its end and empties
   // it, so it holds one piece's. Every vertex goes through weld.add().
-  RankSpool(const std::string& prefix, const std::string& context, RankWeld& weld, Buffer<std::uint64_t>& vertex_edges);
+  // `triangle_cells`, when given, is the buffer with each piece's triangle cells at its
+  // end (RunRepairKeys::triangle_cells), taken and emptied the same way: the spool then
+  // keeps the keys patch() needs (in ".edges" and ".cells"). Without `face_groups` the
+  // pieces' face groups are dropped.
+  RankSpool(const std::string& prefix, const std::string& context, RankWeld& weld, Buffer<std::uint64_t>& vertex_edges,
+            Buffer<std::uint64_t>* triangle_cells = nullptr, bool face_groups = true);
 
   void append(const MeshPiece& piece) override;
   void finish() override;
@@ -77,6 +108,12 @@ class RankSpool final : public MeshSink {
   // triangles, face groups and edges): what the output path keeps of the mesh.
   std::size_t held_bytes() const { return held_bytes_; }
 
+  // After finish(), with the keys spooled: rewrites the records of the owned vertices on
+  // the patch's edges and of the triangles of its cells (a cell's k-th triangle in the
+  // spool is its k-th in the patch). Throws Error(Internal) when a patched cell here has
+  // another number of triangles, or a corner on an edge without a vertex here.
+  void patch(const SpoolPatch& patch);
+
   // After finish(): the owned vertices' records, as they were formatted, in chunks of
   // at most `chunk` bytes.
   void copy_vertices(const WriteAt& write, std::size_t chunk) const;
@@ -90,6 +127,9 @@ class RankSpool final : public MeshSink {
   io::PieceTally tally_;
   std::string context_;
   SpoolFile vertices_, faces_;
+  Buffer<std::uint64_t>* cells_ = nullptr;  // with the keys: the pipeline's triangle cells
+  std::unique_ptr<SpoolFile> edge_keys_, cell_keys_;
+  const bool face_groups_;
   // Scratch reused across pieces: the owned vertices of one.
   Buffer<float> positions_, normals_;
   std::string raw_;

@@ -55,11 +55,13 @@ std::size_t RankWeld::foreign_at(std::uint64_t local) const {
   return it != foreign_.end() && it->local == local ? std::size_t(it - foreign_.begin()) : foreign_.size();
 }
 
-std::uint64_t RankWeld::own_id(std::uint64_t local) const {
-  const auto before = std::lower_bound(foreign_.begin(), foreign_.end(), local,
+std::uint64_t RankWeld::own_index(std::size_t local) const {
+  const auto before = std::lower_bound(foreign_.begin(), foreign_.end(), std::uint64_t(local),
                                        [](const Shared& s, std::uint64_t v) { return s.local < v; });
-  return first_ + local - std::uint64_t(before - foreign_.begin());
+  return local - std::uint64_t(before - foreign_.begin());
 }
+
+std::uint64_t RankWeld::own_id(std::uint64_t local) const { return first_ + own_index(std::size_t(local)); }
 
 std::uint64_t RankWeld::global_id(std::size_t local) const {
   const std::size_t f = foreign_at(local);

@@ -42,6 +42,8 @@ class RankWeld {
   // Vertices this rank owns (numbered in its local order, which is the global order).
   std::uint64_t own_vertices() const { return count_ - foreign_.size(); }
   bool owns(std::size_t local) const { return foreign_at(local) == foreign_.size(); }
+  // The place of owned vertex `local` among the owned ones (its record in the rank's block).
+  std::uint64_t own_index(std::size_t local) const;
 
   // Gives the owned vertices their global ids (first_vertex: how many the ranks before
   // own, from MPI_Exscan), then exchanges seam ids with the neighbours. Every rank must

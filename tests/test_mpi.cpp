@@ -112,13 +112,17 @@ std::size_t expect_same_repaired_file(const std::string& input, const std::strin
   const auto job = nlohmann::json::parse(test::read_file(tmp.file("mpi.json")));
   for (const char* key : {"vertices_changed", "passes", "foldovers"})
     EXPECT_EQ(single[key].get<double>(), job["repair"][key].get<double>()) << key;
-  double halo = 0, chain = 0;
+  // The pass's steps extract again only where it has work (the bounds on what a rank
+  // holds: DefaultModeStepsHoldLittleOfTheMesh, PlyPartIsStreamedThroughTheSpool).
+  double halo = 0, steps = 0, chain = 0;
   for (const auto& rank : job["mpi"]["per_rank"]) {
     halo += rank["halo_bricks"].get<double>();
+    steps += rank["repair_steps"].get<double>();
     chain += rank["repair_bytes_received"].get<double>();
   }
-  if (ranks == 1) EXPECT_EQ(halo + chain, 0.0);  // no other rank's bricks, no chain
-  else EXPECT_GT(halo, 0.0);
+  if (ranks == 1) EXPECT_EQ(chain, 0.0);  // no chain, no other rank's bad cells
+  if (single["passes"].get<double>() == 0) EXPECT_EQ(halo + steps, 0.0);  // no bad cell anywhere: nothing again
+  if (single["vertices_changed"].get<double>() > 0) EXPECT_GT(steps * halo, 0.0);
   return single["vertices_changed"].get<std::size_t>();
 }
 
@@ -145,6 +149,55 @@ TEST(Mpi, DefaultModeRepairAcrossRankSeamsSameBytes) {
                                                "--spacing 1 1 1.5",
                                         ranks, "ply"),
               1000u);
+  }
+}
+
+// The pass's changes patched into the spool in the file's frame: a mirrored and rotated
+// direction (positions and normals moved, triangles wound the other way) and a spacing,
+// with normals and face groups, where the pass moves about a thousand vertices.
+TEST(Mpi, DefaultModeRepairUnderAMirroredDirectionSameBytes) {
+  TempDir tmp;
+  const std::string noisy = noisy_volume(tmp), header = tmp.file("mirror.mhd");
+  test::write_file(header, "ObjectType = Image\nNDims = 3\nDimSize = 40 36 60\nElementType = MET_FLOAT\n"
+                           "ElementSpacing = 1 1 1.5\nTransformMatrix = -1 0 0 0 0.8 0.6 0 -0.6 0.8\n"
+                           "Offset = 3 4 5\nElementDataFile = noisy_40x36x60_float32.raw\n");
+  for (int ranks : {1, 2, 3})
+    for (const char* ext : {"ply", "drc"}) {
+      SCOPED_TRACE(std::to_string(ranks) + " " + ext);
+      EXPECT_GT(expect_same_repaired_file(header, "--iso 0.2 --brick 32 --repair-threshold 0.5 --normals --face-groups",
+                                          ranks, ext),
+                1000u);
+    }
+}
+
+// The default mode on a larger noisy volume with work in most tiles: a step holds a
+// small part of a rank's mesh (its tiles' reach), the output path a piece.
+TEST(Mpi, DefaultModeStepsHoldLittleOfTheMesh) {
+  TempDir tmp;
+  const Dims dims{96, 96, 96};
+  std::vector<float> field(std::size_t(dims[0] * dims[1] * dims[2]));
+  std::mt19937 rng(5);
+  std::normal_distribution<float> noise(0.0f, 0.3f);
+  for (std::int64_t z = 0; z < dims[2]; ++z)
+    for (std::int64_t y = 0; y < dims[1]; ++y)
+      for (std::int64_t x = 0; x < dims[0]; ++x)
+        field[std::size_t(x + dims[0] * (y + dims[1] * z))] =
+            float(std::sin(0.21 * x) + std::cos(0.17 * y) + std::sin(0.13 * z)) + noise(rng);
+  const std::string input = write_raw(tmp, "noisy_96x96x96_float32.raw", field);
+  for (int ranks : {1, 2}) {
+    SCOPED_TRACE(ranks);
+    const std::string flags = "--iso 0.1 --brick 16 --repair-threshold 0.4";
+    EXPECT_GT(expect_same_repaired_file(input, flags, ranks, "ply"), 100u);
+    const auto m = run_mpi(ranks, "extract '" + input + "' -q --memory-limit 64M " + flags + " -o '" +
+                                      tmp.file("s.ply") + "' --stats '" + tmp.file("s.json") + "'");
+    ASSERT_EQ(m.exit_code, 0) << m.err;
+    for (const auto& r : nlohmann::json::parse(test::read_file(tmp.file("s.json")))["mpi"]["per_rank"]) {
+      const double part = 12 * r["vertices"].get<double>() + 12 * r["triangles"].get<double>();
+      EXPECT_GT(r["repair_steps"].get<double>(), 10.0);
+      EXPECT_GT(r["repair_step_held_bytes"].get<double>(), 0.0);
+      EXPECT_LT(r["repair_step_held_bytes"].get<double>(), part / 4);
+      EXPECT_LT(r["held_mesh_bytes"].get<double>(), part / 8);
+    }
   }
 }
 
@@ -296,7 +349,7 @@ TEST(Mpi, ADamagedBrickOnOneRankStopsEveryRank) {
 // A PLY part is streamed, not held: each rank's output path holds at most the
 // pipeline's largest piece (a brick's), far less than its part of the mesh, and the
 // rank's records went through its spool; the file is still the single process's. In
-// the default mode the rank holds its mesh for the pass, and --stats says so.
+// the default mode too: the pass's changes are patched into the spool.
 TEST(Mpi, PlyPartIsStreamedThroughTheSpool) {
   for (int ranks : {1, 2, 3})
     for (const char* mode : {"--plain", ""}) {
@@ -313,8 +366,9 @@ TEST(Mpi, PlyPartIsStreamedThroughTheSpool) {
         const double part = 12 * r["vertices"].get<double>() + 12 * r["triangles"].get<double>();
         EXPECT_GE(r["spooled_bytes"].get<double>(), part);  // positions and corners, at least
         EXPECT_GT(r["held_mesh_bytes"].get<double>(), 0);
-        if (std::string(mode) == "--plain") EXPECT_LT(r["held_mesh_bytes"].get<double>(), part / 8);
-        else EXPECT_GE(r["held_mesh_bytes"].get<double>(), part);  // held for the repair pass
+        // (A piece in the default mode carries its cells too; on 3 ranks of this small
+        // volume a rank's part is a few bricks' pieces.)
+        EXPECT_LT(r["held_mesh_bytes"].get<double>(), std::string(mode) == "--plain" ? part / 8 : part / 3);
         EXPECT_LT(r["seam_held_bytes"].get<double>(), part);
       }
     }

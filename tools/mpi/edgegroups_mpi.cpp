@@ -42,6 +42,8 @@ nlohmann::json rank_json(const mpi::RankReport& r) {
           {"halo_file_bytes_read", r.halo_file_bytes_read},
           {"repair_bytes_sent", r.repair_bytes_sent},
           {"repair_bytes_received", r.repair_bytes_received},
+          {"repair_steps", r.repair_steps},
+          {"repair_step_held_bytes", r.repair_step_held_bytes},
           {"threads", r.threads},
           {"max_rss_bytes", r.max_rss_bytes},
           {"held_mesh_bytes", r.held_mesh_bytes},

@@ -7,7 +7,7 @@
 //   ─► each rank extracts and welds its run with the out-of-core pipeline (accel/),
 //   reading only its bricks and their halos; for a PLY the pieces stream into the
 //   rank's spool as they come (mpi/rank_spool.h), so the rank holds no mesh part
-//   (with the repair pass: the mesh is held for the pass, then spooled)
+//   (with the repair pass unrepaired, with their keys, and only the bad cells kept)
 //   ─► seam vertex ids from their owners, neighbours only (mpi/rank_weld.h, which keeps
 //   only the seam vertices)
 //   ─► one output file: PLY with MPI-IO, each rank copying its spool at its MPI_Exscan
@@ -17,8 +17,10 @@
 //   brick's triangles) and writes them with MPI-IO, rank 0 the manifest
 //
 //   ─► with the repair pass (the default mode), the pass across the ranks: a chain in
-//   rank order, each rank running its run of repair tiles on its mesh and a halo of the
-//   bricks they reach, the pass's state handed on point to point (mpi/rank_repair.h)
+//   rank order, each rank running its run of repair tiles in steps, on the bricks a
+//   step's tiles reach extracted again, only where a bad cell is; the pass's state
+//   handed on point to point (mpi/rank_repair.h); its final changes patched into each
+//   rank's spool (or applied to a mesh held for a gathered format)
 //
 // Every mode of cube cells; --pieces without the repair pass (as the single process).
 // A failure on any rank becomes the same eg::Error on every rank and leaves no output
@@ -57,15 +59,17 @@ struct RankReport {
   double vertices = 0, triangles = 0;  // owned vertices, triangles of its bricks
   double bytes_read = 0, file_bytes_read = 0, range_bytes_read = 0;
   double neighbours = 0, seam_pairs_sent = 0, seam_pairs_received = 0, seam_bytes_sent = 0, seam_bytes_received = 0;
-  // The repair pass: bricks of other ranks extracted again for it, the chain's bytes.
+  // The repair pass: bricks extracted again for it (its steps' and the fold-over count's,
+  // in the finer grid of repair_halo_brick), the chain's and the bad-cell exchange's bytes.
   double halo_bricks = 0, halo_bytes_read = 0, halo_file_bytes_read = 0, repair_bytes_sent = 0, repair_bytes_received = 0;
   // The pass's steps on this rank (mpi/rank_repair.h) and the most mesh one held.
   double repair_steps = 0, repair_step_held_bytes = 0;
   double ranges_seconds = 0, extract_seconds = 0, repair_seconds = 0, weld_seconds = 0, write_seconds = 0, seconds = 0;
   double max_rss_bytes = 0;
   // The output path's hold on the mesh: the largest mesh piece held at once (the
-  // pipeline's largest with a plain PLY, which streams; the rank's whole mesh and its
-  // edges otherwise), the seam lists of its weld, the bytes it spooled (PLY).
+  // pipeline's largest with a PLY, which streams, with its keys in the default mode; the
+  // rank's whole mesh and its edges otherwise), the seam lists of its weld, the bytes it
+  // spooled (PLY).
   double held_mesh_bytes = 0, seam_held_bytes = 0, spooled_bytes = 0;
   double threads = 0;
 };

@@ -61,8 +61,7 @@ const Volumes& volumes() {
 
 // A noisy open surface through every brick slab: the default mode's repair pass has work
 // everywhere, so also at every rank seam.
-std::string noisy_volume(const TempDir& tmp) {
-  const Dims dims{40, 36, 60};
+std::string noisy_volume(const TempDir& tmp, const Dims& dims = {40, 36, 60}) {
   std::vector<float> field(std::size_t(dims[0] * dims[1] * dims[2]));
   std::mt19937 rng(11);
   std::normal_distribution<float> noise(0.0f, 0.35f);
@@ -71,7 +70,10 @@ std::string noisy_volume(const TempDir& tmp) {
       for (std::int64_t x = 0; x < dims[0]; ++x)
         field[std::size_t(x + dims[0] * (y + dims[1] * z))] =
             float(std::sin(0.31 * x) + std::cos(0.27 * y) + std::sin(0.11 * z + 0.2 * x)) + noise(rng);
-  return write_raw(tmp, "noisy_40x36x60_float32.raw", field);
+  return write_raw(tmp,
+                   "noisy_" + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
+                       "_float32.raw",
+                   field);
 }
 
 // `edgegroups extract` out of core with `flags`, then edgegroups-mpi with the same flags
@@ -174,16 +176,7 @@ TEST(Mpi, DefaultModeRepairUnderAMirroredDirectionSameBytes) {
 // small part of a rank's mesh (its tiles' reach), the output path a piece.
 TEST(Mpi, DefaultModeStepsHoldLittleOfTheMesh) {
   TempDir tmp;
-  const Dims dims{96, 96, 96};
-  std::vector<float> field(std::size_t(dims[0] * dims[1] * dims[2]));
-  std::mt19937 rng(5);
-  std::normal_distribution<float> noise(0.0f, 0.3f);
-  for (std::int64_t z = 0; z < dims[2]; ++z)
-    for (std::int64_t y = 0; y < dims[1]; ++y)
-      for (std::int64_t x = 0; x < dims[0]; ++x)
-        field[std::size_t(x + dims[0] * (y + dims[1] * z))] =
-            float(std::sin(0.21 * x) + std::cos(0.17 * y) + std::sin(0.13 * z)) + noise(rng);
-  const std::string input = write_raw(tmp, "noisy_96x96x96_float32.raw", field);
+  const std::string input = noisy_volume(tmp, {96, 96, 96});
   for (int ranks : {1, 2}) {
     SCOPED_TRACE(ranks);
     const std::string flags = "--iso 0.1 --brick 16 --repair-threshold 0.4";

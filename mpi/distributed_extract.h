@@ -60,7 +60,7 @@ struct RankReport {
   double bytes_read = 0, file_bytes_read = 0, range_bytes_read = 0;
   double neighbours = 0, seam_pairs_sent = 0, seam_pairs_received = 0, seam_bytes_sent = 0, seam_bytes_received = 0;
   // The repair pass: bricks extracted again for it (its steps' and the fold-over count's,
-  // in the finer grid of repair_halo_brick), the chain's and the bad-cell exchange's bytes.
+  // in the finer grid of repair_step_brick), the chain's and the bad-cell exchange's bytes.
   double halo_bricks = 0, halo_bytes_read = 0, halo_file_bytes_read = 0, repair_bytes_sent = 0, repair_bytes_received = 0;
   // The pass's steps on this rank (mpi/rank_repair.h) and the most mesh one held.
   double repair_steps = 0, repair_step_held_bytes = 0;

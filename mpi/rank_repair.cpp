@@ -23,6 +23,8 @@ namespace eg::mpi {
 namespace {
 
 constexpr int kForwardTag = 17101, kBackTag = 17102;
+// Bricks (of repair_step_brick's grid) the fold-over count extracts at once.
+constexpr std::size_t kFoldBatch = 256;
 
 // Point to point; a transfer that breaks leaves the peer waiting, so it ends the job.
 void send_state(MPI_Comm comm, int to, int tag, const PassState& s, RankRepairReport& report) {
@@ -72,19 +74,15 @@ class Region {
         std::copy(logged.position.begin(), logged.position.end(), mesh_.positions.data() + 3 * v);
         if (!mesh_.normals.empty()) std::copy(logged.normal.begin(), logged.normal.end(), mesh_.normals.data() + 3 * v);
       }
-    for (const auto& [id, logged] : s.cells) {
-      CellLayout layout;
-      if (!locate(id, layout) || layout.triangle_count == 0) continue;
-      if (layout.triangle_count != logged.count)
-        throw Error(ErrorCode::Internal, "repair chain: cell " + std::to_string(id) + " has another case on this rank");
-      for (int t = 0; t < logged.count; ++t) {
-        const std::uint64_t slot = target().slot(layout, t);
-        for (int k = 0; k < 3; ++k) {
-          const std::uint32_t v = layout.vertex[logged.edges[std::size_t(3 * t + k)]];
-          if (v == kNoVertex) throw Error(ErrorCode::Internal, "repair chain: a logged triangle corner is not here");
-          mesh_.triangles[3 * slot + std::uint64_t(k)] = v;
-        }
-        if (!mesh_.face_groups.empty()) mesh_.face_groups[slot] = logged.groups[std::size_t(t)];
+    // The logged cells this part has: looked up by the state's cells when they are few,
+    // else by this part's (a step's part is small, the state of a busy pass large).
+    if (s.cells.size() <= cells_.size() / 8) {
+      for (const auto& [id, logged] : s.cells) apply_cell(id, logged);
+    } else if (!s.cells.empty()) {
+      for (std::size_t t = 0; t < cells_.size(); ++t) {
+        if (t > 0 && cells_[t] == cells_[t - 1]) continue;
+        const auto it = s.cells.find(cells_[t]);
+        if (it != s.cells.end()) apply_cell(it->first, it->second);  // (again for a cell met again: the same)
       }
     }
   }
@@ -126,6 +124,22 @@ class Region {
     return target().locate(q, layout);
   }
 
+  void apply_cell(std::uint64_t id, const PassState::Cell& logged) {
+    CellLayout layout;
+    if (!locate(id, layout) || layout.triangle_count == 0) return;
+    if (layout.triangle_count != logged.count)
+      throw Error(ErrorCode::Internal, "repair chain: cell " + std::to_string(id) + " has another case on this rank");
+    for (int t = 0; t < logged.count; ++t) {
+      const std::uint64_t slot = target().slot(layout, t);
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t v = layout.vertex[logged.edges[std::size_t(3 * t + k)]];
+        if (v == kNoVertex) throw Error(ErrorCode::Internal, "repair chain: a logged triangle corner is not here");
+        mesh_.triangles[3 * slot + std::uint64_t(k)] = v;
+      }
+      if (!mesh_.face_groups.empty()) mesh_.face_groups[slot] = logged.groups[std::size_t(t)];
+    }
+  }
+
   void record_cell(PassState& s, std::uint64_t id) {
     CellLayout layout;
     if (!locate(id, layout) || layout.triangle_count == 0) return;
@@ -153,7 +167,7 @@ class Region {
   std::unique_ptr<RepairMesh> target_;  // built when first needed
 };
 
-// Bricks of a finer grid (repair_halo_brick) extracted again: a step's reach, or the
+// Bricks of a finer grid (repair_step_brick) extracted again: a step's reach, or the
 // bricks of the visited cells.
 struct Extracted {
   Mesh mesh;
@@ -166,7 +180,7 @@ class RankSteps {
  public:
   RankSteps(const BrickPartition& partition, const VolumeSource& source, const ExtractOptions& options,
             const BrickOptions& bricks, const SampleField& field, RankRepairReport& report)
-      : grid_(partition.grid()), fine_(grid_.dims(), repair_halo_brick(grid_.brick())), source_(source),
+      : grid_(partition.grid()), fine_(grid_.dims(), repair_step_brick(grid_.brick())), source_(source),
         options_(options), bricks_(bricks), plan_(plan_extraction(options)), field_(field), report_(report),
         active_(std::size_t(grid_.size()), 0), tiles_(repair_tile_counts(grid_.dims())) {
     for (std::uint32_t b : partition.order()) active_[b] = 1;
@@ -215,25 +229,35 @@ class RankSteps {
     }
   }
 
-  // Fold-overs left in the rank's own bricks' visited cells, with the final state.
+  // Fold-overs left in the rank's own bricks' visited cells, with the final state: a
+  // cell's count needs only its own triangles, so their bricks are extracted a batch at
+  // a time (kFoldBatch of them), which bounds the mesh held where the pass visited
+  // everywhere.
   std::size_t own_foldovers(const PassState& done, const std::vector<std::uint8_t>& own) {
-    std::vector<std::uint64_t> cells;
-    std::vector<std::uint32_t> bricks;
+    std::vector<std::pair<std::uint32_t, std::uint64_t>> cells;  // (fine brick, cell)
     for (std::uint64_t id : done.visited) {
       std::int64_t q[3];
       decode_cell(id, grid_.dims(), q);
-      if (!own[std::size_t(brick_of(grid_, q))]) continue;
-      cells.push_back(id);
-      bricks.push_back(std::uint32_t(brick_of(fine_, q)));
+      if (own[std::size_t(brick_of(grid_, q))]) cells.emplace_back(std::uint32_t(brick_of(fine_, q)), id);
     }
-    if (cells.empty()) return 0;
-    std::sort(bricks.begin(), bricks.end());
-    bricks.erase(std::unique(bricks.begin(), bricks.end()), bricks.end());
-    Extracted part;
-    extract(bricks, part);
-    Region region(part.mesh, part.edges, part.keys.triangle_cells, field_, plan_.cubes.isovalue);
-    region.apply(done);
-    return pass()->foldovers(region.target(), cells);
+    std::sort(cells.begin(), cells.end());
+    const std::unique_ptr<TiledRepair> counter = pass();
+    std::size_t folds = 0;
+    for (std::size_t at = 0; at < cells.size();) {
+      std::vector<std::uint32_t> bricks;
+      std::vector<std::uint64_t> batch;
+      for (; at < cells.size() && (bricks.size() < kFoldBatch || bricks.back() == cells[at].first); ++at) {
+        if (bricks.empty() || bricks.back() != cells[at].first) bricks.push_back(cells[at].first);
+        batch.push_back(cells[at].second);
+      }
+      std::sort(batch.begin(), batch.end());
+      Extracted part;
+      extract(bricks, part);
+      Region region(part.mesh, part.edges, part.keys.triangle_cells, field_, plan_.cubes.isovalue);
+      region.apply(done);
+      folds += counter->foldovers(region.target(), batch);
+    }
+    return folds;
   }
 
  private:
@@ -350,6 +374,12 @@ std::vector<std::uint64_t> repair_tile_runs(const BrickPartition& partition) {
         bricks.empty() ? first[std::size_t(r) + 1] : repair_tile_of(dims, partition.grid().box(bricks.front()).lo.data());
   }
   return first;
+}
+
+std::int64_t repair_step_brick(std::int64_t brick) {
+  for (std::int64_t h = 8; h <= kRepairTile && h < brick; ++h)
+    if (brick % h == 0) return h;
+  return brick;
 }
 
 std::int64_t repair_halo_brick(std::int64_t brick) {

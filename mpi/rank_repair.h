@@ -24,7 +24,7 @@
 // Within its run a rank works in steps, which are runs of the same order too: from the
 // next tile with a bad or waiting cell, a few tiles of its tile row (kStepTiles). A step
 // extracts again the cells within kRepairMargin of its tiles (every rank's active
-// bricks there, in bricks of a finer grid, repair_halo_brick), applies the state, runs
+// bricks there, in bricks of a finer grid, repair_step_brick), applies the state, runs
 // its tiles and records the state, then drops that mesh. Tiles without work are
 // skipped, so a rank holds the state and one step's mesh, never its own mesh, and does
 // nothing beyond the exchange where the kernels left no bad triangle. The fold-overs
@@ -56,11 +56,16 @@ std::vector<std::uint64_t> repair_tile_runs(const BrickPartition& partition);
 // Tiles a step of the pass runs at most (consecutive, in one tile row).
 inline constexpr std::uint64_t kStepTiles = 4;
 
+// The cells per brick of the grid the steps extract in: the smallest divisor of the job's
+// brick from 8 to kRepairTile (the brick itself when there is none), so that each lies
+// inside one brick of the job's grid and a step extracts little beyond its tiles' reach.
+std::int64_t repair_step_brick(std::int64_t brick);
+
 // The cells of other ranks' active bricks within kRepairMargin cells of a rank's tiles,
 // as bricks of a finer grid where the job's brick size allows (a divisor of it from 8 to
-// kRepairTile cells: repair_halo_brick), each inside one brick of the job's grid. The
-// pass's steps extract their cells in bricks of that grid; repair_halo says how much of
-// other ranks' bricks a rank's tiles reach (the halo an unbounded pass would extract).
+// kRepairTile cells: repair_halo_brick), each inside one brick of the job's grid: how
+// much of other ranks' bricks a rank's tiles reach (what a pass holding the rank's mesh
+// would extract again; the steps instead extract what their own tiles reach).
 struct RepairHalo {
   std::int64_t brick = 0;             // cells per brick of the halo's grid
   std::vector<std::uint32_t> bricks;  // indices in that grid, ascending
@@ -78,7 +83,7 @@ struct RankMesh {
 
 struct RankRepairReport {
   ExtractStats::Repair stats;  // the whole job's, the same on every rank
-  // Bricks (of repair_halo_brick's grid) extracted again for the steps and the fold-over
+  // Bricks (of repair_step_brick's grid) extracted again for the steps and the fold-over
   // count, what they read, and the most mesh one step held (bytes, with its keys).
   double halo_bricks = 0, halo_bytes_read = 0, halo_file_bytes_read = 0, step_held_bytes = 0;
   double steps = 0;

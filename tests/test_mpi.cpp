@@ -474,6 +474,12 @@ TEST(MpiPartition, RepairTileRunsAndHalos) {
   EXPECT_EQ(mpi::repair_halo_brick(64), 16);
   EXPECT_EQ(mpi::repair_halo_brick(24), 12);
   EXPECT_EQ(mpi::repair_halo_brick(17), 17);
+  EXPECT_EQ(mpi::repair_step_brick(64), 8);
+  EXPECT_EQ(mpi::repair_step_brick(24), 8);
+  EXPECT_EQ(mpi::repair_step_brick(12), 12);
+  EXPECT_EQ(mpi::repair_step_brick(8), 8);
+  EXPECT_EQ(mpi::repair_step_brick(27), 9);
+  EXPECT_EQ(mpi::repair_step_brick(17), 17);
   for (std::int64_t brick : {8, 16, 24, 32}) {
     const BrickGrid grid(dims, brick);
     const std::vector<std::uint32_t> order =

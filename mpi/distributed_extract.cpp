@@ -193,6 +193,7 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
         ply ? repair_chain(comm, partition, *source, options, bricks, repair_keys.bad_cells)
             : repair_across_ranks(comm, partition, *source, options, bricks, RankMesh{local, vertex_edges, repair_keys});
     repair_keys = RunRepairKeys{};
+    const auto patched = Clock::now();
     agree(comm, [&] {
       if (ply) {
         spool->patch(spool_patch(repaired.changes, info.dims, orientation));
@@ -207,7 +208,7 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
     me.halo_file_bytes_read = repaired.halo_file_bytes_read;
     me.repair_bytes_sent = repaired.bytes_sent;
     me.repair_bytes_received = repaired.bytes_received;
-    me.repair_seconds = repaired.seconds;
+    me.repair_seconds = repaired.seconds + seconds_since(patched);  // with the patches
     me.repair_steps = repaired.steps;
     me.repair_step_held_bytes = repaired.step_held_bytes;
   }

@@ -195,27 +195,38 @@ class RankSteps {
 
   // Rank r's step of the chain: its tiles [begin, end) a step at a time, from `seeds`
   // (the kernels' bad cells in them) and the state of the ranks before.
-  void run(PassState& s, std::vector<std::uint64_t> seeds, std::uint64_t begin, std::uint64_t end) {
+  void run(PassState& s, const std::vector<std::uint64_t>& seeds, std::uint64_t begin, std::uint64_t end) {
     auto tile = [&](std::uint64_t id) {
       std::int64_t q[3];
       decode_cell(id, grid_.dims(), q);
       return repair_tile_of(grid_.dims(), q);
     };
-    std::sort(seeds.begin(), seeds.end(), [&](std::uint64_t a, std::uint64_t b) { return tile(a) < tile(b); });
-    std::size_t next_seed = 0;
-    for (std::uint64_t at = begin; at < end;) {
-      // The next tile with work: a seed's, or a waiting cell's.
-      while (next_seed < seeds.size() && tile(seeds[next_seed]) < at) ++next_seed;
-      std::uint64_t first = next_seed < seeds.size() ? std::min(end, tile(seeds[next_seed])) : end;
+    std::vector<std::pair<std::uint64_t, std::uint64_t>> seeded;  // (tile, cell), ascending
+    for (std::uint64_t id : seeds) seeded.emplace_back(tile(id), id);
+    std::sort(seeded.begin(), seeded.end());
+    // The first tile from `from` on with a known bad or waiting cell (`end` if none).
+    auto next_work = [&](std::uint64_t from) {
+      const auto it = std::lower_bound(seeded.begin(), seeded.end(), std::make_pair(from, std::uint64_t(0)));
+      std::uint64_t first = it != seeded.end() ? std::min(end, it->first) : end;
       for (std::uint64_t id : s.pending) {
         const std::uint64_t t = tile(id);
-        if (t >= at && t < first) first = t;
+        if (t >= from && t < first) first = t;
       }
+      return first;
+    };
+    for (std::uint64_t at = begin; at < end;) {
+      const std::uint64_t first = next_work(at);
       if (first >= end) break;
-      const std::uint64_t row_end = (first / std::uint64_t(tiles_[0]) + 1) * std::uint64_t(tiles_[0]);
-      const std::uint64_t last = std::min({end, row_end, first + kStepTiles});
+      // kStepTiles from there, longer while more known work follows within kStepTiles
+      // (cheaper than another step's margins), within the tile row.
+      const std::uint64_t row_end = std::min(end, (first / std::uint64_t(tiles_[0]) + 1) * std::uint64_t(tiles_[0]));
+      std::uint64_t last = std::min(row_end, first + kStepTiles);
+      for (std::uint64_t t = next_work(last); t < row_end && t < last + kStepTiles; t = next_work(last))
+        last = std::min(row_end, t + kStepTiles);
       std::vector<std::uint64_t> cells(s.pending);
-      for (std::size_t i = next_seed; i < seeds.size() && tile(seeds[i]) < last; ++i) cells.push_back(seeds[i]);
+      for (auto it = std::lower_bound(seeded.begin(), seeded.end(), std::make_pair(first, std::uint64_t(0)));
+           it != seeded.end() && it->first < last; ++it)
+        cells.push_back(it->second);
       Extracted part;
       extract(reach(first, last), part);
       Region region(part.mesh, part.edges, part.keys.triangle_cells, field_, plan_.cubes.isovalue);
@@ -456,7 +467,7 @@ RankRepairReport repair_chain(MPI_Comm comm, const BrickPartition& partition, co
     if (rank > 0) s = receive_state(comm, rank - 1, kForwardTag, report);
     try {
       if (!s.failed)
-        arena.execute([&] { steps->run(s, std::move(seeds), runs[std::size_t(rank)], runs[std::size_t(rank) + 1]); });
+        arena.execute([&] { steps->run(s, seeds, runs[std::size_t(rank)], runs[std::size_t(rank) + 1]); });
     } catch (...) {
       failure = std::current_exception();
       s = PassState{};

@@ -53,7 +53,9 @@ namespace eg::mpi {
 // The tile run of every rank: rank r runs tiles [first[r], first[r + 1]) (ranks + 1 entries).
 std::vector<std::uint64_t> repair_tile_runs(const BrickPartition& partition);
 
-// Tiles a step of the pass runs at most (consecutive, in one tile row).
+// Tiles a step of the pass runs past the last tile with known work (consecutive, in one
+// tile row): a step starts at the next tile with a bad or waiting cell and grows while
+// another follows within this many tiles.
 inline constexpr std::uint64_t kStepTiles = 4;
 
 // The cells per brick of the grid the steps extract in: the smallest divisor of the job's

@@ -160,26 +160,36 @@ void RankSpool::patch(const SpoolPatch& patch) {
   for (const auto& [cell, triangles] : patch.cells)
     for (const SpoolPatch::Triangle& t : triangles)
       for (std::uint64_t key : t.corners) corners.emplace(key, kNone);
+  // Each block of records is read, patched in memory and written back once (when it
+  // has a patched record): a busy pass patches many.
   const std::size_t vertex_record = io::vertex_record_bytes(layout);
   Buffer<std::uint64_t> keys;
-  std::string record;
+  std::string record, block;
   const std::uint64_t vertex_count = edge_keys_->size() / sizeof(std::uint64_t);
   for (std::uint64_t first = 0; first < vertex_count; first += kBlock) {
     keys.resize(std::size_t(std::min<std::uint64_t>(kBlock, vertex_count - first)));
     edge_keys_->read(first * sizeof(std::uint64_t), reinterpret_cast<char*>(keys.data()), keys.size() * sizeof(std::uint64_t));
+    // The owned records of these vertices: [own_index(first), own_index(first + n)).
+    const std::uint64_t own_first = weld_.own_index(std::size_t(first));
+    block.clear();
     for (std::size_t i = 0; i < keys.size(); ++i) {
       const std::size_t local = std::size_t(first + i);
       if (const auto c = corners.find(keys[i]); c != corners.end()) c->second = std::uint32_t(local);
       const auto v = patch.vertices.find(keys[i]);
       if (v == patch.vertices.end() || !weld_.owns(local)) continue;
+      if (block.empty()) {
+        block.resize(std::size_t(weld_.own_index(std::size_t(first + keys.size())) - own_first) * vertex_record);
+        vertices_.read(own_first * vertex_record, block.data(), block.size());
+      }
       MeshPiece one;
       one.vertex_count = 1;
       one.positions = v->second.position.data();
       one.normals = layout.normals ? v->second.normal.data() : nullptr;
       record.clear();
       io::write_vertex_records([&](const char* data, std::size_t size) { record.append(data, size); }, one, layout);
-      vertices_.write_at(weld_.own_index(local) * vertex_record, record.data(), record.size());
+      record.copy(block.data() + std::size_t(weld_.own_index(local) - own_first) * vertex_record, record.size());
     }
+    if (!block.empty()) vertices_.write_at(own_first * vertex_record, block.data(), block.size());
   }
   // A patched cell's k-th triangle here is its k-th in the patch.
   std::unordered_map<std::uint64_t, std::size_t> seen;
@@ -187,22 +197,27 @@ void RankSpool::patch(const SpoolPatch& patch) {
   for (std::uint64_t first = 0; first < tally_.triangles(); first += kBlock) {
     keys.resize(std::size_t(std::min<std::uint64_t>(kBlock, tally_.triangles() - first)));
     cell_keys_->read(first * sizeof(std::uint64_t), reinterpret_cast<char*>(keys.data()), keys.size() * sizeof(std::uint64_t));
+    block.clear();
     for (std::size_t i = 0; i < keys.size(); ++i) {
       const auto cell = patch.cells.find(keys[i]);
       if (cell == patch.cells.end()) continue;
       const std::size_t k = seen[keys[i]]++;
       if (k >= cell->second.size())
         throw Error(ErrorCode::Internal, context_ + ": a repaired cell has more triangles here than the pass gave it");
+      if (block.empty()) {
+        block.resize(keys.size() * face_record);
+        faces_.read(first * face_record, block.data(), block.size());
+      }
       const SpoolPatch::Triangle& t = cell->second[k];
-      char out[3 * sizeof(std::uint32_t) + 1];
+      char* out = block.data() + i * face_record;
       for (int c = 0; c < 3; ++c) {
         const std::uint32_t v = corners.at(t.corners[std::size_t(c)]);
         if (v == kNone) throw Error(ErrorCode::Internal, context_ + ": a repaired triangle's corner has no vertex here");
         std::memcpy(out + c * sizeof(std::uint32_t), &v, sizeof v);
       }
-      out[3 * sizeof(std::uint32_t)] = char(t.group);
-      faces_.write_at((first + i) * face_record, out, face_record);
+      if (layout.face_groups) out[3 * sizeof(std::uint32_t)] = char(t.group);
     }
+    if (!block.empty()) faces_.write_at(first * face_record, block.data(), block.size());
   }
   for (const auto& [id, count] : seen)
     if (count != patch.cells.at(id).size())

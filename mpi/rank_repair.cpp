@@ -181,7 +181,7 @@ class RankSteps {
   RankSteps(const BrickPartition& partition, const VolumeSource& source, const ExtractOptions& options,
             const BrickOptions& bricks, const SampleField& field, RankRepairReport& report)
       : grid_(partition.grid()), fine_(grid_.dims(), repair_step_brick(grid_.brick())), source_(source),
-        options_(options), bricks_(bricks), plan_(plan_extraction(options)), field_(field), report_(report),
+        options_(options), plan_(plan_extraction(options)), field_(field), report_(report),
         active_(std::size_t(grid_.size()), 0), tiles_(repair_tile_counts(grid_.dims())) {
     for (std::uint32_t b : partition.order()) active_[b] = 1;
     fine_bricks_ = bricks;
@@ -320,8 +320,7 @@ class RankSteps {
   const BrickGrid fine_;
   const VolumeSource& source_;
   const ExtractOptions& options_;
-  const BrickOptions& bricks_;
-  BrickOptions fine_bricks_;
+  BrickOptions fine_bricks_;  // the job's, with the finer grid's brick
   const ExtractionPlan plan_;
   const SampleField& field_;
   RankRepairReport& report_;

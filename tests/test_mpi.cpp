@@ -333,10 +333,15 @@ TEST(Mpi, ADamagedBrickOnOneRankStopsEveryRank) {
   std::string bytes = test::read_file(vdb);
   for (std::size_t i = 13 * bytes.size() / 20; i < 14 * bytes.size() / 20; i += 7) bytes[i] = char(bytes[i] ^ 0x5a);
   test::write_file(vdb, bytes);
-  const auto r = run_mpi(3, "extract '" + vdb + "' -q --iso 0 --plain -o '" + out.file("m.ply") + "'");
   // (Which error the damage makes is OpenVDB's: a decompression error, or a size read
-  // from damaged bytes too large to allocate.)
-  expect_clean_failure(r, out, "edgegroups-mpi: rank 1: ", true);
+  // from damaged bytes too large to allocate.) In the default mode too, whose ranks
+  // then wait for each other's bad cells and the repair chain.
+  for (const char* mode : {"--plain", ""}) {
+    SCOPED_TRACE(mode);
+    const auto r = run_mpi(3, "extract '" + vdb + "' -q --iso 0 " + mode + " -o '" + out.file("m.ply") + "'");
+    // (In the default mode's slab order rank 0 holds a damaged brick: no rank prefix.)
+    expect_clean_failure(r, out, std::string(mode).empty() ? "corrupt OpenVDB file" : "edgegroups-mpi: rank 1: ", true);
+  }
 }
 
 // A PLY part is streamed, not held: each rank's output path holds at most the

@@ -61,8 +61,7 @@ const Volumes& volumes() {
 
 // A noisy open surface through every brick slab: the default mode's repair pass has work
 // everywhere, so also at every rank seam.
-std::string noisy_volume(const TempDir& tmp) {
-  const Dims dims{40, 36, 60};
+std::string noisy_volume(const TempDir& tmp, const Dims& dims = {40, 36, 60}) {
   std::vector<float> field(std::size_t(dims[0] * dims[1] * dims[2]));
   std::mt19937 rng(11);
   std::normal_distribution<float> noise(0.0f, 0.35f);
@@ -71,7 +70,10 @@ std::string noisy_volume(const TempDir& tmp) {
       for (std::int64_t x = 0; x < dims[0]; ++x)
         field[std::size_t(x + dims[0] * (y + dims[1] * z))] =
             float(std::sin(0.31 * x) + std::cos(0.27 * y) + std::sin(0.11 * z + 0.2 * x)) + noise(rng);
-  return write_raw(tmp, "noisy_40x36x60_float32.raw", field);
+  return write_raw(tmp,
+                   "noisy_" + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
+                       "_float32.raw",
+                   field);
 }
 
 // `edgegroups extract` out of core with `flags`, then edgegroups-mpi with the same flags
@@ -112,13 +114,17 @@ std::size_t expect_same_repaired_file(const std::string& input, const std::strin
   const auto job = nlohmann::json::parse(test::read_file(tmp.file("mpi.json")));
   for (const char* key : {"vertices_changed", "passes", "foldovers"})
     EXPECT_EQ(single[key].get<double>(), job["repair"][key].get<double>()) << key;
-  double halo = 0, chain = 0;
+  // The pass's steps extract again only where it has work (the bounds on what a rank
+  // holds: DefaultModeStepsHoldLittleOfTheMesh, PlyPartIsStreamedThroughTheSpool).
+  double halo = 0, steps = 0, chain = 0;
   for (const auto& rank : job["mpi"]["per_rank"]) {
     halo += rank["halo_bricks"].get<double>();
+    steps += rank["repair_steps"].get<double>();
     chain += rank["repair_bytes_received"].get<double>();
   }
-  if (ranks == 1) EXPECT_EQ(halo + chain, 0.0);  // no other rank's bricks, no chain
-  else EXPECT_GT(halo, 0.0);
+  if (ranks == 1) EXPECT_EQ(chain, 0.0);  // no chain, no other rank's bad cells
+  if (single["passes"].get<double>() == 0) EXPECT_EQ(halo + steps, 0.0);  // no bad cell anywhere: nothing again
+  if (single["vertices_changed"].get<double>() > 0) EXPECT_GT(steps * halo, 0.0);
   return single["vertices_changed"].get<std::size_t>();
 }
 
@@ -145,6 +151,46 @@ TEST(Mpi, DefaultModeRepairAcrossRankSeamsSameBytes) {
                                                "--spacing 1 1 1.5",
                                         ranks, "ply"),
               1000u);
+  }
+}
+
+// The pass's changes patched into the spool in the file's frame: a mirrored and rotated
+// direction (positions and normals moved, triangles wound the other way) and a spacing,
+// with normals and face groups, where the pass moves about a thousand vertices.
+TEST(Mpi, DefaultModeRepairUnderAMirroredDirectionSameBytes) {
+  TempDir tmp;
+  const std::string noisy = noisy_volume(tmp), header = tmp.file("mirror.mhd");
+  test::write_file(header, "ObjectType = Image\nNDims = 3\nDimSize = 40 36 60\nElementType = MET_FLOAT\n"
+                           "ElementSpacing = 1 1 1.5\nTransformMatrix = -1 0 0 0 0.8 0.6 0 -0.6 0.8\n"
+                           "Offset = 3 4 5\nElementDataFile = noisy_40x36x60_float32.raw\n");
+  for (int ranks : {1, 2, 3})
+    for (const char* ext : {"ply", "drc"}) {
+      SCOPED_TRACE(std::to_string(ranks) + " " + ext);
+      EXPECT_GT(expect_same_repaired_file(header, "--iso 0.2 --brick 32 --repair-threshold 0.5 --normals --face-groups",
+                                          ranks, ext),
+                1000u);
+    }
+}
+
+// The default mode on a larger noisy volume with work in most tiles: a step holds a
+// small part of a rank's mesh (its tiles' reach), the output path a piece.
+TEST(Mpi, DefaultModeStepsHoldLittleOfTheMesh) {
+  TempDir tmp;
+  const std::string input = noisy_volume(tmp, {96, 96, 96});
+  for (int ranks : {1, 2}) {
+    SCOPED_TRACE(ranks);
+    const std::string flags = "--iso 0.1 --brick 16 --repair-threshold 0.4";
+    EXPECT_GT(expect_same_repaired_file(input, flags, ranks, "ply"), 100u);
+    const auto m = run_mpi(ranks, "extract '" + input + "' -q --memory-limit 64M " + flags + " -o '" +
+                                      tmp.file("s.ply") + "' --stats '" + tmp.file("s.json") + "'");
+    ASSERT_EQ(m.exit_code, 0) << m.err;
+    for (const auto& r : nlohmann::json::parse(test::read_file(tmp.file("s.json")))["mpi"]["per_rank"]) {
+      const double part = 12 * r["vertices"].get<double>() + 12 * r["triangles"].get<double>();
+      EXPECT_GT(r["repair_steps"].get<double>(), 10.0);
+      EXPECT_GT(r["repair_step_held_bytes"].get<double>(), 0.0);
+      EXPECT_LT(r["repair_step_held_bytes"].get<double>(), part / 4);
+      EXPECT_LT(r["held_mesh_bytes"].get<double>(), part / 8);
+    }
   }
 }
 
@@ -287,16 +333,21 @@ TEST(Mpi, ADamagedBrickOnOneRankStopsEveryRank) {
   std::string bytes = test::read_file(vdb);
   for (std::size_t i = 13 * bytes.size() / 20; i < 14 * bytes.size() / 20; i += 7) bytes[i] = char(bytes[i] ^ 0x5a);
   test::write_file(vdb, bytes);
-  const auto r = run_mpi(3, "extract '" + vdb + "' -q --iso 0 --plain -o '" + out.file("m.ply") + "'");
   // (Which error the damage makes is OpenVDB's: a decompression error, or a size read
-  // from damaged bytes too large to allocate.)
-  expect_clean_failure(r, out, "edgegroups-mpi: rank 1: ", true);
+  // from damaged bytes too large to allocate.) In the default mode too, whose ranks
+  // then wait for each other's bad cells and the repair chain.
+  for (const char* mode : {"--plain", ""}) {
+    SCOPED_TRACE(mode);
+    const auto r = run_mpi(3, "extract '" + vdb + "' -q --iso 0 " + mode + " -o '" + out.file("m.ply") + "'");
+    // (In the default mode's slab order rank 0 holds a damaged brick: no rank prefix.)
+    expect_clean_failure(r, out, std::string(mode).empty() ? "corrupt OpenVDB file" : "edgegroups-mpi: rank 1: ", true);
+  }
 }
 
 // A PLY part is streamed, not held: each rank's output path holds at most the
 // pipeline's largest piece (a brick's), far less than its part of the mesh, and the
 // rank's records went through its spool; the file is still the single process's. In
-// the default mode the rank holds its mesh for the pass, and --stats says so.
+// the default mode too: the pass's changes are patched into the spool.
 TEST(Mpi, PlyPartIsStreamedThroughTheSpool) {
   for (int ranks : {1, 2, 3})
     for (const char* mode : {"--plain", ""}) {
@@ -313,8 +364,9 @@ TEST(Mpi, PlyPartIsStreamedThroughTheSpool) {
         const double part = 12 * r["vertices"].get<double>() + 12 * r["triangles"].get<double>();
         EXPECT_GE(r["spooled_bytes"].get<double>(), part);  // positions and corners, at least
         EXPECT_GT(r["held_mesh_bytes"].get<double>(), 0);
-        if (std::string(mode) == "--plain") EXPECT_LT(r["held_mesh_bytes"].get<double>(), part / 8);
-        else EXPECT_GE(r["held_mesh_bytes"].get<double>(), part);  // held for the repair pass
+        // (A piece in the default mode carries its cells too; on 3 ranks of this small
+        // volume a rank's part is a few bricks' pieces.)
+        EXPECT_LT(r["held_mesh_bytes"].get<double>(), std::string(mode) == "--plain" ? part / 8 : part / 3);
         EXPECT_LT(r["seam_held_bytes"].get<double>(), part);
       }
     }
@@ -427,6 +479,12 @@ TEST(MpiPartition, RepairTileRunsAndHalos) {
   EXPECT_EQ(mpi::repair_halo_brick(64), 16);
   EXPECT_EQ(mpi::repair_halo_brick(24), 12);
   EXPECT_EQ(mpi::repair_halo_brick(17), 17);
+  EXPECT_EQ(mpi::repair_step_brick(64), 8);
+  EXPECT_EQ(mpi::repair_step_brick(24), 8);
+  EXPECT_EQ(mpi::repair_step_brick(12), 12);
+  EXPECT_EQ(mpi::repair_step_brick(8), 8);
+  EXPECT_EQ(mpi::repair_step_brick(27), 9);
+  EXPECT_EQ(mpi::repair_step_brick(17), 17);
   for (std::int64_t brick : {8, 16, 24, 32}) {
     const BrickGrid grid(dims, brick);
     const std::vector<std::uint32_t> order =

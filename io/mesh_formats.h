@@ -94,7 +94,10 @@ void write_obj_vertices(const WriteBytes& write, const MeshPiece& piece, RecordL
 void write_obj_faces(const WriteBytes& write, const MeshPiece& piece, RecordLayout layout);
 
 // Binary STL: an 84-byte header with the facet count, then a facet per triangle; facets
-// take their corners from `positions` (3 floats per global vertex id).
+// take their corners from `positions` (3 floats per global vertex id). Every facet has
+// kStlFacetBytes (its normal, 3 corners, an attribute count), for writers that place
+// facets at offsets (mpi/mesh_output.h).
+inline constexpr std::size_t kStlFacetBytes = 50;
 std::string stl_header(std::uint64_t triangles, const std::string& path);
 void write_stl_facets(const WriteBytes& write, const MeshPiece& piece, const float* positions);
 

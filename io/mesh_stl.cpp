@@ -21,7 +21,6 @@ namespace eg::io {
 
 namespace {
 constexpr std::size_t kHeaderBytes = 80;
-constexpr std::size_t kFacetBytes = 50;  // normal, 3 corners (12 floats), attribute count
 }  // namespace
 
 // ---------------------------------------------------------------------------------------
@@ -38,7 +37,7 @@ std::string stl_header(std::uint64_t triangles, const std::string& path) {
 void write_stl_facets(const WriteBytes& write, const MeshPiece& piece, const float* positions) {
   const float* p = positions;
   const std::uint32_t* t = piece.triangles;
-  write_items(write, piece.triangle_count, kFacetBytes, [&](std::size_t begin, std::size_t end, char* out) {
+  write_items(write, piece.triangle_count, kStlFacetBytes, [&](std::size_t begin, std::size_t end, char* out) {
     for (std::size_t f = begin; f != end; ++f) {
       const float* c[3] = {p + 3 * t[3 * f], p + 3 * t[3 * f + 1], p + 3 * t[3 * f + 2]};
       // The facet normal from the winding (readers mostly ignore it, some check it).
@@ -100,7 +99,7 @@ Buffer<float> read_binary_corners(std::string_view bytes, std::uint32_t count) {
   Buffer<float> corners(std::size_t{9} * count);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t f = r.begin(); f != r.end(); ++f) {
-      const char* facet = bytes.data() + kHeaderBytes + 4 + kFacetBytes * f + 12;  // skip the stored normal
+      const char* facet = bytes.data() + kHeaderBytes + 4 + kStlFacetBytes * f + 12;  // skip the stored normal
       for (int k = 0; k < 9; ++k) {
         const std::uint32_t v = get_le32(facet + 4 * k);
         std::memcpy(&corners[9 * f + k], &v, 4);
@@ -171,7 +170,7 @@ Mesh read_stl(const std::string& path, std::string_view bytes) {
   // Binary files may also start with "solid"; their exact size gives them away.
   const bool has_count = bytes.size() >= kHeaderBytes + 4;
   const std::uint32_t declared = has_count ? get_le32(bytes.data() + kHeaderBytes) : 0;
-  const std::uint64_t binary_size = kHeaderBytes + 4 + std::uint64_t{kFacetBytes} * declared;
+  const std::uint64_t binary_size = kHeaderBytes + 4 + std::uint64_t{kStlFacetBytes} * declared;
   const bool binary = has_count && bytes.size() == binary_size;
   if (!binary && bytes.substr(0, 5) == "solid") return weld(read_ascii_corners(path, bytes));
   if (!has_count) throw_invalid(path, "too short for a binary STL (" + std::to_string(bytes.size()) + " bytes)");

@@ -136,7 +136,8 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
     (void)checked;
   });
   output.share(comm, rank);
-  const bool ply = !job.pieces && io::mesh_format_of(job.output) == io::MeshFormat::Ply;  // spooled (mpi/rank_spool.h)
+  const io::MeshFormat format = job.pieces ? io::MeshFormat::Drc : io::mesh_format_of(job.output);
+  const bool spooled = !job.pieces && is_spooled(format);  // mpi/rank_spool.h
 
   // The partition, the same on every rank.
   auto t = Clock::now();
@@ -152,7 +153,7 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
   me.ranges_seconds = seconds_since(t);
 
   // This rank's run, welded among itself: streamed into its spool (mpi/rank_spool.h)
-  // for a PLY, held (to repair it first, or to gather it) otherwise.
+  // for a PLY, OBJ or STL, held (to gather it, or for --pieces) otherwise.
   t = Clock::now();
   Mesh local;
   Buffer<std::uint64_t> vertex_edges;
@@ -160,26 +161,28 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
   RunRepairKeys repair_keys;
   std::unique_ptr<RankWeld> weld;
   std::unique_ptr<RankSpool> spool;
-  // With the repair pass the pieces come in the kernels' frame, unrepaired: a PLY's are
-  // oriented on their way into the spool, which keeps their keys for the pass's patches.
+  // With the repair pass the pieces come in the kernels' frame, unrepaired: spooled ones
+  // are oriented on their way into the spool, which keeps their keys for the pass's
+  // patches. Only a PLY keeps face groups; an STL spool keeps every vertex's position.
   const VolumeInfo& info = source->info();
   const Orientation orientation(info.origin, info.direction, info.level_set);
   std::unique_ptr<MeshSink> oriented;
   agree(comm, [&] {
-    if (ply) {
+    if (spooled) {
       weld = std::make_unique<RankWeld>(partition, rank);
-      spool = std::make_unique<RankSpool>(output.temporary() + ".rank" + std::to_string(rank),
-                                          "cannot write " + job.output, *weld, vertex_edges,
-                                          options.repair ? &repair_keys.triangle_cells : nullptr,
-                                          options.face_groups || !options.repair);
+      spool = std::make_unique<RankSpool>(
+          output.temporary() + ".rank" + std::to_string(rank), "cannot write " + job.output, *weld, vertex_edges,
+          options.repair ? &repair_keys.triangle_cells : nullptr,
+          format == io::MeshFormat::Ply && (options.face_groups || !options.repair),
+          format == io::MeshFormat::Stl ? SpoolVertices::All : SpoolVertices::Owned);
       if (options.repair) oriented = oriented_sink(*spool, orientation);
     }
     BrickStats stats;
-    const std::unique_ptr<MeshSink> memory = ply ? nullptr : mesh_memory_sink(local);
+    const std::unique_ptr<MeshSink> memory = spooled ? nullptr : mesh_memory_sink(local);
     extract_brick_run(*source, options, bricks,
                       BrickRun{&mine, &vertex_edges, job.pieces ? &per_brick : nullptr,
                                options.repair ? &repair_keys : nullptr},
-                      oriented ? *oriented : ply ? static_cast<MeshSink&>(*spool) : *memory, &stats);
+                      oriented ? *oriented : spooled ? static_cast<MeshSink&>(*spool) : *memory, &stats);
     me.bytes_read = double(stats.bytes_read);
     me.file_bytes_read = double(stats.file_bytes_read);
   });
@@ -190,12 +193,12 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
   // orients the repaired pieces.
   if (options.repair) {
     const RankRepairReport repaired =
-        ply ? repair_chain(comm, partition, *source, options, bricks, repair_keys.bad_cells)
+        spooled ? repair_chain(comm, partition, *source, options, bricks, repair_keys.bad_cells)
             : repair_across_ranks(comm, partition, *source, options, bricks, RankMesh{local, vertex_edges, repair_keys});
     repair_keys = RunRepairKeys{};
     const auto patched = Clock::now();
     agree(comm, [&] {
-      if (ply) {
+      if (spooled) {
         spool->patch(spool_patch(repaired.changes, info.dims, orientation));
         return;
       }
@@ -213,15 +216,15 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
     me.repair_step_held_bytes = repaired.step_held_bytes;
   }
   // What the output path holds of the mesh: the pipeline's largest piece when it
-  // streamed (a PLY), else the rank's whole mesh with its edges.
-  me.held_mesh_bytes = ply ? double(spool->held_bytes()) : double(mesh_bytes(local) + 8 * vertex_edges.size());
+  // streamed (PLY, OBJ, STL), else the rank's whole mesh with its edges.
+  me.held_mesh_bytes = spooled ? double(spool->held_bytes()) : double(mesh_bytes(local) + 8 * vertex_edges.size());
 
   // Owners, offsets, seam ids from the neighbours.
   t = Clock::now();
   agree(comm, [&] {
     if (!weld) weld = std::make_unique<RankWeld>(partition, rank, vertex_edges);
   });
-  std::uint64_t counts[2] = {weld->own_vertices(), ply ? spool->triangles() : local.triangle_count()};
+  std::uint64_t counts[2] = {weld->own_vertices(), spooled ? spool->triangles() : local.triangle_count()};
   std::uint64_t firsts[2] = {0, 0}, totals[2] = {0, 0};
   MPI_Exscan(counts, firsts, 2, MPI_UINT64_T, MPI_SUM, comm);
   if (rank == 0) firsts[0] = firsts[1] = 0;  // MPI_Exscan leaves rank 0's undefined
@@ -232,7 +235,7 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
     t = Clock::now();
     write_pieces(comm, rank, job, *source, grid, options, local, vertex_edges, per_brick, output);
     me.write_seconds = seconds_since(t);
-  } else if (ply) {
+  } else if (spooled) {
     agree(comm, [&] { weld->exchange(comm, firsts[0]); });
     me.weld_seconds = seconds_since(t);
     t = Clock::now();
@@ -240,11 +243,13 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
       if (totals[0] > std::numeric_limits<std::uint32_t>::max())
         throw Error(ErrorCode::Unsupported, "the mesh would have more than 2^32 - 1 vertices");
     });
-    agree(comm, [&] { write_ply_streamed(comm, output.temporary(), *spool, totals[0], totals[1]); });
+    agree(comm, [&] { write_spooled(comm, output.temporary(), job.output, format, *spool, totals[0], totals[1]); });
     agree(comm, [&] {
       if (rank == 0) output.commit();
     });
     me.spooled_bytes = double(spool->spooled_bytes());
+    me.position_cache_bytes = double(spool->position_cache_bytes());
+    me.position_bytes_read = double(spool->position_bytes_read());
     me.write_seconds = seconds_since(t);
   } else {
     agree(comm, [&] { weld->exchange(comm, firsts[0]); });

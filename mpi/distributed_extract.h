@@ -5,13 +5,14 @@
 //   then allgathered), the active bricks in the global order (accel/brick_order.h) cut
 //   into balanced contiguous runs (mpi/partition.h)
 //   ─► each rank extracts and welds its run with the out-of-core pipeline (accel/),
-//   reading only its bricks and their halos; for a PLY the pieces stream into the
-//   rank's spool as they come (mpi/rank_spool.h), so the rank holds no mesh part
+//   reading only its bricks and their halos; for a PLY, OBJ or STL the pieces stream
+//   into the rank's spool as they come (mpi/rank_spool.h), so the rank holds no mesh part
 //   (with the repair pass unrepaired, with their keys, and only the bad cells kept)
 //   ─► seam vertex ids from their owners, neighbours only (mpi/rank_weld.h, which keeps
 //   only the seam vertices)
-//   ─► one output file: PLY with MPI-IO, each rank copying its spool at its MPI_Exscan
-//   offsets in bounded chunks; other formats gathered to rank 0 (mpi/mesh_output.h)
+//   ─► one output file: PLY, OBJ, STL with MPI-IO, each rank copying its spool at its
+//   MPI_Exscan offsets in bounded chunks; .drc and .glb gathered to rank 0
+//   (mpi/mesh_output.h)
 //   ─► or, with `pieces`, a neuroglancer directory (io/precomputed_mesh.h): each rank
 //   encodes its own bricks' Draco fragments (no seam exchange: a fragment is one
 //   brick's triangles) and writes them with MPI-IO, rank 0 the manifest
@@ -67,10 +68,12 @@ struct RankReport {
   double ranges_seconds = 0, extract_seconds = 0, repair_seconds = 0, weld_seconds = 0, write_seconds = 0, seconds = 0;
   double max_rss_bytes = 0;
   // The output path's hold on the mesh: the largest mesh piece held at once (the
-  // pipeline's largest with a PLY, which streams, with its keys in the default mode; the
-  // rank's whole mesh and its edges otherwise), the seam lists of its weld, the bytes it
-  // spooled (PLY).
+  // pipeline's largest with a PLY, OBJ or STL, which stream, with its keys in the default
+  // mode; the rank's whole mesh and its edges otherwise), the seam lists of its weld, the
+  // bytes it spooled (PLY, OBJ, STL); for an STL the position cache's slots (at most
+  // PositionCache's 6 MiB) and the bytes it read from the positions spool.
   double held_mesh_bytes = 0, seam_held_bytes = 0, spooled_bytes = 0;
+  double position_cache_bytes = 0, position_bytes_read = 0;
   double threads = 0;
 };
 

@@ -10,6 +10,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
+#include <iterator>
 #include <limits>
 #include <new>
 
@@ -153,10 +155,111 @@ void OutputReservation::commit() {
   owner_ = false;
 }
 
-void write_ply_streamed(MPI_Comm comm, const std::string& temporary, const RankSpool& spool,
-                        std::uint64_t total_vertices, std::uint64_t total_triangles) {
+namespace {
+
+// One part of the file that every rank has a share of, one share after another in rank
+// order (PLY: the vertex records, then the face records; OBJ: the "v" lines, then the
+// "f" lines; STL: the facets). `produce` hands this rank's share to its argument in
+// order, in bounded chunks, on this thread (MPI is called from the main thread only).
+struct Section {
+  std::uint64_t bytes = 0;
+  bool counted = true;  // false: `bytes` is found by a counting pass (OBJ's text)
+  std::function<void(const io::WriteBytes&)> produce;
+};
+
+// The chunks a record formatter makes of the spool's pieces, formatted into one buffer
+// each (write_items formats on worker threads) and handed on from this thread.
+class Formatted {
+ public:
+  explicit Formatted(const io::WriteBytes& out) : out_(out) {}
+  template <class Format>
+  void operator()(Format&& format) {
+    bytes_.clear();
+    format([&](const char* data, std::size_t size) { bytes_.append(data, size); });
+    out_(bytes_.data(), bytes_.size());
+  }
+
+ private:
+  const io::WriteBytes& out_;
+  std::string bytes_;
+};
+
+// The file's header (written by rank 0) and this rank's sections, for each format.
+std::vector<Section> spooled_sections(io::MeshFormat format, RankSpool& spool, io::RecordLayout layout) {
+  const std::size_t face_chunk = kCopyBytes / io::ply_face_record_bytes(layout);
+  std::vector<Section> sections;
+  switch (format) {
+    case io::MeshFormat::Ply:
+      sections.push_back({spool.vertex_bytes(), true, [&spool](const io::WriteBytes& out) {
+                            spool.copy_vertices(out, kCopyBytes);
+                          }});
+      sections.push_back({spool.triangles() * io::ply_face_record_bytes(layout), true,
+                          [&spool, layout, face_chunk](const io::WriteBytes& out) {
+                            Formatted emit(out);
+                            spool.visit_triangles(
+                                [&](const MeshPiece& p) {
+                                  emit([&](const io::WriteBytes& w) { io::write_ply_faces(w, p, layout); });
+                                },
+                                layout.face_groups, face_chunk);
+                          }});
+      break;
+    case io::MeshFormat::Obj:
+      // Text: a line's length depends on its numbers, so the bytes are counted by
+      // formatting them once before the offsets are known.
+      sections.push_back({0, false, [&spool, layout](const io::WriteBytes& out) {
+                            Formatted emit(out);
+                            spool.visit_vertices(
+                                [&](const MeshPiece& p) {
+                                  emit([&](const io::WriteBytes& w) { io::write_obj_vertices(w, p, layout); });
+                                },
+                                kCopyBytes / 128);  // a "v" and a "vn" line take at most 107 bytes
+                          }});
+      sections.push_back({0, false, [&spool, layout](const io::WriteBytes& out) {
+                            Formatted emit(out);
+                            spool.visit_triangles(
+                                [&](const MeshPiece& p) {
+                                  emit([&](const io::WriteBytes& w) { io::write_obj_faces(w, p, layout); });
+                                },
+                                layout.face_groups, kCopyBytes / 72);  // an "f" line takes at most 71 bytes
+                          }});
+      break;
+    case io::MeshFormat::Stl:
+      sections.push_back({spool.triangles() * io::kStlFacetBytes, true, [&spool](const io::WriteBytes& out) {
+                            Formatted emit(out);
+                            spool.visit_facets(
+                                [&](const MeshPiece& p) {
+                                  emit([&](const io::WriteBytes& w) { io::write_stl_facets(w, p, p.positions); });
+                                },
+                                kCopyBytes / io::kStlFacetBytes);
+                          }});
+      break;
+    default: throw Error(ErrorCode::Internal, "this format is not spooled");
+  }
+  return sections;
+}
+
+std::string spooled_header(io::MeshFormat format, const std::string& target, std::uint64_t total_vertices,
+                           std::uint64_t total_triangles, io::RecordLayout layout) {
+  switch (format) {
+    case io::MeshFormat::Ply: return io::ply_header(total_vertices, total_triangles, layout);
+    case io::MeshFormat::Obj: return std::string(io::kObjHeader);
+    case io::MeshFormat::Stl: return io::stl_header(total_triangles, target);
+    default: throw Error(ErrorCode::Internal, "this format is not spooled");
+  }
+}
+
+}  // namespace
+
+bool is_spooled(io::MeshFormat format) {
+  return format == io::MeshFormat::Ply || format == io::MeshFormat::Obj || format == io::MeshFormat::Stl;
+}
+
+void write_spooled(MPI_Comm comm, const std::string& temporary, const std::string& target, io::MeshFormat format,
+                   RankSpool& spool, std::uint64_t total_vertices, std::uint64_t total_triangles) {
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
+  // The same on every rank (from the job's totals): it fails on all or none.
+  (void)spooled_header(format, target, total_vertices, total_triangles, {});
   std::string failure;
   io::RecordLayout layout;
   try {
@@ -164,17 +267,27 @@ void write_ply_streamed(MPI_Comm comm, const std::string& temporary, const RankS
   } catch (const Error& e) {
     failure = e.what();  // every rank still makes the collective calls below
   }
-  const std::string header = io::ply_header(total_vertices, total_triangles, layout);
-  // Where each rank's bytes go: its vertex records after the header and the earlier
-  // ranks' vertex records, its face records after all vertex records and the earlier
-  // ranks' face records.
-  std::uint64_t mine[2] = {spool.vertex_bytes(), spool.triangles() * io::ply_face_record_bytes(layout)};
-  std::uint64_t before[2] = {0, 0}, total[2] = {0, 0};
-  MPI_Exscan(mine, before, 2, MPI_UINT64_T, MPI_SUM, comm);
-  if (rank == 0) before[0] = before[1] = 0;  // MPI_Exscan leaves rank 0's undefined
-  MPI_Allreduce(mine, total, 2, MPI_UINT64_T, MPI_SUM, comm);
-  const MPI_Offset vertices_at = MPI_Offset(header.size() + before[0]);
-  const MPI_Offset faces_at = MPI_Offset(header.size() + total[0] + before[1]);
+  const std::string header = spooled_header(format, target, total_vertices, total_triangles, layout);
+  const std::vector<Section> sections = spooled_sections(format, spool, layout);
+  constexpr std::size_t kMostSections = 2;
+  std::uint64_t mine[kMostSections] = {0, 0};
+  for (std::size_t k = 0; k < sections.size(); ++k) {
+    mine[k] = sections[k].bytes;
+    if (sections[k].counted || !failure.empty()) continue;
+    try {
+      sections[k].produce([&](const char*, std::size_t size) { mine[k] += size; });
+    } catch (const Error& e) {
+      failure = e.what();
+    }
+  }
+  // Where each rank's share of a section goes: after the header, the earlier sections
+  // and the earlier ranks' shares of it.
+  std::uint64_t before[kMostSections] = {0, 0}, total[kMostSections] = {0, 0};
+  MPI_Exscan(mine, before, int(kMostSections), MPI_UINT64_T, MPI_SUM, comm);
+  if (rank == 0) std::fill(std::begin(before), std::end(before), 0);  // MPI_Exscan leaves rank 0's undefined
+  MPI_Allreduce(mine, total, int(kMostSections), MPI_UINT64_T, MPI_SUM, comm);
+  MPI_Offset at[kMostSections] = {MPI_Offset(header.size() + before[0]),
+                                  MPI_Offset(header.size() + total[0] + before[1])};
 
   // A file size limit (ulimit -f) is an I/O error here, like a full disk, not a signal
   // that kills the rank in the middle of the job.
@@ -194,26 +307,35 @@ void write_ply_streamed(MPI_Comm comm, const std::string& temporary, const RankS
   const int opened = MPI_File_open(comm, temporary.c_str(), MPI_MODE_WRONLY, MPI_INFO_NULL, &file);
   // Opening is collective and fails on every rank or none (the same file for all).
   if (opened != MPI_SUCCESS) throw Error(ErrorCode::IoError, "cannot write " + temporary + ": " + mpi_error_text(opened));
-  // Independent writes: each rank copies its records in chunks as it reads them.
-  auto write_at = [&](MPI_Offset at, const char* data, std::size_t size) {
+  // Independent writes: each rank copies its records in chunks as it formats them.
+  auto write_at = [&](MPI_Offset where, const char* data, std::size_t size) {
     if (!failure.empty()) return;
     MPI_Status status;
-    failure = write_failure(MPI_File_write_at(file, at, data, int(size), MPI_BYTE, &status), status, size);
+    failure = write_failure(MPI_File_write_at(file, where, data, int(size), MPI_BYTE, &status), status, size);
   };
   try {
     if (rank == 0) write_at(0, header.data(), header.size());
-    if (failure.empty())
-      spool.copy_vertices([&](std::uint64_t at, const char* d, std::size_t n) { write_at(vertices_at + MPI_Offset(at), d, n); },
-                          kCopyBytes);
-    if (failure.empty())
-      spool.copy_faces([&](std::uint64_t at, const char* d, std::size_t n) { write_at(faces_at + MPI_Offset(at), d, n); },
-                       layout, kCopyBytes);
+    for (std::size_t k = 0; k < sections.size() && failure.empty(); ++k) {
+      std::uint64_t written = 0;
+      sections[k].produce([&](const char* data, std::size_t size) {
+        write_at(at[k] + MPI_Offset(written), data, size);
+        written += size;
+      });
+      if (failure.empty() && written != mine[k])  // the offsets of every later share would be wrong
+        throw Error(ErrorCode::Internal, "a rank wrote " + std::to_string(written) + " bytes of a section it counted " +
+                                             std::to_string(mine[k]) + " bytes of");
+    }
   } catch (const Error& e) {
     if (failure.empty()) failure = e.what();
   }
   check(MPI_File_sync(file), "sync");
   check(MPI_File_close(&file), "close");
   if (!failure.empty()) throw Error(ErrorCode::IoError, "cannot write " + temporary + ": " + failure);
+}
+
+void write_ply_streamed(MPI_Comm comm, const std::string& temporary, RankSpool& spool, std::uint64_t total_vertices,
+                        std::uint64_t total_triangles) {
+  write_spooled(comm, temporary, temporary, io::MeshFormat::Ply, spool, total_vertices, total_triangles);
 }
 
 void write_bytes_collective(MPI_Comm comm, const std::string& temporary, const std::string& bytes) {

@@ -1,17 +1,22 @@
-// Writing the job's mesh. Binary PLY is written with MPI-IO without any rank holding its
-// part: every rank's pipeline streams its mesh into a spool (mpi/rank_spool.h: its owned
-// vertices as finished PLY vertex records, its triangles in rank-local ids, in two
-// unlinked files beside the target); then the ranks' record bytes are known, each
-// rank's offsets come from MPI_Exscan, and every rank copies its spool into the file in
-// chunks of 8 MiB (its faces put into global ids as they go, mpi/rank_weld.h),
-// rank 0 the header too, with the single-process writer's record formatters
-// (io/mesh_formats.h), so the file is byte-identical to the single-process one. Other
-// formats (.drc, .obj, .stl) are gathered to rank 0 (mpi/rank_part.h) and written there
-// by the single-process sink (rank 0 then holds the whole mesh). Either way the bytes go
-// to a temporary file beside the target that rank 0 renames over it once every rank is
-// done, and removes otherwise. A pieces directory (io/precomputed_mesh.h): every rank
-// writes its bricks' fragments into the data file at its offset (MPI_Exscan), rank 0
-// gathers their sizes and writes the manifest.
+// Writing the job's mesh. Binary PLY, OBJ and binary STL are written with MPI-IO without
+// any rank holding its part: every rank's pipeline streams its mesh into a spool
+// (mpi/rank_spool.h: its triangles in rank-local ids, and its owned vertices as finished
+// PLY vertex records, or for STL every local vertex's position, in unlinked files
+// beside the target); then each rank knows the bytes of its share of each section of
+// the file (PLY: the vertex records, then the face records; OBJ: the "v" lines, then the
+// "f" lines, counted by formatting them once, their lengths depending on the numbers;
+// STL: the facets), its offsets come from MPI_Exscan, and every rank copies its spool
+// into the file in chunks of 8 MiB, formatted as they go by the single-process writer's
+// record formatters (io/mesh_formats.h: faces in global ids, mpi/rank_weld.h; STL
+// facets with their corners' positions, read through a bounded cache), rank 0 the
+// header too (PLY's and STL's with the job's totals), so the file is byte-identical to
+// the single-process one. .drc (the Draco encoder takes the whole mesh) and .glb are
+// gathered to rank 0 (mpi/rank_part.h) and written there by the single-process sink
+// (rank 0 then holds the whole mesh). Either way the bytes go to a temporary file
+// beside the target that rank 0 renames over it once every rank is done, and removes
+// otherwise. A pieces directory (io/precomputed_mesh.h): every rank writes its bricks'
+// fragments into the data file at its offset (MPI_Exscan), rank 0 gathers their sizes
+// and writes the manifest.
 #pragma once
 
 #include <mpi.h>
@@ -20,6 +25,7 @@
 #include <vector>
 
 #include "edgegroups/edgegroups.h"
+#include "io/mesh_formats.h"
 #include "io/precomputed_mesh.h"
 #include "mpi/rank_part.h"
 #include "mpi/rank_spool.h"
@@ -50,17 +56,26 @@ class OutputReservation {
   bool owner_ = false;  // this rank created the file
 };
 
-// Collective: every rank's spooled records (finished, and its weld exchanged) into the
-// (reserved, empty) file `temporary` as one binary PLY of the job's totals. Holds at
-// a few 8 MiB chunks besides the spool. A file size limit gives
-// EFBIG here, not SIGXFSZ (ignored from the first call on); the environment variable
-// EG_MPI_TEST_FILE_SIZE_LIMIT (bytes), for tests, sets one before the copy. Throws Error(IoError) on the
-// ranks whose writes failed, after every rank has made the same MPI-IO calls.
-void write_ply_streamed(MPI_Comm comm, const std::string& temporary, const RankSpool& spool,
-                        std::uint64_t total_vertices, std::uint64_t total_triangles);
+// The formats written from the ranks' spools (write_spooled): .ply, .obj, .stl.
+bool is_spooled(io::MeshFormat format);
+
+// Collective: every rank's spooled records (finished, and its weld exchanged; a spool
+// keeping SpoolVertices::All for STL, Owned otherwise) into the (reserved, empty) file
+// `temporary` as one `format` file (is_spooled) of the job's totals; `target` names the
+// output in the messages of a header that cannot hold them (STL: 2^32 - 1 facets),
+// thrown alike on every rank. Holds a few 8 MiB chunks besides the spool (and for STL
+// its PositionCache). A file size limit gives EFBIG here, not SIGXFSZ (ignored from the
+// first call on); the environment variable EG_MPI_TEST_FILE_SIZE_LIMIT (bytes), for
+// tests, sets one before the copy. Throws Error(IoError) on the ranks whose writes (or
+// spool reads) failed, after every rank has made the same MPI-IO calls.
+void write_spooled(MPI_Comm comm, const std::string& temporary, const std::string& target, io::MeshFormat format,
+                   RankSpool& spool, std::uint64_t total_vertices, std::uint64_t total_triangles);
+// write_spooled of a binary PLY.
+void write_ply_streamed(MPI_Comm comm, const std::string& temporary, RankSpool& spool, std::uint64_t total_vertices,
+                        std::uint64_t total_triangles);
 
 // Collective: every rank's `bytes` into the (reserved, empty) file `temporary`, one
-// after another in rank order. Throws as write_ply_streamed.
+// after another in rank order. Throws as write_spooled.
 void write_bytes_collective(MPI_Comm comm, const std::string& temporary, const std::string& bytes);
 
 // Collective: every rank's fragment entries, received by rank 0 in rank order (empty on

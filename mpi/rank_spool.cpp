@@ -78,10 +78,36 @@ void SpoolFile::write_at(std::uint64_t at, const char* data, std::size_t size) {
   }
 }
 
+PositionCache::PositionCache(const SpoolFile& file, std::uint64_t count, std::size_t block_vertices, std::size_t slots)
+    : file_(file), count_(count), block_(block_vertices), tags_(slots, ~std::uint64_t(0)), slots_(slots) {}
+
+const float* PositionCache::at(std::uint64_t index) {
+  constexpr std::size_t kRecord = 3 * sizeof(float);
+  const std::uint64_t block = index / block_;
+  const std::size_t slot = std::size_t(block % tags_.size());
+  Buffer<float>& p = slots_[slot];
+  if (tags_[slot] != block) {
+    const std::uint64_t first = block * block_;
+    const std::size_t n = std::size_t(std::min<std::uint64_t>(block_, count_ - first));
+    raw_.resize(n * kRecord);
+    file_.read(first * kRecord, raw_.data(), raw_.size());
+    bytes_read_ += raw_.size();
+    if (p.empty()) held_bytes_ += block_ * kRecord;
+    p.resize(3 * block_);
+    for (std::size_t k = 0; k < 3 * n; ++k) {
+      const std::uint32_t bits = io::get_le32(raw_.data() + 4 * k);
+      std::memcpy(&p[k], &bits, sizeof bits);
+    }
+    tags_[slot] = block;
+  }
+  return p.data() + 3 * std::size_t(index - block * block_);
+}
+
 RankSpool::RankSpool(const std::string& prefix, const std::string& context, RankWeld& weld,
-                     Buffer<std::uint64_t>& vertex_edges, Buffer<std::uint64_t>* triangle_cells, bool face_groups)
+                     Buffer<std::uint64_t>& vertex_edges, Buffer<std::uint64_t>* triangle_cells, bool face_groups,
+                     SpoolVertices kept)
     : weld_(weld), edges_(vertex_edges), tally_(context), context_(context), vertices_(prefix + ".vertices", context),
-      faces_(prefix + ".faces", context), cells_(triangle_cells), face_groups_(face_groups) {
+      faces_(prefix + ".faces", context), cells_(triangle_cells), face_groups_(face_groups), kept_(kept) {
   if (cells_) {
     edge_keys_ = std::make_unique<SpoolFile>(prefix + ".edges", context);
     cell_keys_ = std::make_unique<SpoolFile>(prefix + ".cells", context);
@@ -105,23 +131,25 @@ void RankSpool::append(const MeshPiece& given) {
     cells_->clear();
   }
 
-  // The owned vertices, as the file has them, and the triangles, in local ids until the
-  // seam ids are known: a block at a time, so that a piece as large as a rank's whole
-  // mesh (the default mode's, mpi/distributed_extract.h) takes no copy of its size.
+  // The kept vertices, as the file has them (or their positions), and the triangles, in
+  // local ids until the seam ids are known: a block at a time, so that a piece as large
+  // as a rank's whole mesh (the default mode's, mpi/distributed_extract.h) takes no copy
+  // of its size.
+  const io::RecordLayout records = vertex_layout();
   for (std::size_t begin = 0; begin < piece.vertex_count; begin += kBlock) {
     const std::size_t end = std::min(piece.vertex_count, begin + kBlock);
     positions_.clear();
     normals_.clear();
     for (std::size_t v = begin; v < end; ++v) {
-      if (!weld_.add(edges[v])) continue;
+      if (!weld_.add(edges[v]) && kept_ == SpoolVertices::Owned) continue;
       positions_.insert(positions_.end(), piece.positions + 3 * v, piece.positions + 3 * v + 3);
-      if (layout.normals) normals_.insert(normals_.end(), piece.normals + 3 * v, piece.normals + 3 * v + 3);
+      if (records.normals) normals_.insert(normals_.end(), piece.normals + 3 * v, piece.normals + 3 * v + 3);
     }
-    MeshPiece owned;
-    owned.vertex_count = positions_.size() / 3;
-    owned.positions = positions_.data();
-    owned.normals = layout.normals ? normals_.data() : nullptr;
-    io::write_vertex_records([&](const char* data, std::size_t size) { vertices_.append(data, size); }, owned, layout);
+    MeshPiece kept;
+    kept.vertex_count = positions_.size() / 3;
+    kept.positions = positions_.data();
+    kept.normals = records.normals ? normals_.data() : nullptr;
+    io::write_vertex_records([&](const char* data, std::size_t size) { vertices_.append(data, size); }, kept, records);
   }
   edges_.clear();
   const std::size_t record = raw_face_bytes(layout.face_groups);
@@ -153,7 +181,10 @@ void RankSpool::finish() {
 void RankSpool::patch(const SpoolPatch& patch) {
   if (patch.empty()) return;
   if (!cells_) throw Error(ErrorCode::Internal, context_ + ": patching a spool without its keys");
-  const io::RecordLayout layout = tally_.layout();
+  const io::RecordLayout layout = tally_.layout(), records = vertex_layout();
+  const bool all = kept_ == SpoolVertices::All;
+  // Where local vertex `local`'s record is among the kept ones.
+  auto record_of = [&](std::size_t local) { return all ? std::uint64_t(local) : weld_.own_index(local); };
   constexpr std::uint32_t kNone = ~std::uint32_t(0);
   // The vertices the patched triangles' corners are (local ids), found with the vertices.
   std::unordered_map<std::uint64_t, std::uint32_t> corners;
@@ -162,34 +193,34 @@ void RankSpool::patch(const SpoolPatch& patch) {
       for (std::uint64_t key : t.corners) corners.emplace(key, kNone);
   // Each block of records is read, patched in memory and written back once (when it
   // has a patched record): a busy pass patches many.
-  const std::size_t vertex_record = io::vertex_record_bytes(layout);
+  const std::size_t vertex_record = io::vertex_record_bytes(records);
   Buffer<std::uint64_t> keys;
   std::string record, block;
   const std::uint64_t vertex_count = edge_keys_->size() / sizeof(std::uint64_t);
   for (std::uint64_t first = 0; first < vertex_count; first += kBlock) {
     keys.resize(std::size_t(std::min<std::uint64_t>(kBlock, vertex_count - first)));
     edge_keys_->read(first * sizeof(std::uint64_t), reinterpret_cast<char*>(keys.data()), keys.size() * sizeof(std::uint64_t));
-    // The owned records of these vertices: [own_index(first), own_index(first + n)).
-    const std::uint64_t own_first = weld_.own_index(std::size_t(first));
+    // The kept records of these vertices: [record_of(first), record_of(first + n)).
+    const std::uint64_t kept_first = record_of(std::size_t(first));
     block.clear();
     for (std::size_t i = 0; i < keys.size(); ++i) {
       const std::size_t local = std::size_t(first + i);
       if (const auto c = corners.find(keys[i]); c != corners.end()) c->second = std::uint32_t(local);
       const auto v = patch.vertices.find(keys[i]);
-      if (v == patch.vertices.end() || !weld_.owns(local)) continue;
+      if (v == patch.vertices.end() || !(all || weld_.owns(local))) continue;
       if (block.empty()) {
-        block.resize(std::size_t(weld_.own_index(std::size_t(first + keys.size())) - own_first) * vertex_record);
-        vertices_.read(own_first * vertex_record, block.data(), block.size());
+        block.resize(std::size_t(record_of(std::size_t(first + keys.size())) - kept_first) * vertex_record);
+        vertices_.read(kept_first * vertex_record, block.data(), block.size());
       }
       MeshPiece one;
       one.vertex_count = 1;
       one.positions = v->second.position.data();
-      one.normals = layout.normals ? v->second.normal.data() : nullptr;
+      one.normals = records.normals ? v->second.normal.data() : nullptr;
       record.clear();
-      io::write_vertex_records([&](const char* data, std::size_t size) { record.append(data, size); }, one, layout);
-      record.copy(block.data() + std::size_t(weld_.own_index(local) - own_first) * vertex_record, record.size());
+      io::write_vertex_records([&](const char* data, std::size_t size) { record.append(data, size); }, one, records);
+      record.copy(block.data() + std::size_t(record_of(local) - kept_first) * vertex_record, record.size());
     }
-    if (!block.empty()) vertices_.write_at(own_first * vertex_record, block.data(), block.size());
+    if (!block.empty()) vertices_.write_at(kept_first * vertex_record, block.data(), block.size());
   }
   // A patched cell's k-th triangle here is its k-th in the patch.
   std::unordered_map<std::uint64_t, std::size_t> seen;
@@ -224,46 +255,117 @@ void RankSpool::patch(const SpoolPatch& patch) {
       throw Error(ErrorCode::Internal, context_ + ": a repaired cell has fewer triangles here than the pass gave it");
 }
 
-void RankSpool::copy_vertices(const WriteAt& write, std::size_t chunk) const {
+io::RecordLayout RankSpool::vertex_layout() const {
+  if (kept_ == SpoolVertices::All) return {};
+  io::RecordLayout records = tally_.layout();
+  records.face_groups = false;
+  return records;
+}
+
+void RankSpool::copy_vertices(const io::WriteBytes& write, std::size_t chunk) const {
+  if (kept_ != SpoolVertices::Owned) throw Error(ErrorCode::Internal, context_ + ": this spool keeps no vertex records");
   std::string bytes;
   for (std::uint64_t at = 0; at < vertices_.size(); at += chunk) {
     bytes.resize(std::size_t(std::min<std::uint64_t>(chunk, vertices_.size() - at)));
     vertices_.read(at, bytes.data(), bytes.size());
-    write(at, bytes.data(), bytes.size());
+    write(bytes.data(), bytes.size());
   }
 }
 
-void RankSpool::copy_faces(const WriteAt& write, io::RecordLayout layout, std::size_t chunk) const {
+void RankSpool::visit_vertices(const VisitPiece& visit, std::size_t most) const {
+  if (kept_ != SpoolVertices::Owned) throw Error(ErrorCode::Internal, context_ + ": this spool keeps no vertex records");
+  const io::RecordLayout records = vertex_layout();
+  const std::size_t record = io::vertex_record_bytes(records);
+  const std::uint64_t count = vertices_.size() / record;
+  std::string raw;
+  Buffer<float> positions, normals;
+  for (std::uint64_t first = 0; first < count; first += most) {
+    const std::size_t n = std::size_t(std::min<std::uint64_t>(most, count - first));
+    raw.resize(n * record);
+    vertices_.read(first * record, raw.data(), raw.size());
+    positions.resize(3 * n);
+    normals.resize(records.normals ? 3 * n : 0);
+    for (std::size_t v = 0; v < n; ++v)
+      for (std::size_t k = 0; k < (records.normals ? 6u : 3u); ++k) {
+        const std::uint32_t bits = io::get_le32(raw.data() + v * record + 4 * k);
+        std::memcpy(k < 3 ? &positions[3 * v + k] : &normals[3 * v + k - 3], &bits, sizeof bits);
+      }
+    MeshPiece piece;
+    piece.vertex_count = n;
+    piece.positions = positions.data();
+    piece.normals = records.normals ? normals.data() : nullptr;
+    visit(piece);
+  }
+}
+
+namespace {
+
+// The spool's triangles [first, first + n) as rank-local ids (3 per triangle) and face
+// groups (when they have them), from `raw` (their records).
+void decode_faces(const std::string& raw, std::size_t n, bool groups, std::uint32_t* local, std::uint8_t* group) {
+  const std::size_t record = raw_face_bytes(groups);
+  for (std::size_t t = 0; t < n; ++t) {
+    std::memcpy(local + 3 * t, raw.data() + t * record, 3 * sizeof(std::uint32_t));
+    if (groups) group[t] = std::uint8_t(raw[t * record + 3 * sizeof(std::uint32_t)]);
+  }
+}
+
+}  // namespace
+
+void RankSpool::visit_triangles(const VisitPiece& visit, bool face_groups, std::size_t most) const {
   if (tally_.triangles() == 0) return;
-  if (layout.face_groups != tally_.layout().face_groups)
+  const bool groups = tally_.layout().face_groups;
+  if (face_groups != groups)
     throw Error(ErrorCode::Internal, context_ + ": this rank's triangles and the job's differ in face groups");
-  const std::size_t record = raw_face_bytes(layout.face_groups);
-  const std::size_t per_chunk = std::max<std::size_t>(1, chunk / io::ply_face_record_bytes(layout));
-  std::string raw, bytes;
+  const std::size_t record = raw_face_bytes(groups);
+  std::string raw;
   Buffer<std::uint32_t> triangles;
-  Buffer<std::uint8_t> groups;
-  std::uint64_t written = 0;
-  for (std::uint64_t first = 0; first < tally_.triangles(); first += per_chunk) {
-    const std::size_t n = std::size_t(std::min<std::uint64_t>(per_chunk, tally_.triangles() - first));
+  Buffer<std::uint8_t> group;
+  for (std::uint64_t first = 0; first < tally_.triangles(); first += most) {
+    const std::size_t n = std::size_t(std::min<std::uint64_t>(most, tally_.triangles() - first));
     raw.resize(n * record);
     faces_.read(first * record, raw.data(), raw.size());
     triangles.resize(3 * n);
-    groups.resize(layout.face_groups ? n : 0);
-    for (std::size_t t = 0; t < n; ++t) {
-      std::uint32_t local[3];
-      std::memcpy(local, raw.data() + t * record, sizeof local);
-      for (int k = 0; k < 3; ++k) triangles[3 * t + std::size_t(k)] = std::uint32_t(weld_.global_id(local[k]));
-      if (layout.face_groups) groups[t] = std::uint8_t(raw[t * record + sizeof local]);
-    }
+    group.resize(groups ? n : 0);
+    decode_faces(raw, n, groups, triangles.data(), group.data());
+    for (std::uint32_t& v : triangles) v = std::uint32_t(weld_.global_id(v));
     MeshPiece piece;
     piece.triangle_count = n;
     piece.triangles = triangles.data();
-    piece.face_groups = layout.face_groups ? groups.data() : nullptr;
-    bytes.clear();
-    io::write_ply_faces([&](const char* data, std::size_t size) { bytes.append(data, size); }, piece, layout);
-    write(written, bytes.data(), bytes.size());
-    written += bytes.size();
+    piece.face_groups = groups ? group.data() : nullptr;
+    visit(piece);
   }
+}
+
+void RankSpool::visit_facets(const VisitPiece& visit, std::size_t most) {
+  if (kept_ != SpoolVertices::All) throw Error(ErrorCode::Internal, context_ + ": this spool keeps no positions");
+  if (tally_.triangles() == 0) return;
+  const bool groups = tally_.layout().face_groups;
+  const std::size_t record = raw_face_bytes(groups);
+  PositionCache cache(vertices_, vertices_.size() / (3 * sizeof(float)));
+  std::string raw;
+  Buffer<std::uint32_t> local, corners;
+  Buffer<std::uint8_t> group;
+  Buffer<float> positions;
+  for (std::uint64_t first = 0; first < tally_.triangles(); first += most) {
+    const std::size_t n = std::size_t(std::min<std::uint64_t>(most, tally_.triangles() - first));
+    raw.resize(n * record);
+    faces_.read(first * record, raw.data(), raw.size());
+    local.resize(3 * n);
+    group.resize(groups ? n : 0);
+    decode_faces(raw, n, groups, local.data(), group.data());
+    positions.resize(9 * n);
+    for (std::size_t c = 0; c < 3 * n; ++c) std::memcpy(&positions[3 * c], cache.at(local[c]), 3 * sizeof(float));
+    for (std::size_t c = corners.size(); c < 3 * n; ++c) corners.push_back(std::uint32_t(c));
+    MeshPiece piece;
+    piece.vertex_count = 3 * n;
+    piece.positions = positions.data();
+    piece.triangle_count = n;
+    piece.triangles = corners.data();
+    visit(piece);
+  }
+  cache_held_bytes_ = cache.held_bytes();
+  cache_bytes_read_ = cache.bytes_read();
 }
 
 }  // namespace eg::mpi

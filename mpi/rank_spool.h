@@ -1,11 +1,15 @@
-// One rank's share of the job's binary PLY on its way to the file, out of memory: the
-// rank's pipeline streams its welded mesh into a RankSpool (a MeshSink), which keeps
-// the vertices the rank owns as finished PLY vertex records and its triangles in rank-
-// local vertex ids, each in a spool file beside the output, and hands each piece's seam
-// vertices to the rank's weld (mpi/rank_weld.h). Once the seam ids are exchanged and the
-// ranks' offsets known (mpi/mesh_output.h), the records are copied into the job's file
-// in bounded chunks, the faces put into global ids as they go. So a rank holds the
-// pipeline's pieces in flight and its seam lists, never its mesh part.
+// One rank's share of the job's mesh file (.ply, .obj, .stl) on its way to the file, out
+// of memory: the rank's pipeline streams its welded mesh into a RankSpool (a MeshSink),
+// which keeps its triangles in rank-local vertex ids and, for a format with a vertex
+// section (PLY, OBJ), the vertices the rank owns as finished binary PLY vertex records,
+// or, for STL, whose facets carry their corners' positions, every local vertex's
+// position (foreign ones too: the rank computed them as their owner did), each in a
+// spool file beside the output, and hands each piece's seam vertices to the rank's weld
+// (mpi/rank_weld.h). Once the seam ids are exchanged and the ranks' offsets known
+// (mpi/mesh_output.h), the spool hands its records back in bounded chunks, the faces in
+// global ids, for the format's writer to copy into the job's file. So a rank holds the
+// pipeline's pieces in flight, its seam lists and (STL) a bounded cache of positions,
+// never its mesh part.
 //
 // With the repair pass (the default mode) the pieces come unrepaired: the spool then
 // also keeps every local vertex's grid edge and every triangle's cell, and once the
@@ -59,9 +63,41 @@ class SpoolFile {
   std::uint64_t size_ = 0;  // appended, flushed or not
 };
 
-// Where copied bytes go: `size` bytes at `at`, counted from the start of the block
-// (the rank's vertex records, or its face records).
-using WriteAt = std::function<void(std::uint64_t at, const char* data, std::size_t size)>;
+// The positions of a spool file of position records (binary PLY vertex records without
+// normals: little-endian float32 x, y, z), by record index, read a block at a time into
+// a few direct-mapped slots. A run of a rank's triangles uses mostly recent vertices
+// (its bricks' and their earlier neighbours'), which the slots hold; a far one costs a
+// block read. So what it holds is bounded by the slots, whatever the file's size.
+class PositionCache {
+ public:
+  static constexpr std::size_t kBlockVertices = 4096, kSlots = 128;  // 6 MiB at most
+  // `count`: the records in `file` (flushed).
+  PositionCache(const SpoolFile& file, std::uint64_t count, std::size_t block_vertices = kBlockVertices,
+                std::size_t slots = kSlots);
+  // x, y, z of record `index` (< count), valid until the next call.
+  const float* at(std::uint64_t index);
+  // The bytes its slots took at most, and what it read from the file.
+  std::size_t held_bytes() const { return held_bytes_; }
+  std::uint64_t bytes_read() const { return bytes_read_; }
+
+ private:
+  const SpoolFile& file_;
+  std::uint64_t count_;
+  std::size_t block_;
+  std::vector<std::uint64_t> tags_;  // per slot: the block it holds, or ~0
+  std::vector<Buffer<float>> slots_;
+  std::string raw_;
+  std::size_t held_bytes_ = 0;
+  std::uint64_t bytes_read_ = 0;
+};
+
+// What a spool keeps of the vertices: the owned ones' records, in the job's layout, for
+// a vertex section (PLY, OBJ); or every local vertex's position, for facets (STL).
+enum class SpoolVertices { Owned, All };
+
+// Hands over one chunk of a spool's records (a piece of the rank's part), on the thread
+// that asked for them.
+using VisitPiece = std::function<void(const MeshPiece& piece)>;
 
 // Final values of some spooled records, in the file's frame (the repair pass's changes,
 // mpi/rank_repair.h: spool_patch).
@@ -89,9 +125,10 @@ class RankSpool final : public MeshSink {
   // `triangle_cells`, when given, is the buffer with each piece's triangle cells at its
   // end (RunRepairKeys::triangle_cells), taken and emptied the same way: the spool then
   // keeps the keys patch() needs (in ".edges" and ".cells"). Without `face_groups` the
-  // pieces' face groups are dropped.
+  // pieces' face groups are dropped. `kept`: what the ".vertices" spool keeps.
   RankSpool(const std::string& prefix, const std::string& context, RankWeld& weld, Buffer<std::uint64_t>& vertex_edges,
-            Buffer<std::uint64_t>* triangle_cells = nullptr, bool face_groups = true);
+            Buffer<std::uint64_t>* triangle_cells = nullptr, bool face_groups = true,
+            SpoolVertices kept = SpoolVertices::Owned);
 
   void append(const MeshPiece& piece) override;
   void finish() override;
@@ -99,27 +136,39 @@ class RankSpool final : public MeshSink {
   // The fields the rank's records have (io::PieceTally: fixed by the first piece with
   // vertices, and the first with triangles).
   io::RecordLayout layout() const { return tally_.layout(); }
+  SpoolVertices kept() const { return kept_; }
   bool any_vertices() const { return tally_.vertices() > 0; }
   bool any_triangles() const { return tally_.triangles() > 0; }
   std::uint64_t triangles() const { return tally_.triangles(); }
-  std::uint64_t vertex_bytes() const { return vertices_.size(); }
+  std::uint64_t vertex_bytes() const { return vertices_.size(); }  // the ".vertices" spool's
   std::uint64_t spooled_bytes() const { return vertices_.size() + faces_.size(); }
   // The largest mesh piece this sink held at once, in bytes (positions, normals,
   // triangles, face groups and edges): what the output path keeps of the mesh.
   std::size_t held_bytes() const { return held_bytes_; }
 
-  // After finish(), with the keys spooled: rewrites the records of the owned vertices on
-  // the patch's edges and of the triangles of its cells (a cell's k-th triangle in the
+  // After finish(), with the keys spooled: rewrites the records of the kept vertices on
+  // the patch's edges (owned, or all: SpoolVertices) and of the triangles of its cells (a cell's k-th triangle in the
   // spool is its k-th in the patch). Throws Error(Internal) when a patched cell here has
   // another number of triangles, or a corner on an edge without a vertex here.
   void patch(const SpoolPatch& patch);
 
-  // After finish(): the owned vertices' records, as they were formatted, in chunks of
-  // at most `chunk` bytes.
-  void copy_vertices(const WriteAt& write, std::size_t chunk) const;
-  // After finish() and weld.exchange(): the face records in global ids, formatted with
-  // `layout` (the job's), in chunks of at most `chunk` bytes of records.
-  void copy_faces(const WriteAt& write, io::RecordLayout layout, std::size_t chunk) const;
+  // After finish(), SpoolVertices::Owned: the owned vertices' records, as they were
+  // formatted (binary PLY), in chunks of at most `chunk` bytes, to `write` on this thread.
+  void copy_vertices(const io::WriteBytes& write, std::size_t chunk) const;
+  // The same records decoded: pieces of at most `most` vertices, positions and (when the
+  // rank's records have them) normals, no triangles.
+  void visit_vertices(const VisitPiece& visit, std::size_t most) const;
+  // After finish() and weld.exchange(): the triangles in global ids, with their face
+  // groups when `face_groups` (the job's layout: the rank's must agree), pieces of at
+  // most `most` triangles and no vertices.
+  void visit_triangles(const VisitPiece& visit, bool face_groups, std::size_t most) const;
+  // After finish(), SpoolVertices::All: the triangles with their corners' positions,
+  // pieces of at most `most` triangles, each of its own three vertices (triangle t is
+  // vertices 3t, 3t + 1, 3t + 2 of the piece's positions). Updates the cache figures.
+  void visit_facets(const VisitPiece& visit, std::size_t most);
+  // The position cache's figures of the last visit_facets (PositionCache).
+  std::size_t position_cache_bytes() const { return cache_held_bytes_; }
+  std::uint64_t position_bytes_read() const { return cache_bytes_read_; }
 
  private:
   RankWeld& weld_;
@@ -130,10 +179,16 @@ class RankSpool final : public MeshSink {
   Buffer<std::uint64_t>* cells_ = nullptr;  // with the keys: the pipeline's triangle cells
   std::unique_ptr<SpoolFile> edge_keys_, cell_keys_;
   const bool face_groups_;
+  const SpoolVertices kept_;
+  std::size_t cache_held_bytes_ = 0;
+  std::uint64_t cache_bytes_read_ = 0;
   // Scratch reused across pieces: the owned vertices of one.
   Buffer<float> positions_, normals_;
   std::string raw_;
   std::size_t held_bytes_ = 0;
+
+  // The fields of the ".vertices" spool's records: the rank's (Owned), positions only (All).
+  io::RecordLayout vertex_layout() const;
 };
 
 }  // namespace eg::mpi

@@ -49,6 +49,8 @@ nlohmann::json rank_json(const mpi::RankReport& r) {
           {"held_mesh_bytes", r.held_mesh_bytes},
           {"seam_held_bytes", r.seam_held_bytes},
           {"spooled_bytes", r.spooled_bytes},
+          {"position_cache_bytes", r.position_cache_bytes},
+          {"position_bytes_read", r.position_bytes_read},
           {"seconds", {{"ranges", r.ranges_seconds},
                        {"extract", r.extract_seconds},
                        {"repair", r.repair_seconds},
@@ -131,8 +133,8 @@ int main(int argc, char** argv) {
       "Every rank reads only its bricks (a contiguous run of the active bricks, in Morton order,\n"
       "or in slabs with the repair pass, balanced by an estimated cost) and their halos; seam\n"
       "vertices are welded between neighbouring ranks. The file equals `edgegroups extract\n"
-      "--memory-limit ...` byte for byte (same flags). .ply is written collectively with MPI-IO; .drc, .obj and .stl are\n"
-      "gathered to rank 0. Every mode of cube cells: with the repair pass (the default mode)\n"
+      "--memory-limit ...` byte for byte (same flags). .ply, .obj and .stl are written collectively\n"
+      "with MPI-IO, each rank streaming its part; .drc and .glb are gathered to rank 0. Every mode of cube cells: with the repair pass (the default mode)\n"
       "the ranks repair one after another, each its run of repair tiles (re-extracting the\n"
       "bricks of other ranks they reach), handing the pass's changes on point to point.\n"
       "--pieces (with --no-repair or --plain): OUT is a neuroglancer directory, each rank\n"

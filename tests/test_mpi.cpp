@@ -93,7 +93,7 @@ void expect_same_file(const std::string& input, const std::string& flags, int ra
   EXPECT_EQ(test::list_dir(tmp.path()).size(), 2u);  // no temporary left behind
 }
 
-// The default mode (the repair pass across the ranks), PLY and .drc: the same bytes as
+// The default mode (the repair pass across the ranks), any format: the same bytes as
 // the single process, and the same repair statistics in --stats. Returns the single
 // process's vertices changed by the pass.
 std::size_t expect_same_repaired_file(const std::string& input, const std::string& flags, int ranks,
@@ -156,7 +156,9 @@ TEST(Mpi, DefaultModeRepairAcrossRankSeamsSameBytes) {
 
 // The pass's changes patched into the spool in the file's frame: a mirrored and rotated
 // direction (positions and normals moved, triangles wound the other way) and a spacing,
-// with normals and face groups, where the pass moves about a thousand vertices.
+// with normals and face groups (what the format carries: OBJ no groups, STL neither),
+// where the pass moves about a thousand vertices, also at the rank seams (an STL spool
+// patches the positions of the foreign vertices too).
 TEST(Mpi, DefaultModeRepairUnderAMirroredDirectionSameBytes) {
   TempDir tmp;
   const std::string noisy = noisy_volume(tmp), header = tmp.file("mirror.mhd");
@@ -164,10 +166,10 @@ TEST(Mpi, DefaultModeRepairUnderAMirroredDirectionSameBytes) {
                            "ElementSpacing = 1 1 1.5\nTransformMatrix = -1 0 0 0 0.8 0.6 0 -0.6 0.8\n"
                            "Offset = 3 4 5\nElementDataFile = noisy_40x36x60_float32.raw\n");
   for (int ranks : {1, 2, 3})
-    for (const char* ext : {"ply", "drc"}) {
+    for (const std::string ext : {"ply", "drc", "obj", "stl"}) {
       SCOPED_TRACE(std::to_string(ranks) + " " + ext);
-      EXPECT_GT(expect_same_repaired_file(header, "--iso 0.2 --brick 32 --repair-threshold 0.5 --normals --face-groups",
-                                          ranks, ext),
+      const std::string carried = ext == "stl" ? "" : ext == "obj" ? " --normals" : " --normals --face-groups";
+      EXPECT_GT(expect_same_repaired_file(header, "--iso 0.2 --brick 32 --repair-threshold 0.5" + carried, ranks, ext),
                 1000u);
     }
 }
@@ -214,6 +216,7 @@ TEST(Mpi, NormalsAndFaceGroupsSameBytes) {
   for (int ranks : {2, 3}) {
     expect_same_file(volumes().closed, "--iso 0 --brick 8 --no-repair --normals --face-groups", ranks);
     expect_same_file(volumes().open, "--iso 0.1 --brick 16 --plain --normals", ranks);
+    expect_same_file(volumes().open, "--iso 0.1 --brick 16 --plain --normals", ranks, "obj");  // "vn", "f a//a"
   }
 }
 
@@ -344,20 +347,22 @@ TEST(Mpi, ADamagedBrickOnOneRankStopsEveryRank) {
   }
 }
 
-// A PLY part is streamed, not held: each rank's output path holds at most the
-// pipeline's largest piece (a brick's), far less than its part of the mesh, and the
+// A PLY, OBJ or STL part is streamed, not held: each rank's output path holds at most
+// the pipeline's largest piece (a brick's), far less than its part of the mesh, and the
 // rank's records went through its spool; the file is still the single process's. In
-// the default mode too: the pass's changes are patched into the spool.
-TEST(Mpi, PlyPartIsStreamedThroughTheSpool) {
+// the default mode too: the pass's changes are patched into the spool. An STL's facets
+// take their corners through the position cache, which holds at most its slots.
+void expect_part_streamed(const std::string& ext) {
   for (int ranks : {1, 2, 3})
     for (const char* mode : {"--plain", ""}) {
       SCOPED_TRACE(std::to_string(ranks) + " " + mode);
       TempDir tmp;
       const std::string common = "extract '" + volumes().closed + "' -q --iso 0 --brick 8 --memory-limit 64M " + mode;
-      ASSERT_EQ(test::run_cli(common + " -o '" + tmp.file("ref.ply") + "'").exit_code, 0);
-      const auto m = run_mpi(ranks, common + " -o '" + tmp.file("mpi.ply") + "' --stats '" + tmp.file("s.json") + "'");
+      const std::string ref = tmp.file("ref." + ext), out = tmp.file("mpi." + ext);
+      ASSERT_EQ(test::run_cli(common + " -o '" + ref + "'").exit_code, 0);
+      const auto m = run_mpi(ranks, common + " -o '" + out + "' --stats '" + tmp.file("s.json") + "'");
       ASSERT_EQ(m.exit_code, 0) << m.err;
-      EXPECT_TRUE(test::read_file(tmp.file("ref.ply")) == test::read_file(tmp.file("mpi.ply")));
+      EXPECT_TRUE(test::read_file(ref) == test::read_file(out));
       EXPECT_EQ(test::list_dir(tmp.path()).size(), 3u);  // no spool file, no temporary
       const auto j = nlohmann::json::parse(test::read_file(tmp.file("s.json")));
       for (const auto& r : j["mpi"]["per_rank"]) {
@@ -368,30 +373,46 @@ TEST(Mpi, PlyPartIsStreamedThroughTheSpool) {
         // volume a rank's part is a few bricks' pieces.)
         EXPECT_LT(r["held_mesh_bytes"].get<double>(), std::string(mode) == "--plain" ? part / 8 : part / 3);
         EXPECT_LT(r["seam_held_bytes"].get<double>(), part);
+        const double cache = r["position_cache_bytes"].get<double>(), read = r["position_bytes_read"].get<double>();
+        if (ext != "stl") {
+          EXPECT_EQ(cache + read, 0.0);
+          continue;
+        }
+        // Every corner's position came through the cache: each local vertex's at least once.
+        EXPECT_GT(cache, 0.0);
+        EXPECT_LE(cache, double(mpi::PositionCache::kSlots * mpi::PositionCache::kBlockVertices * 12));
+        EXPECT_GE(read, 12 * r["vertices"].get<double>());
       }
     }
 }
+
+TEST(Mpi, PlyPartIsStreamedThroughTheSpool) { expect_part_streamed("ply"); }
+TEST(Mpi, ObjPartIsStreamedThroughTheSpool) { expect_part_streamed("obj"); }
+TEST(Mpi, StlPartIsStreamedThroughTheSpool) { expect_part_streamed("stl"); }
 
 // A write failure half way through the copy into the job's file (a file size limit set
 // before the copy, EG_MPI_TEST_FILE_SIZE_LIMIT, below the file's size but above any spool
 // file's: MPI-IO gets EFBIG): every rank exits non-zero, one message, and neither the
 // output, nor its temporary, nor a spool file is left.
 TEST(Mpi, AWriteFailureMidCopyLeavesNoFile) {
-  TempDir ref_dir;
-  const std::string common = "extract '" + volumes().closed + "' -q --iso 0 --brick 8 --memory-limit 64M --plain";
-  const std::string ref = ref_dir.file("ref.ply");
-  ASSERT_EQ(test::run_cli(common + " -o '" + ref + "' --stats '" + ref_dir.file("ref.json") + "'").exit_code, 0);
-  const std::size_t size = test::read_file(ref).size();
-  const auto vertices = nlohmann::json::parse(test::read_file(ref_dir.file("ref.json")))["vertices"].get<std::size_t>();
-  // The largest spool file is one rank's faces (12 bytes a triangle): below this.
-  const std::size_t limit = size - 6 * vertices;
-  for (int ranks : {1, 2, 3}) {
-    SCOPED_TRACE(ranks);
-    TempDir out;
-    const auto r = run_mpi(ranks, "extract '" + volumes().closed + "' -q --iso 0 --brick 8 --memory-limit 64M --plain -o '" +
-                                      out.file("m.ply") + "'",
-                           "-x EG_MPI_TEST_FILE_SIZE_LIMIT=" + std::to_string(limit) + " ");
-    expect_clean_failure(r, out, "cannot write", true);
+  for (const char* ext : {"ply", "stl", "obj"}) {
+    SCOPED_TRACE(ext);
+    TempDir ref_dir;
+    const std::string common = "extract '" + volumes().closed + "' -q --iso 0 --brick 8 --memory-limit 64M --plain";
+    const std::string ref = ref_dir.file(std::string("ref.") + ext);
+    ASSERT_EQ(test::run_cli(common + " -o '" + ref + "' --stats '" + ref_dir.file("ref.json") + "'").exit_code, 0);
+    const std::size_t size = test::read_file(ref).size();
+    const auto vertices = nlohmann::json::parse(test::read_file(ref_dir.file("ref.json")))["vertices"].get<std::size_t>();
+    // The largest spool file is one rank's faces (12 bytes a triangle): below this. (An
+    // STL has 50 bytes a triangle, an OBJ at least 8 a triangle and 20 a vertex.)
+    const std::size_t limit = std::string(ext) == "ply" ? size - 6 * vertices : size / 2;
+    for (int ranks : {1, 2, 3}) {
+      SCOPED_TRACE(ranks);
+      TempDir out;
+      const auto r = run_mpi(ranks, common + " -o '" + out.file(std::string("m.") + ext) + "'",
+                             "-x EG_MPI_TEST_FILE_SIZE_LIMIT=" + std::to_string(limit) + " ");
+      expect_clean_failure(r, out, "cannot write", true);
+    }
   }
 }
 
@@ -412,6 +433,30 @@ TEST(MpiSpool, SpoolFileHasNoPathAndReadsBack) {
   EXPECT_TRUE(back == data.substr(data.size() - 3000));
   EXPECT_THROW(f.read(data.size() - 10, back.data(), 20), Error);  // past its end
   EXPECT_THROW(mpi::SpoolFile(tmp.file("no/dir/x"), "cannot write x"), Error);
+}
+
+// The position cache gives back every record of its file, by any order of indices, with
+// few slots: a block read on a miss, never more than its slots held.
+TEST(MpiSpool, PositionCacheReadsBackEveryPositionWithFewSlots) {
+  TempDir tmp;
+  mpi::SpoolFile f(tmp.file(".positions"), "cannot write m.stl");
+  constexpr std::size_t kCount = 1000, kBlock = 16, kSlots = 4;
+  std::vector<float> truth(3 * kCount);
+  for (std::size_t i = 0; i < truth.size(); ++i) truth[i] = float(i) * 0.37f - 11.0f;
+  f.append(reinterpret_cast<const char*>(truth.data()), truth.size() * sizeof(float));  // little-endian hosts
+  f.flush();
+  mpi::PositionCache cache(f, kCount, kBlock, kSlots);
+  for (std::size_t i = 0; i < kCount; ++i)  // in order: each block read once
+    ASSERT_EQ(std::vector<float>(cache.at(i), cache.at(i) + 3), std::vector<float>(&truth[3 * i], &truth[3 * i + 3])) << i;
+  EXPECT_EQ(cache.bytes_read(), 12u * kCount);
+  std::mt19937 rng(5);
+  for (int k = 0; k < 5000; ++k) {
+    const std::size_t i = rng() % kCount;
+    const float* p = cache.at(i);
+    ASSERT_EQ(std::vector<float>(p, p + 3), std::vector<float>(&truth[3 * i], &truth[3 * i + 3])) << i;
+  }
+  EXPECT_EQ(cache.held_bytes(), kSlots * kBlock * 12);
+  EXPECT_GT(cache.bytes_read(), 12u * kCount);  // misses read their blocks again
 }
 
 TEST(MpiPartition, RunsAreContiguousAndBalanced) {

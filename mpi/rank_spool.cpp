@@ -298,62 +298,45 @@ void RankSpool::visit_vertices(const VisitPiece& visit, std::size_t most) const 
   }
 }
 
-namespace {
-
-// The spool's triangles [first, first + n) as rank-local ids (3 per triangle) and face
-// groups (when they have them), from `raw` (their records).
-void decode_faces(const std::string& raw, std::size_t n, bool groups, std::uint32_t* local, std::uint8_t* group) {
-  const std::size_t record = raw_face_bytes(groups);
-  for (std::size_t t = 0; t < n; ++t) {
-    std::memcpy(local + 3 * t, raw.data() + t * record, 3 * sizeof(std::uint32_t));
-    if (groups) group[t] = std::uint8_t(raw[t * record + 3 * sizeof(std::uint32_t)]);
-  }
-}
-
-}  // namespace
-
-void RankSpool::visit_triangles(const VisitPiece& visit, bool face_groups, std::size_t most) const {
-  if (tally_.triangles() == 0) return;
-  const bool groups = tally_.layout().face_groups;
-  if (face_groups != groups)
-    throw Error(ErrorCode::Internal, context_ + ": this rank's triangles and the job's differ in face groups");
-  const std::size_t record = raw_face_bytes(groups);
-  std::string raw;
-  Buffer<std::uint32_t> triangles;
-  Buffer<std::uint8_t> group;
-  for (std::uint64_t first = 0; first < tally_.triangles(); first += most) {
-    const std::size_t n = std::size_t(std::min<std::uint64_t>(most, tally_.triangles() - first));
-    raw.resize(n * record);
-    faces_.read(first * record, raw.data(), raw.size());
-    triangles.resize(3 * n);
-    group.resize(groups ? n : 0);
-    decode_faces(raw, n, groups, triangles.data(), group.data());
-    for (std::uint32_t& v : triangles) v = std::uint32_t(weld_.global_id(v));
-    MeshPiece piece;
-    piece.triangle_count = n;
-    piece.triangles = triangles.data();
-    piece.face_groups = groups ? group.data() : nullptr;
-    visit(piece);
-  }
-}
-
-void RankSpool::visit_facets(const VisitPiece& visit, std::size_t most) {
-  if (kept_ != SpoolVertices::All) throw Error(ErrorCode::Internal, context_ + ": this spool keeps no positions");
-  if (tally_.triangles() == 0) return;
+void RankSpool::visit_local_triangles(std::size_t most, const LocalTriangles& visit) const {
   const bool groups = tally_.layout().face_groups;
   const std::size_t record = raw_face_bytes(groups);
-  PositionCache cache(vertices_, vertices_.size() / (3 * sizeof(float)));
   std::string raw;
-  Buffer<std::uint32_t> local, corners;
+  Buffer<std::uint32_t> local;
   Buffer<std::uint8_t> group;
-  Buffer<float> positions;
   for (std::uint64_t first = 0; first < tally_.triangles(); first += most) {
     const std::size_t n = std::size_t(std::min<std::uint64_t>(most, tally_.triangles() - first));
     raw.resize(n * record);
     faces_.read(first * record, raw.data(), raw.size());
     local.resize(3 * n);
     group.resize(groups ? n : 0);
-    decode_faces(raw, n, groups, local.data(), group.data());
+    for (std::size_t t = 0; t < n; ++t) {
+      std::memcpy(local.data() + 3 * t, raw.data() + t * record, 3 * sizeof(std::uint32_t));
+      if (groups) group[t] = std::uint8_t(raw[t * record + 3 * sizeof(std::uint32_t)]);
+    }
+    visit(n, local, groups ? group.data() : nullptr);
+  }
+}
+
+void RankSpool::visit_triangles(const VisitPiece& visit, bool face_groups, std::size_t most) const {
+  if (face_groups != tally_.layout().face_groups && tally_.triangles() > 0)
+    throw Error(ErrorCode::Internal, context_ + ": this rank's triangles and the job's differ in face groups");
+  visit_local_triangles(most, [&](std::size_t n, Buffer<std::uint32_t>& triangles, const std::uint8_t* groups) {
+    for (std::uint32_t& v : triangles) v = std::uint32_t(weld_.global_id(v));
+    MeshPiece piece;
+    piece.triangle_count = n;
+    piece.triangles = triangles.data();
+    piece.face_groups = groups;
+    visit(piece);
+  });
+}
+
+void RankSpool::visit_facets(const VisitPiece& visit, std::size_t most) {
+  if (kept_ != SpoolVertices::All) throw Error(ErrorCode::Internal, context_ + ": this spool keeps no positions");
+  PositionCache cache(vertices_, vertices_.size() / (3 * sizeof(float)));
+  Buffer<std::uint32_t> corners;
+  Buffer<float> positions;
+  visit_local_triangles(most, [&](std::size_t n, Buffer<std::uint32_t>& local, const std::uint8_t*) {
     positions.resize(9 * n);
     for (std::size_t c = 0; c < 3 * n; ++c) std::memcpy(&positions[3 * c], cache.at(local[c]), 3 * sizeof(float));
     for (std::size_t c = corners.size(); c < 3 * n; ++c) corners.push_back(std::uint32_t(c));
@@ -363,7 +346,7 @@ void RankSpool::visit_facets(const VisitPiece& visit, std::size_t most) {
     piece.triangle_count = n;
     piece.triangles = corners.data();
     visit(piece);
-  }
+  });
   cache_held_bytes_ = cache.held_bytes();
   cache_bytes_read_ = cache.bytes_read();
 }

@@ -189,6 +189,10 @@ class RankSpool final : public MeshSink {
 
   // The fields of the ".vertices" spool's records: the rank's (Owned), positions only (All).
   io::RecordLayout vertex_layout() const;
+  // The spooled triangles in order, `most` at a time: their count, their rank-local ids
+  // (3 each, the visitor may rewrite them) and face groups (null without).
+  using LocalTriangles = std::function<void(std::size_t n, Buffer<std::uint32_t>& local, const std::uint8_t* groups)>;
+  void visit_local_triangles(std::size_t most, const LocalTriangles& visit) const;
 };
 
 }  // namespace eg::mpi

@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "accel/brick_fragments.h"
+#include "accel/extract_checks.h"
 #include "accel/extract_pieces.h"
 #include "accel/pipeline.h"
 #include "edgegroups/edgegroups.h"
@@ -63,28 +64,6 @@ void warn_if_threads_clamped(ExtractReport& report, int threads) {
 
 std::string dims_text(const Dims& d) {
   return std::to_string(d[0]) + " x " + std::to_string(d[1]) + " x " + std::to_string(d[2]);
-}
-
-// Refuses what the output format cannot carry, naming the formats that can.
-void check_output_carries(const FileExtraction& job) {
-  const MeshFormatInfo format = mesh_format_carries(job.output, job.write);
-  auto refuse = [&](const char* what, bool MeshFormatInfo::*field) {
-    std::string can;
-    for (const char* ext : {".ply", ".obj", ".stl", ".drc", ".glb"}) {
-      MeshWriteOptions plain = job.write;
-      plain.draco = false;
-      const std::string name = std::string("x") + ext;
-      if (mesh_format_carries(name, job.write).*field)
-        can += std::string(can.empty() ? "" : ", ") + ext;
-      else if (mesh_format_carries(name, plain).*field)
-        can += std::string(can.empty() ? "" : ", ") + ext + " without Draco";
-    }
-    throw Error(ErrorCode::InvalidArgument, "cannot write " + job.output + ": " + format.name + " cannot carry " + what +
-                                                " (write " + can + ")");
-  };
-  if (job.options.normals && !format.normals) refuse("normals", &MeshFormatInfo::normals);
-  if (job.options.face_groups && !format.face_groups) refuse("face groups", &MeshFormatInfo::face_groups);
-  if (!job.values.empty() && !format.values) refuse("per-vertex values", &MeshFormatInfo::values);
 }
 
 // What a pieces directory cannot take: fragments carry positions only, and come from
@@ -298,6 +277,27 @@ std::vector<ExtractReport> extract_out_of_core(const FileExtraction& job,
 }
 
 }  // namespace
+
+void check_output_carries(const FileExtraction& job) {
+  const MeshFormatInfo format = mesh_format_carries(job.output, job.write);
+  auto refuse = [&](const char* what, bool MeshFormatInfo::*field) {
+    std::string can;
+    for (const char* ext : {".ply", ".obj", ".stl", ".drc", ".glb"}) {
+      MeshWriteOptions plain = job.write;
+      plain.draco = false;
+      const std::string name = std::string("x") + ext;
+      if (mesh_format_carries(name, job.write).*field)
+        can += std::string(can.empty() ? "" : ", ") + ext;
+      else if (mesh_format_carries(name, plain).*field)
+        can += std::string(can.empty() ? "" : ", ") + ext + " without Draco";
+    }
+    throw Error(ErrorCode::InvalidArgument, "cannot write " + job.output + ": " + format.name + " cannot carry " + what +
+                                                " (write " + can + ")");
+  };
+  if (job.options.normals && !format.normals) refuse("normals", &MeshFormatInfo::normals);
+  if (job.options.face_groups && !format.face_groups) refuse("face groups", &MeshFormatInfo::face_groups);
+  if (!job.values.empty() && !format.values) refuse("per-vertex values", &MeshFormatInfo::values);
+}
 
 std::string isovalue_path(const std::string& pattern, double iso) {
   char text[64];

@@ -10,6 +10,7 @@
 
 #include "accel/brick_fragments.h"
 #include "accel/brick_order.h"
+#include "accel/extract_checks.h"
 #include "accel/pipeline.h"
 #include "engine/brick_ranges.h"
 #include "engine/orientation.h"
@@ -122,6 +123,11 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
       io::precomputed_grid(VolumeInfo{}, 1, job.write.draco_bits);  // 10 or 16 bits
     } else {
       io::mesh_format_of(job.output);
+      FileExtraction carried;  // refused as `edgegroups extract` refuses it
+      carried.output = job.output;
+      carried.options = options;
+      carried.write = job.write;
+      check_output_carries(carried);
     }
     if (rank == 0) {
       output.reserve(job.pieces ? io::prepare_precomputed_dir(job.output) : job.output);

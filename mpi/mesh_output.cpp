@@ -184,7 +184,7 @@ class Formatted {
   std::string bytes_;
 };
 
-// The file's header (written by rank 0) and this rank's sections, for each format.
+// This rank's sections of a `format` file.
 std::vector<Section> spooled_sections(io::MeshFormat format, RankSpool& spool, io::RecordLayout layout) {
   const std::size_t face_chunk = kCopyBytes / io::ply_face_record_bytes(layout);
   std::vector<Section> sections;

@@ -321,6 +321,13 @@ TEST(Mpi, MissingInputAndBadOutputFailOnce) {
                        out, "no/m.ply");
   expect_clean_failure(run_mpi(2, "extract '" + volumes().closed + "' -q --iso 0 --plain -o '" + out.file("m.xyz") + "'"),
                        out, "m.xyz");
+  // What the format cannot carry, refused as by `edgegroups extract` (tests/test_cli_outputs.cpp).
+  expect_clean_failure(run_mpi(2, "extract '" + volumes().closed + "' -q --iso 0 --plain --normals -o '" +
+                                      out.file("m.stl") + "'"),
+                       out, "STL cannot carry normals (write .ply, .obj, .drc, .glb)");
+  expect_clean_failure(run_mpi(2, "extract '" + volumes().closed + "' -q --iso 0 --plain --face-groups -o '" +
+                                      out.file("m.obj") + "'"),
+                       out, "OBJ cannot carry face groups");
 }
 
 // A .vdb with damaged bytes in one of its tile grids (six 64^3 tiles; the damage hits a

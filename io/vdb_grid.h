@@ -24,11 +24,14 @@ using StorageGrid = std::conditional_t<
     std::conditional_t<std::is_same_v<T, std::int32_t>, openvdb::Int32Grid,
                        std::conditional_t<std::is_same_v<T, std::uint32_t>, openvdb::Int64Grid, openvdb::FloatGrid>>>;
 
-// Format 3: one grid per tile, each holding an apron (TileLayout below). Format 2 is read
-// still: the same with an apron of 0 below and 1 above (kFormat2Apron) and no apron keys.
-// Format 1, one grid per z-slab of brick layers, is refused: convert again.
-inline constexpr int kFormatVersion = 3;
+// Format 4: one grid per tile, its tree the tile's own samples at grid index = sample
+// index, its apron (TileLayout below) in the grid's kApronKey string (io/vdb_apron.h).
+// Formats 3 and 2 are read still: the apron in the tree (grid index = sample index +
+// apron.below), format 2 with an apron of 0 below and 1 above (kFormat2Apron) and no
+// apron keys. Format 1, one grid per z-slab of brick layers, is refused: convert again.
+inline constexpr int kFormatVersion = 4;
 inline constexpr int kOldestReadFormat = 2;
+inline constexpr int kFirstApronBesideFormat = 4;
 inline constexpr const char* kFormatKey = "edgegroups_format";
 inline constexpr const char* kDimsKey = "edgegroups_dims";
 inline constexpr const char* kTypeKey = "edgegroups_voxel_type";
@@ -42,6 +45,7 @@ inline constexpr const char* kBoxMinKey = "edgegroups_box_min";
 inline constexpr const char* kBoxMaxKey = "edgegroups_box_max";
 inline constexpr const char* kApronBelowKey = "edgegroups_apron_below";  // format 3, first grid
 inline constexpr const char* kApronAboveKey = "edgegroups_apron_above";
+inline constexpr const char* kApronKey = "edgegroups_apron";  // format 4, every grid with an apron
 
 // The samples each tile grid holds past its own tile on each axis (clipped to the volume),
 // so that whatever a brick of cells inside the tile reads is in that one grid.
@@ -53,16 +57,21 @@ inline constexpr Apron kFormat2Apron{0, 1};
 
 // Where tiles lie, for the writer and the reader: tile t of `tile` samples per edge holds,
 // on an axis of n samples, samples [t tile - below, t tile + tile - 1 + above] clipped to
-// [0, n - 1]. Grid index = sample index + apron.below on every axis, so that the held box
-// of every tile but the first starts on a leaf (8^3) boundary: the samples below a tile
-// then share leaves with the tile's own, and only the + sides add leaves (as many as a
-// one-sample apron there). Format 2 (below 0) has index = sample index.
+// [0, n - 1]. Format 4 (`beside`) stores the tile's own samples [t tile, t tile + tile - 1]
+// in its tree at grid index = sample index, 8^3 leaves per 64^3 tile, and the rest beside
+// it (io/vdb_apron.h). Formats 2 and 3 store the whole held box in the tree at grid index
+// = sample index + apron.below, so that the held box of every tile but the first starts on
+// a leaf boundary: a 64^3 tile then has 9^3 leaves.
 struct TileLayout {
   std::int64_t tile = 64;
   Apron apron;
+  bool beside = false;  // format 4: the apron is not in the tree
   std::int64_t held_lo(std::int64_t t) const { return std::max<std::int64_t>(0, t * tile - apron.below); }
   std::int64_t held_hi(std::int64_t t, std::int64_t n) const { return std::min(n - 1, t * tile + tile - 1 + apron.above); }
-  int index_offset() const { return apron.below; }
+  // The samples the tree holds on one axis.
+  std::int64_t tree_lo(std::int64_t t) const { return beside ? t * tile : held_lo(t); }
+  std::int64_t tree_hi(std::int64_t t, std::int64_t n) const { return beside ? std::min(n - 1, t * tile + tile - 1) : held_hi(t, n); }
+  int index_offset() const { return beside ? 0 : apron.below; }
 };
 
 // The apron `edgegroups brick` writes: the widest placement halo any run asks for (the

@@ -11,6 +11,7 @@
 #include "engine/brick_grid.h"
 #include "engine/voxel_dispatch.h"
 #include "io/tile_cache.h"
+#include "io/vdb_apron.h"
 #include "io/vdb_box_copy.h"
 #include "io/vdb_sources.h"
 #include "io/volume_payload.h"
@@ -129,11 +130,20 @@ class TiledSource final : public VolumeSource {
     return box;
   }
 
+  // The samples tile t's tree holds (all it holds but format 4's apron).
+  IndexBox tree_box(const Dims& t) const {
+    IndexBox box;
+    for (int axis = 0; axis < 3; ++axis) {
+      box.lo[axis] = layout_.tree_lo(t[axis]);
+      box.hi[axis] = layout_.tree_hi(t[axis], info_.dims[axis]);
+    }
+    return box;
+  }
+
   // Tile t's grid, with its box checked against the tile's.
   openvdb::GridBase::Ptr load_grid(const Dims& t) const {
     const std::size_t index = tile_index(t);
-    const IndexBox held = held_box(t);
-    IndexBox nodes = held;  // in grid indices: the tile's nodes must be there
+    IndexBox nodes = tree_box(t);  // in grid indices: the tile's nodes must be there
     for (int axis = 0; axis < 3; ++axis) {
       nodes.lo[axis] += layout_.index_offset();
       nodes.hi[axis] += layout_.index_offset();
@@ -143,6 +153,27 @@ class TiledSource final : public VolumeSource {
     file_bytes_ += std::uint64_t(gd.getEndPos() - gd.getGridPos());
     check_box(*grid, t);
     return grid;
+  }
+
+  // Format 4: the apron of `grid` (tile t, whose held samples `tile` receives) from its
+  // kApronKey string into `tile`.
+  void copy_apron(const openvdb::GridBase& grid, const Dims& t, DenseTile& tile) const {
+    const IndexBox held = held_box(t), own = tree_box(t);
+    if (held.lo == own.lo && held.hi == own.hi) return;
+    const auto* stored = meta<openvdb::StringMetadata>(grid, kApronKey);
+    if (!stored) bad_metadata("grid '" + grid.getName() + "' lacks its apron (" + kApronKey + ")");
+    const std::size_t vs = voxel_size(info_.type);
+    Buffer<unsigned char> bytes(std::size_t(apron_samples(held, own)) * vs);
+    if (const auto problem = decode_apron(stored->value(), bytes.data(), bytes.size()))
+      bad_metadata("grid '" + grid.getName() + "': " + *problem);
+    const unsigned char* from = bytes.data();
+    for_each_apron_run(held, own, [&](std::int64_t z, std::int64_t y, std::int64_t x0, std::int64_t count) {
+      const std::size_t n = std::size_t(count) * vs;
+      std::memcpy(tile.samples.data() + std::size_t(((z - held.lo[2]) * tile.n[1] + (y - held.lo[1])) * tile.n[0] +
+                                                    (x0 - held.lo[0])) * vs,
+                  from, n);
+      from += n;
+    });
   }
 
   // That grid `grid` of tile t holds the samples the layout gives it.
@@ -160,16 +191,22 @@ class TiledSource final : public VolumeSource {
     return cache_.get(tile_index(t), [&] {
       const openvdb::GridBase::Ptr grid = load_grid(t);
       auto tile = std::make_shared<DenseTile>();
-      const IndexBox held = held_box(t);
-      Dims at{};  // in grid indices
+      const IndexBox held = held_box(t), tree = tree_box(t);
+      Dims at{}, part{};  // the tree's box: where in grid indices, how many samples
       for (int axis = 0; axis < 3; ++axis) {
         tile->lo[axis] = held.lo[axis];
         tile->n[axis] = held.hi[axis] - held.lo[axis] + 1;
-        at[axis] = held.lo[axis] + layout_.index_offset();
+        at[axis] = tree.lo[axis] + layout_.index_offset();
+        part[axis] = tree.hi[axis] - tree.lo[axis] + 1;
       }
       const Dims& n = tile->n;
-      tile->samples.resize(std::size_t(n[0] * n[1] * n[2]) * voxel_size(info_.type));
-      copy_grid(*grid, at, n, tile->samples.data(), n[0], n[0] * n[1]);
+      const std::size_t vs = voxel_size(info_.type);
+      tile->samples.resize(std::size_t(n[0] * n[1] * n[2]) * vs);
+      unsigned char* dst = tile->samples.data() +
+                           std::size_t(((tree.lo[2] - held.lo[2]) * n[1] + (tree.lo[1] - held.lo[1])) * n[0] +
+                                       (tree.lo[0] - held.lo[0])) * vs;
+      copy_grid(*grid, at, part, dst, n[0], n[0] * n[1]);
+      if (layout_.beside) copy_apron(*grid, t, *tile);
       const std::size_t bytes = tile->samples.size() + sizeof(DenseTile);
       return std::make_pair(std::shared_ptr<const DenseTile>(std::move(tile)), bytes);
     });
@@ -200,6 +237,7 @@ class TiledSource final : public VolumeSource {
       bad_metadata("missing or inconsistent edgegroups metadata");
     layout_.tile = tile->value();
     layout_.apron = version->value() == 2 ? kFormat2Apron : read_apron(first);
+    layout_.beside = version->value() >= kFirstApronBesideFormat;
     std::int64_t expected = 1;
     for (int a = 0; a < 3; ++a) {
       info_.dims[a] = dims->value()[a];
@@ -244,7 +282,7 @@ class TiledSource final : public VolumeSource {
     check_box(*last, {tiles_[0] - 1, tiles_[1] - 1, tiles_[2] - 1});
   }
 
-  // Format 3's apron widths: each at most a tile (a tile's held samples, which a read
+  // The apron widths of formats 3 and 4: each at most a tile (a tile's held samples, which a read
   // decodes whole, stay within (3 tile)^3).
   Apron read_apron(const openvdb::GridBase& first) const {
     const auto* below = meta<openvdb::Int32Metadata>(first, kApronBelowKey);

@@ -88,6 +88,9 @@ struct VdbWriteOptions {
   VdbCompression compression = VdbCompression::Blosc;
   // Samples per tile edge: a multiple of `brick` (0: vdb::tile_edge(brick), at least 64).
   std::int64_t tile = 0;
+  // Each tile's apron (1 sample below and 2 above, io/vdb_apron.h); false: none, so that
+  // a brick read with a halo reads neighbouring tiles (for comparing sizes).
+  bool apron = true;
 };
 
 // What convert_to_vdb did.
@@ -103,6 +106,7 @@ struct VdbWriteReport {
   std::int64_t tile = 0;       // samples per tile edge
   std::int64_t leaves = 0;     // 8^3 leaf nodes stored
   std::int64_t tiles = 0;      // uniform tiles stored instead of leaves (8^3 or 128^3)
+  std::int64_t apron_bytes = 0;  // the tiles' stored aprons (io/vdb_apron.h), part of bytes_out
 };
 
 // Reads `input` (any format read_volume reads, z-slabs at a time) and writes `output`

@@ -22,6 +22,7 @@
 #include "engine/brick_ranges.h"
 #include "engine/voxel_dispatch.h"
 #include "io/atomic_file.h"
+#include "io/vdb_apron.h"
 #include "io/vdb_grid.h"
 #include "io/vdb_volume.h"
 #include "io/volume_header.h"  // ends_with_nocase
@@ -241,8 +242,29 @@ struct Box {
 };
 
 struct TileCounts {
-  std::int64_t leaves = 0, tiles = 0;
+  std::int64_t leaves = 0, tiles = 0, apron_bytes = 0;
 };
+
+vdb::IndexBox inclusive(const Box& b) {
+  vdb::IndexBox box;
+  for (int a = 0; a < 3; ++a) box.lo[a] = b.lo[a], box.hi[a] = b.hi[a] - 1;
+  return box;
+}
+
+// The apron string (io/vdb_apron.h) of a tile holding `held` whose tree holds `own`, from
+// `slices` (as build_tile reads them).
+std::string apron_string(const unsigned char* slices, const Dims& dims, std::int64_t first_slice, const Box& held,
+                         const Box& own, std::size_t voxel_size, VdbCompression compression) {
+  const vdb::IndexBox h = inclusive(held), o = inclusive(own);
+  std::string bytes(std::size_t(vdb::apron_samples(h, o)) * voxel_size, '\0');
+  char* at = bytes.data();
+  vdb::for_each_apron_run(h, o, [&](std::int64_t z, std::int64_t y, std::int64_t x0, std::int64_t count) {
+    const std::size_t n = std::size_t(count) * voxel_size;
+    std::memcpy(at, slices + std::size_t(((z - first_slice) * dims[1] + y) * dims[0] + x0) * voxel_size, n);
+    at += n;
+  });
+  return vdb::encode_apron(bytes, compression, voxel_size);
+}
 
 // The tree of one tile: the samples in `samples` (a box of sample indices) of `slices` (a
 // slab of whole slices starting at z = first_slice), at grid index = sample index + `offset`
@@ -403,7 +425,7 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
   const Dims& d = info.dims;
   const BrickGrid bricks(d, options.brick);
   const std::int64_t tile = tile_size(options);
-  const vdb::TileLayout layout{tile, vdb::widest_apron()};
+  const vdb::TileLayout layout{tile, options.apron ? vdb::widest_apron() : vdb::Apron{}, /*beside=*/true};
   const Dims tiles = tile_counts(d, tile);
   const std::int64_t grid_count = tiles[0] * tiles[1] * tiles[2];
   BrickRanges ranges;
@@ -477,15 +499,23 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
                   auto out = std::make_shared<Serialized>();
                   const std::int64_t i = t % tiles[0], j = t / tiles[0];
                   // The tile and its apron (vdb::TileLayout), so that a brick of cells
-                  // inside the tile, read with its halo, reads one tile.
+                  // inside the tile, read with its halo, reads one tile: the tile's
+                  // own samples in the tree, the apron beside it.
                   const Box box{{layout.held_lo(i), layout.held_lo(j), lo},
                                 {layout.held_hi(i, d[0]) + 1, layout.held_hi(j, d[1]) + 1, layout.held_hi(k, d[2]) + 1}};
+                  const Box own{{layout.tree_lo(i), layout.tree_lo(j), layout.tree_lo(k)},
+                                {layout.tree_hi(i, d[0]) + 1, layout.tree_hi(j, d[1]) + 1, layout.tree_hi(k, d[2]) + 1}};
                   typename GridT::Ptr grid =
-                      build_tile<T, GridT>(samples, d, s0, box, layout.index_offset(), out->counts);
+                      build_tile<T, GridT>(samples, d, s0, own, layout.index_offset(), out->counts);
                   const std::int64_t index = written + t;
                   grid->setName(vdb::tile_grid_name(grid_count, i, j, k));
                   grid->setTransform(transform->copy());
                   set_metadata(*grid, box);
+                  if (!(box.lo == own.lo && box.hi == own.hi)) {
+                    std::string apron = apron_string(slab.data(), d, s0, box, own, sizeof(T), options.compression);
+                    out->counts.apron_bytes += std::int64_t(apron.size());
+                    grid->insertMeta(vdb::kApronKey, openvdb::StringMetadata(std::move(apron)));
+                  }
                   if (index == 0) set_volume_metadata(*grid, info, options, layout, grid_count);
                   if (index + 1 == grid_count)
                     grid->insertMeta(vdb::kRangesKey, openvdb::StringMetadata(ranges_text(ranges, 0, ranges.min.size())));
@@ -498,6 +528,7 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
                                                                   writer.append(std::move(tile_out->bytes), tile_out->hash);
                                                                   report.leaves += tile_out->counts.leaves;
                                                                   report.tiles += tile_out->counts.tiles;
+                                                                  report.apron_bytes += tile_out->counts.apron_bytes;
                                                                 }));
     written += layer_tiles;
     if (progress && !progress(double(z1) / double(d[2])))

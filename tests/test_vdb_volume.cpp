@@ -96,11 +96,11 @@ TEST(VdbVolume, ManyTileGridsReadAsOneVolume) {
     ASSERT_EQ(grids->size(), 30u);
     const openvdb::GridBase& last = *(*grids)[29];
     EXPECT_EQ(last.getName(), "density_2_1_4");
-    // Grid index = sample index + 1 (the apron below, io/vdb_volume.h): the last tile holds
-    // samples [31, 39] x [15, 19] x [63, 74], its apron below and its own.
-    EXPECT_EQ(last.evalActiveVoxelBoundingBox(), openvdb::CoordBBox({32, 16, 64}, {40, 20, 75}));
-    // Tiles inside the volume hold two more samples on each + side: the apron.
-    EXPECT_EQ((*grids)[0]->evalActiveVoxelBoundingBox(), openvdb::CoordBBox({1, 1, 1}, {18, 18, 18}));
+    // Format 4: the tree holds the tile's own samples at grid index = sample index (the
+    // apron is beside it, io/vdb_apron.h): the last tile [32, 39] x [16, 19] x [64, 74].
+    EXPECT_EQ(last.evalActiveVoxelBoundingBox(), openvdb::CoordBBox({32, 16, 64}, {39, 19, 74}));
+    EXPECT_TRUE(last.getMetadata<openvdb::StringMetadata>(io::vdb::kApronKey));  // its apron below
+    EXPECT_EQ((*grids)[0]->evalActiveVoxelBoundingBox(), openvdb::CoordBBox({0, 0, 0}, {15, 15, 15}));
   }
 }
 
@@ -192,9 +192,8 @@ TEST(VdbVolume, TilesEndingOneSliceBeforeTheLastKeepAllRanges) {
 
 TEST(VdbVolume, LargeUniformRegionsBecomeOneTile) {
   TempDir dir;
-  // Tiles of 128: tile (1, 1, 1) holds samples [127, 255], grid indices [128, 256] (the
-  // apron below shifts indices by one), so its node region [128, 256)^3 is all samples.
-  // The first tile's region starts at index 0, which holds no sample: 8^3 tiles there.
+  // Tiles of 128: a tile's tree holds its own samples, [128 t, 128 t + 127] at grid
+  // index = sample index (format 4), so each tile inside the volume is one node region.
   const Dims d{258, 257, 256};
   std::string bytes(std::size_t(d[0] * d[1] * d[2]), '\x05');
   bytes[bytes.size() - 1] = 9;
@@ -203,10 +202,11 @@ TEST(VdbVolume, LargeUniformRegionsBecomeOneTile) {
   options.tile = 128;  // tiles of one node region (the default 64 are 8^3 tiles)
   const auto r = io::convert_to_vdb(dir.file("u.raw"), {d, VoxelType::UInt8, {}, {}}, dir.file("u.vdb"), options);
   EXPECT_EQ(r.grids, 18);
-  // 8^3 tiles: 15 or 16 whole blocks per axis in the x, y, z < 256 tiles (15 in the first,
-  // whose index 0 is empty), 29791 in all, of which tile (1, 1, 1)'s 4096 are one tile.
-  EXPECT_EQ(r.tiles, 3375 + 3 * 3600 + 3 * 3840 + 1);
-  EXPECT_LT(r.bytes_out, 3000000);  // most of it the aprons' leaves
+  // The 8 tiles with x, y, z < 256 are one tile each; the others hold no whole 8^3 block
+  // (x = 256, 257 and y = 256 are partial blocks; the one 9 is at (257, 256, 255)).
+  EXPECT_EQ(r.tiles, 8);
+  EXPECT_LT(r.bytes_out, 1000000);  // most of it the partial blocks' leaves
+  EXPECT_GT(r.apron_bytes, 0);
   const auto source = open_volume_source(dir.file("u.vdb"));
   expect_boxes_match(*source, bytes, 10);
 }
@@ -259,8 +259,7 @@ TEST(VdbVolume, GeometryIsKeptInMetadataAndTransform) {
   openvdb::io::File file(dir.file("g.vdb"));
   file.open();
   const auto grid = file.readGrid("density");
-  const int b = io::vdb::widest_apron().below;  // grid index = sample index + b
-  const openvdb::Vec3d w = grid->indexToWorld(openvdb::Vec3d(2 + b, 4 + b, 1 + b));
+  const openvdb::Vec3d w = grid->indexToWorld(openvdb::Vec3d(2, 4, 1));  // grid index = sample index
   EXPECT_DOUBLE_EQ(w.x(), -1 + 2 * 0.5);
   EXPECT_DOUBLE_EQ(w.y(), 2 + 4 * 0.75);
   EXPECT_DOUBLE_EQ(w.z(), 3.5 + 1 * 2.0);

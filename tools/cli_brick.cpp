@@ -20,6 +20,7 @@ struct BrickArgs {
   int tile = 0;  // 0: the library's default (io::VdbWriteOptions::tile)
   std::string compression = "blosc";
   bool quiet = false;
+  bool no_apron = false;
 };
 
 void run_brick(const BrickArgs& a) {
@@ -27,6 +28,7 @@ void run_brick(const BrickArgs& a) {
   io::VdbWriteOptions options;
   options.brick = a.brick;
   options.tile = a.tile;
+  options.apron = !a.no_apron;
   options.compression = *io::parse_vdb_compression(a.compression);  // checked by CLI11
   const io::VdbWriteReport r =
       io::convert_to_vdb(a.input, read_options(a.volume), a.output, options, progress_bar(progress_enabled(a.quiet), "bricking"));
@@ -68,6 +70,9 @@ void add_brick_command(CLI::App& app) {
   cmd->add_option("--compression", args->compression, "Compression of the voxel data: blosc, zip or none")
       ->check(CLI::IsMember({"blosc", "zip", "none"}))
       ->capture_default_str();
+  cmd->add_flag("--no-apron", args->no_apron,
+                "Tiles without their apron: a smaller file, but a brick read with a halo (normals, Macet, "
+                "the repair pass) then reads neighbouring tiles too");
   add_volume_options(cmd, args->volume);
   cmd->add_flag("-q,--quiet", args->quiet, "No progress and no summary on stdout");
   cmd->callback([args] { run_brick(*args); });

@@ -14,33 +14,36 @@
 //   8^3 blocks become active tiles, and 128^3 regions of one value larger tiles. We do
 //   not use tools::prune: its tolerance test treats NaN as equal to everything and -0.0
 //   as 0.0; our uniformity test compares bits.
-// - Grid index = sample index + b on every axis, b the apron below (next point: 1), so
-//   that a tile's held box starts on an 8^3 leaf boundary. The transform maps grid index
-//   (i, j, k) to origin + ((i, j, k) - b) * spacing (a uniform scale when the spacing is,
-//   else a scale map, then the translation), so world positions match the source file.
+// - Grid index = sample index, and the transform maps grid index (i, j, k) to origin +
+//   (i, j, k) * spacing (a uniform scale when the spacing is, else a scale map, then the
+//   translation), so world positions match the source file.
 // - One grid per tile: the volume is cut into cubes of `tile` samples (whole bricks, at
 //   least 64: vdb::tile_edge), and tile (i, j, k) is the grid "density_i_j_k", in file
-//   order x fastest ("density" alone when the volume is one tile). Each grid also holds
-//   an apron (vdb::TileLayout): b sample layers below its tile and a above, on every axis,
-//   clipped to the volume (tile i holds samples [i tile - b, i tile + tile - 1 + a]). The
-//   writer's b and a (vdb::widest_apron) come from the widest stencil the engine declares
+//   order x fastest ("density" alone when the volume is one tile). Its tree holds the
+//   tile's own samples, so every grid is an ordinary grid in the same index space and
+//   another tool can read any of them, or all of them as parts of one volume. Each grid
+//   also holds an apron (vdb::TileLayout): b sample layers below its tile and a above, on
+//   every axis, clipped to the volume (tile i holds samples [i tile - b, i tile + tile - 1
+//   + a]), stored beside the tree as the string edgegroups_apron (io/vdb_apron.h: the
+//   samples of the held box outside the tile, compressed like the tree). The writer's b
+//   and a (vdb::widest_apron) come from the widest stencil the engine declares
 //   (placement_halo, engine/cut_policy.h: the central differences of normals and Macet,
 //   one sample): b = 1, a = 2, the one sample past a brick's last cell plus that halo. A
 //   brick of cells inside a tile, read with its halo in any mode, so reads that one tile
 //   instead of up to 27, and each tile is decoded once (the opt-in --isovalue-distance
 //   measure reads kIsovalueDistanceHalo samples further: its bricks still read
-//   neighbouring tiles). Neighbouring grids overlap by
-//   b + a samples, with equal values. The apron below shares the tile's first leaves (the
-//   index shift above); the apron above adds one leaf layer on the +x, +y and +z sides,
-//   as many leaves as format 2's one-sample apron. Every grid is an ordinary grid in the
-//   same index space, so another tool can read any of them, or all of them as parts of
-//   one volume.
+//   neighbouring tiles). Why beside the tree: in it (format 3) the + sides' 2-3 sample
+//   layers took a whole layer of 8^3 leaves each, 9^3 leaves per 64^3 tile instead of
+//   8^3 and a file 1.35x the tiles alone on 1024^3; beside it, 1.06x
+//   (bench/results/out_of_core.md, 2026-12-24). `brick --no-apron` (VdbWriteOptions::apron
+//   false) writes none (apron keys 0): a brick's halo then reads neighbouring tiles.
 // - No "__delayedload" metadata (OpenVDB's per-leaf index for delayed loading: it costs a
 //   second compression of every leaf, and our reader reads tiles whole), and the header's
 //   UUID is a hash of the grids instead of random: the same input and options give the
 //   same file, byte for byte, whatever the thread count.
-// - Grid metadata. Every grid: edgegroups_format (int 3), edgegroups_box_min and
-//   edgegroups_box_max (vec3i: the sample indices it holds, apron included, inclusive).
+// - Grid metadata. Every grid: edgegroups_format (int 4), edgegroups_box_min and
+//   edgegroups_box_max (vec3i: the sample indices it holds, apron included, inclusive),
+//   edgegroups_apron (string, io/vdb_apron.h) when it holds any apron.
 //   The first grid also: edgegroups_dims (vec3i), edgegroups_voxel_type ("uint16", ...),
 //   edgegroups_spacing and edgegroups_origin (vec3d), edgegroups_direction (mat4d),
 //   edgegroups_brick (int), edgegroups_tile (int: samples per tile edge),
@@ -63,8 +66,10 @@
 // (plus its apron's b + a slices) and a few tiles' trees. The reader copies a box from
 // the fewest tiles whose held samples cover it: one when it fits in one.
 //
-// Older files. Format 2 (edgegroups before 2026-12-24) is read: the same layout with
-// b = 0, a = 1 and no apron keys (grid index = sample index); a brick with a halo there
+// Older files. Format 3 (2026-12-24, before the apron moved beside the tree) is read: its
+// tree holds the whole held box at grid index = sample index + b (so that a held box
+// starts on a leaf boundary), no edgegroups_apron. Format 2 (before that) too: b = 0, a = 1
+// in the tree and no apron keys (grid index = sample index); a brick with a halo there
 // reads neighbouring tiles. Format 1 (one grid per z-slab of brick layers) is refused
 // with a message to convert again.
 #pragma once

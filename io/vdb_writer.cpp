@@ -291,7 +291,7 @@ typename GridT::Ptr build_tile(const T* slices, const Dims& dims, std::int64_t f
         const bool region_full = lo == Dims{rx, ry, rz} && hi == Dims{rx + kRegion, ry + kRegion, rz + kRegion};
         bool all_tiles_equal = region_full;
         tiles.clear();
-        // Blocks on the 8^3 leaf lattice; the first tile's box starts one index past it.
+        // Blocks on the 8^3 leaf lattice (a box of format 3 started one index past it).
         for (std::int64_t bz = lo[2] & ~std::int64_t(7); bz < hi[2]; bz += 8)
           for (std::int64_t by = lo[1] & ~std::int64_t(7); by < hi[1]; by += 8)
             for (std::int64_t bx = lo[0] & ~std::int64_t(7); bx < hi[0]; bx += 8) {
@@ -300,12 +300,27 @@ typename GridT::Ptr build_tile(const T* slices, const Dims& dims, std::int64_t f
               const int y0 = int(std::max(lo[1] - by, std::int64_t(0))), y1 = int(std::min<std::int64_t>(8, hi[1] - by));
               const int z0 = int(std::max(lo[2] - bz, std::int64_t(0))), z1 = int(std::min<std::int64_t>(8, hi[2] - bz));
               const bool full = x0 == 0 && y0 == 0 && z0 == 0 && x1 == 8 && y1 == 8 && z1 == 8;
-              if (!full) std::fill(block, block + 512, ValueT(0));
-              for (int lz = z0; lz < z1; ++lz)
-                for (int ly = y0; ly < y1; ++ly) {
-                  const T* row = slices + ((bz + lz - offset - first_slice) * Y + (by + ly - offset)) * X + (bx - offset);
-                  for (int lx = x0; lx < x1; ++lx) block[(lx << 6) | (ly << 3) | lz] = ValueT(row[lx]);
+              const auto row = [&](int ly, int lz) {
+                return slices + ((bz + lz - offset - first_slice) * Y + (by + ly - offset)) * X + (bx - offset);
+              };
+              if (full) {
+                // The transpose to VDB's z-fastest order with fixed bounds, a column of 8
+                // contiguous values at a time: the general loop below took a sixth of the
+                // conversion.
+                for (int ly = 0; ly < 8; ++ly) {
+                  const T* rows[8];
+                  for (int lz = 0; lz < 8; ++lz) rows[lz] = row(ly, lz);
+                  for (int lx = 0; lx < 8; ++lx)
+                    for (int lz = 0; lz < 8; ++lz) block[(lx << 6) | (ly << 3) | lz] = ValueT(rows[lz][lx]);
                 }
+              } else {
+                std::fill(block, block + 512, ValueT(0));
+                for (int lz = z0; lz < z1; ++lz)
+                  for (int ly = y0; ly < y1; ++ly) {
+                    const T* r = row(ly, lz);
+                    for (int lx = x0; lx < x1; ++lx) block[(lx << 6) | (ly << 3) | lz] = ValueT(r[lx]);
+                  }
+              }
               const Coord c{int(bx), int(by), int(bz)};
               bool uniform = full;
               for (int i = 1; uniform && i < 512; ++i) uniform = same_bits(block[i], block[0]);

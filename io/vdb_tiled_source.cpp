@@ -120,25 +120,17 @@ class TiledSource final : public VolumeSource {
     });
   }
 
-  // Tile t's held samples, apron included (in sample indices).
-  IndexBox held_box(const Dims& t) const {
+  // Tile t's held samples, apron included (in sample indices); with `tree_only`, the
+  // samples its tree holds (all but format 4's apron).
+  IndexBox held_box(const Dims& t, bool tree_only = false) const {
     IndexBox box;
     for (int axis = 0; axis < 3; ++axis) {
-      box.lo[axis] = layout_.held_lo(t[axis]);
-      box.hi[axis] = layout_.held_hi(t[axis], info_.dims[axis]);
+      box.lo[axis] = tree_only ? layout_.tree_lo(t[axis]) : layout_.held_lo(t[axis]);
+      box.hi[axis] = tree_only ? layout_.tree_hi(t[axis], info_.dims[axis]) : layout_.held_hi(t[axis], info_.dims[axis]);
     }
     return box;
   }
-
-  // The samples tile t's tree holds (all it holds but format 4's apron).
-  IndexBox tree_box(const Dims& t) const {
-    IndexBox box;
-    for (int axis = 0; axis < 3; ++axis) {
-      box.lo[axis] = layout_.tree_lo(t[axis]);
-      box.hi[axis] = layout_.tree_hi(t[axis], info_.dims[axis]);
-    }
-    return box;
-  }
+  IndexBox tree_box(const Dims& t) const { return held_box(t, true); }
 
   // Tile t's grid, with its box checked against the tile's.
   openvdb::GridBase::Ptr load_grid(const Dims& t) const {

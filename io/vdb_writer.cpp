@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <future>
 #include <limits>
 #include <memory>
 #include <ostream>
@@ -459,27 +460,33 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
   // first, which the ranges of its last brick layer include. The slices the next layer
   // holds too stay for it.
   const std::int64_t above = std::max(layout.apron.above, 1);
-  Buffer<unsigned char> slab(std::size_t(std::min(tile + layout.apron.below + above, d[2])) * slice);
-  std::int64_t s0 = 0, s1 = 0;  // slab holds slices [s0, s1)
+  // Two slabs: while the tiles of one layer are built from one, the next layer's slices
+  // are read into the other (and its ranges computed), on a thread of its own: reading
+  // alone left a core idle for a fifth of the conversion.
+  struct Slab {
+    Buffer<unsigned char> bytes;
+    std::int64_t s0 = 0, s1 = 0;  // holds slices [s0, s1)
+  };
+  Slab slabs[2];
+  for (Slab& slab : slabs) slab.bytes.resize(std::size_t(std::min(tile + layout.apron.below + above, d[2])) * slice);
   std::int64_t layers_done = 0;
-  std::int64_t written = 0;
-  for (std::int64_t k = 0; k < tiles[2]; ++k) {
+  // Layer k's slices into `to`: those `from` (layer k - 1's) holds too copied, the rest read.
+  const auto load = [&](std::int64_t k, Slab& to, const Slab& from) {
     const std::int64_t z0 = k * tile, z1 = std::min(z0 + tile, d[2]);
     const std::int64_t lo = layout.held_lo(k), hi = std::min(z1 + above, d[2]);
-    if (lo > s0) {
-      std::memmove(slab.data(), slab.data() + std::size_t(lo - s0) * slice, std::size_t(s1 - lo) * slice);
-      s0 = lo;
+    to.s0 = to.s1 = lo;
+    if (from.s1 > lo) {
+      std::memcpy(to.bytes.data(), from.bytes.data() + std::size_t(lo - from.s0) * slice, std::size_t(from.s1 - lo) * slice);
+      to.s1 = from.s1;
     }
-    reader.read_slices(hi - s1, slab.data() + std::size_t(s1 - s0) * slice);
-    report.bytes_in += (hi - s1) * std::int64_t(slice);
-    s1 = hi;
-    const T* samples = reinterpret_cast<const T*>(slab.data());
-
+    reader.read_slices(hi - to.s1, to.bytes.data() + std::size_t(to.s1 - to.s0) * slice);
+    report.bytes_in += (hi - to.s1) * std::int64_t(slice);
+    to.s1 = hi;
     // The ranges of the brick layers whose cells start in this tile layer.
     const std::int64_t have = std::min(z1 + 1, d[2]) - z0;  // slices from z0 the ranges read
     const std::int64_t layers = std::min(bricks.counts()[2] - layers_done, (have - 1 + options.brick - 1) / options.brick);
     if (layers > 0) {
-      const VolumeView view{slab.data() + std::size_t(z0 - s0) * slice, {d[0], d[1], have}, info.type, info.spacing,
+      const VolumeView view{to.bytes.data() + std::size_t(z0 - to.s0) * slice, {d[0], d[1], have}, info.type, info.spacing,
                             info.origin};
       const BrickRanges part = compute_brick_ranges(*view_source(view), options.brick);
       const std::size_t n = std::size_t(layers * layer_bricks), at = std::size_t(layers_done * layer_bricks);
@@ -487,6 +494,19 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
       std::copy_n(part.max.begin(), n, ranges.max.begin() + long(at));
       layers_done += layers;
     }
+  };
+  std::int64_t written = 0;
+  load(0, slabs[0], slabs[1]);
+  for (std::int64_t k = 0; k < tiles[2]; ++k) {
+    const Slab& current = slabs[k % 2];
+    // Joined before `current` is refilled, and (the future's destructor) on a throw.
+    std::future<void> ahead;
+    if (k + 1 < tiles[2])
+      ahead = std::async(std::launch::async, [&, k] { load(k + 1, slabs[(k + 1) % 2], current); });
+    const std::int64_t z1 = std::min(k * tile + tile, d[2]);
+    const std::int64_t lo = current.s0, s0 = current.s0;
+    const T* samples = reinterpret_cast<const T*>(current.bytes.data());
+    const unsigned char* slab_bytes = current.bytes.data();
 
     const std::int64_t layer_tiles = tiles[0] * tiles[1];
     // Tiles go through a pipeline: built and compressed in parallel, appended in file
@@ -527,7 +547,7 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
                   grid->setTransform(transform->copy());
                   set_metadata(*grid, box);
                   if (!(box.lo == own.lo && box.hi == own.hi)) {
-                    std::string apron = apron_string(slab.data(), d, s0, box, own, sizeof(T), options.compression);
+                    std::string apron = apron_string(slab_bytes, d, s0, box, own, sizeof(T), options.compression);
                     out->counts.apron_bytes += std::int64_t(apron.size());
                     grid->insertMeta(vdb::kApronKey, openvdb::StringMetadata(std::move(apron)));
                   }
@@ -546,6 +566,7 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
                                                                   report.apron_bytes += tile_out->counts.apron_bytes;
                                                                 }));
     written += layer_tiles;
+    if (ahead.valid()) ahead.get();  // rethrows what reading threw
     if (progress && !progress(double(z1) / double(d[2])))
       throw Error(ErrorCode::Cancelled, "conversion cancelled");
   }

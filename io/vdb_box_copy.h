@@ -5,6 +5,10 @@
 
 #include <openvdb/openvdb.h>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <algorithm>
 #include <cstdint>
 #include <limits>
@@ -27,6 +31,27 @@ inline T voxel_value(S v) {
   } else {
     return static_cast<T>(v);
   }
+}
+
+// voxel_value of 8 contiguous values. For floats into 8- and 16-bit integers, in SIMD
+// registers with SSE2 (x86-64's baseline): the scalar clamp's branches made copy_box a
+// tenth of a plain extraction from .vdb. The same results: maxps(v, lo) is lo for NaN.
+template <class T, class S>
+inline void voxel_values8(const S* in, T* out) {
+#if defined(__SSE2__)
+  if constexpr (std::is_same_v<S, float> && std::is_integral_v<T> && sizeof(T) < 4) {
+    const __m128 lo = _mm_set1_ps(float(std::numeric_limits<T>::min()));
+    const __m128 hi = _mm_set1_ps(float(std::numeric_limits<T>::max()));
+    alignas(16) std::int32_t v[8];
+    for (int h = 0; h < 2; ++h) {
+      const __m128 x = _mm_min_ps(_mm_max_ps(_mm_loadu_ps(in + 4 * h), lo), hi);
+      _mm_store_si128(reinterpret_cast<__m128i*>(v + 4 * h), _mm_cvttps_epi32(x));
+    }
+    for (int z = 0; z < 8; ++z) out[z] = static_cast<T>(v[z]);
+    return;
+  }
+#endif
+  for (int z = 0; z < 8; ++z) out[z] = voxel_value<T>(in[z]);
 }
 
 // Copies the index box [lo, lo + n) of `grid` into out (x fastest, rows of `row`
@@ -53,7 +78,7 @@ inline void copy_box(const GridT& grid, const Coord& lo, const Dims& n, T* out, 
               for (int y = 0; y < 8; ++y) {
                 const auto* column = d + (x << 6) + (y << 3);
                 T converted[8];
-                for (int z = 0; z < 8; ++z) converted[z] = voxel_value<T>(column[z]);
+                voxel_values8(column, converted);
                 T* line = o + y * row + x;
                 for (int z = 0; z < 8; ++z) line[z * slice] = converted[z];
               }

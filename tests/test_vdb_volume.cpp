@@ -8,6 +8,7 @@
 
 #include <thread>
 
+#include "io/vdb_box_copy.h"
 #include "io/vdb_grid.h"
 #include "io/vdb_volume.h"
 #include "support/test_support.h"
@@ -459,6 +460,37 @@ TEST(BrickCommand, ErrorsAreOneLineAndLeaveNothing) {
   const CliResult help = run_cli("brick --help");
   EXPECT_EQ(help.exit_code, 0);
   EXPECT_NE(help.out.find("--compression"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace eg::test
+
+namespace eg::test {
+namespace {
+
+// The SIMD conversion of 8 leaf values gives what the scalar one gives, for values a
+// corrupt file may hold too (NaN, infinities, out of range, fractions, -0.0).
+template <class T>
+void expect_same_conversions() {
+  const float lo = float(std::numeric_limits<T>::min()), hi = float(std::numeric_limits<T>::max());
+  const float special[] = {std::numeric_limits<float>::quiet_NaN(), -std::numeric_limits<float>::infinity(),
+                           std::numeric_limits<float>::infinity(), lo - 1, lo, lo + 0.75f, -0.0f, 0.5f, 1, 7,
+                           hi - 0.25f, hi, hi + 1, 1e30f, -1e30f, -std::numeric_limits<float>::quiet_NaN()};
+  const std::size_t n = sizeof special / sizeof special[0];
+  for (std::size_t at = 0; at + 8 <= 2 * n; ++at) {
+    float in[8];
+    for (int z = 0; z < 8; ++z) in[z] = special[(at + std::size_t(z)) % n];
+    T out[8];
+    io::vdb::voxel_values8(in, out);
+    for (int z = 0; z < 8; ++z) EXPECT_EQ(out[z], io::vdb::voxel_value<T>(in[z])) << in[z];
+  }
+}
+
+TEST(VdbVolume, LeafValuesConvertAsOneByOne) {
+  expect_same_conversions<std::uint8_t>();
+  expect_same_conversions<std::int8_t>();
+  expect_same_conversions<std::uint16_t>();
+  expect_same_conversions<std::int16_t>();
 }
 
 }  // namespace

@@ -287,7 +287,7 @@ std::string blobs_bytes(std::int64_t n) {
 // The aprons beside the trees cost at most 15 % over the same tiles without aprons
 // (issue 15 item 5); in the trees (format 3) they cost 9^3 leaves per 64^3 tile instead of
 // 8^3, over a third more.
-TEST(VdbApron, AproncostAtMostFifteenPercent) {
+TEST(VdbApron, ApronsCostAtMostFifteenPercent) {
   TempDir dir;
   const std::int64_t n = 256;  // 4^3 tiles of 64
   const std::string raw = dir.file("g_256x256x256_uint8.raw");

@@ -72,8 +72,9 @@ for comp in zip blosc; do
 done
 "$cli" brick "$tmp/long_70x10x10_uint8.raw" -o $c/vdb_tiled/seed_two_tiles.vdb --compression zip --brick 32 -q
 "$cli" brick $c/nrrd/seed_flipped_raw.nrrd -o $c/vdb_tiled/seed_flipped.vdb --compression zip -q
-# (seed_format2_*.vdb, kept from before: the same files in format 2, one-sample aprons,
-# the older layout the reader still takes)
+# (seed_format2_*.vdb and seed_format3_*.vdb, kept from before: the same files in format 2,
+# one-sample aprons, and format 3, the apron in each tile's tree: older layouts the reader
+# still takes)
 
 # ---- vdb_plain: files other tools write (tests/fuzz/seed_vdb_plain.cpp) ----------------
 g++ -std=c++17 -O1 seed_vdb_plain.cpp -o "$tmp/seed_vdb_plain" -lopenvdb -ltbb -lImath-3_1

@@ -43,7 +43,7 @@ inline constexpr const char* kTileKey = "edgegroups_tile";
 inline constexpr const char* kGridsKey = "edgegroups_grids";
 inline constexpr const char* kBoxMinKey = "edgegroups_box_min";
 inline constexpr const char* kBoxMaxKey = "edgegroups_box_max";
-inline constexpr const char* kApronBelowKey = "edgegroups_apron_below";  // format 3, first grid
+inline constexpr const char* kApronBelowKey = "edgegroups_apron_below";  // formats 3 and 4, first grid
 inline constexpr const char* kApronAboveKey = "edgegroups_apron_above";
 inline constexpr const char* kApronKey = "edgegroups_apron";  // format 4, every grid with an apron
 

@@ -306,8 +306,8 @@ typename GridT::Ptr build_tile(const T* slices, const Dims& dims, std::int64_t f
               };
               if (full) {
                 // The transpose to VDB's z-fastest order with fixed bounds, a column of 8
-                // contiguous values at a time: the general loop below took a sixth of the
-                // conversion.
+                // contiguous values at a time (with the general loop below, building the
+                // tiles was 17 % of the conversion's profile; with this, 11 %).
                 for (int ly = 0; ly < 8; ++ly) {
                   const T* rows[8];
                   for (int lz = 0; lz < 8; ++lz) rows[lz] = row(ly, lz);
@@ -461,8 +461,8 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
   // holds too stay for it.
   const std::int64_t above = std::max(layout.apron.above, 1);
   // Two slabs: while the tiles of one layer are built from one, the next layer's slices
-  // are read into the other (and its ranges computed), on a thread of its own: reading
-  // alone left a core idle for a fifth of the conversion.
+  // are read into the other (and its ranges computed), on a thread of its own, instead of
+  // between the layers with the other cores idle.
   struct Slab {
     Buffer<unsigned char> bytes;
     std::int64_t s0 = 0, s1 = 0;  // holds slices [s0, s1)

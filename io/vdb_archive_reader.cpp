@@ -45,6 +45,26 @@ class ArchiveReader::Stream final : public openvdb::io::Archive {
     return grids;
   }
 
+  // Grid `gd`'s metadata and transform (an empty tree) after check_grid on its bytes, and
+  // f(grid, bytes from its topology on, compression flags) while they are held.
+  void with_tree_bytes(const openvdb::io::GridDescriptor& gd, const GridEntry& entry, const std::optional<IndexBox>& within,
+                       const TreeBytesFunction& f) {
+    buffer_.window(gd.getGridPos(), gd.getEndPos());
+    check_grid(path_, entry, buffer_.bytes(), within);
+    in_.clear();
+    gd.seekToGrid(in_);
+    openvdb::GridBase::Ptr grid = openvdb::GridBase::createGrid(gd.gridType());
+    grid->setSaveFloatAsHalf(gd.saveFloatAsHalf());
+    readGridCompression(in_);
+    grid->readMeta(in_);
+    grid->readTransform(in_);
+    const std::int64_t topology = std::int64_t(in_.tellg()) - gd.getGridPos();
+    const std::string_view bytes = buffer_.bytes();
+    if (topology < 0 || topology > std::int64_t(bytes.size()))
+      throw Error(ErrorCode::Internal, path_ + ": a grid's topology outside its bytes");
+    f(*grid, bytes.substr(std::size_t(topology)), openvdb::io::getDataCompression(in_));
+  }
+
   // Grid `gd` (whole, or its metadata and transform), after checking its bytes as
   // `entry` describes them.
   openvdb::GridBase::Ptr read(const openvdb::io::GridDescriptor& gd, const GridEntry& entry, bool whole,
@@ -140,6 +160,12 @@ openvdb::GridBase::Ptr ArchiveReader::read_metadata(std::size_t i) const {
 openvdb::GridBase::Ptr ArchiveReader::read_grid(std::size_t i, const std::optional<IndexBox>& within) const {
   Borrowed b = borrow();
   return b.stream->read(grids_.at(i), layout_.grids.at(i), /*whole=*/true, within);
+}
+
+void ArchiveReader::with_tree_bytes(std::size_t i, const std::optional<IndexBox>& within,
+                                    const TreeBytesFunction& f) const {
+  Borrowed b = borrow();
+  b.stream->with_tree_bytes(grids_.at(i), layout_.grids.at(i), within, f);
 }
 
 void ArchiveReader::check_for_delayed_loading(std::size_t i) const {

@@ -9,10 +9,12 @@
 #include <openvdb/openvdb.h>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "io/vdb_validate.h"
@@ -43,6 +45,11 @@ class ArchiveReader {
   // every one of the 32^3 slots of the top internal node: slower than reading a
   // 64^3 tile whole.)
   openvdb::GridBase::Ptr read_grid(std::size_t i, const std::optional<IndexBox>& within = std::nullopt) const;
+  // Grid i's bytes after check_grid on them (as read_grid), handed to f with the grid's
+  // metadata and transform (an empty tree), its bytes from the topology on and its
+  // compression flags, for a caller that decodes the tree itself (io/vdb_tree_decode.h).
+  using TreeBytesFunction = std::function<void(const openvdb::GridBase&, std::string_view, std::uint32_t)>;
+  void with_tree_bytes(std::size_t i, const std::optional<IndexBox>& within, const TreeBytesFunction& f) const;
   // Checks grid i for OpenVDB's delayed loading (check_grid_for_delayed_loading),
   // reading the file in pieces.
   void check_for_delayed_loading(std::size_t i) const;

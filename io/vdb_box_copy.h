@@ -54,6 +54,51 @@ inline void voxel_values8(const S* in, T* out) {
   for (int z = 0; z < 8; ++z) out[z] = voxel_value<T>(in[z]);
 }
 
+// The part of the 8^3 block at (bx, by, bz) (leaf values d, VDB's z-fastest order) that
+// lies in the box [lo, hi] (inclusive, grid indices) into out, the box's samples (x
+// fastest, rows of `row` samples, slices of `slice`): a transpose.
+template <class T, class S>
+inline void copy_leaf(const S* d, int bx, int by, int bz, const Coord& lo, const Coord& hi, T* out, std::int64_t row,
+                      std::int64_t slice) {
+  const int x0 = std::max(bx, lo.x()), x1 = std::min(bx + 7, hi.x());
+  const int y0 = std::max(by, lo.y()), y1 = std::min(by + 7, hi.y());
+  const int z0 = std::max(bz, lo.z()), z1 = std::min(bz + 7, hi.z());
+  if (x1 - x0 == 7 && y1 - y0 == 7 && z1 - z0 == 7) {  // the whole leaf: fixed bounds unroll
+    // Read in storage order (z fastest: 8 contiguous values convert together) and
+    // scatter to the 8 slices.
+    T* o = out + (bz - lo.z()) * slice + (by - lo.y()) * row + (bx - lo.x());
+    for (int x = 0; x < 8; ++x)
+      for (int y = 0; y < 8; ++y) {
+        const S* column = d + (x << 6) + (y << 3);
+        T converted[8];
+        voxel_values8(column, converted);
+        T* line = o + y * row + x;
+        for (int z = 0; z < 8; ++z) line[z * slice] = converted[z];
+      }
+    return;
+  }
+  for (int z = z0; z <= z1; ++z)
+    for (int y = y0; y <= y1; ++y) {
+      T* o = out + (z - lo.z()) * slice + (y - lo.y()) * row - lo.x();
+      for (int x = x0; x <= x1; ++x) o[x] = voxel_value<T>(d[((x & 7) << 6) | ((y & 7) << 3) | (z & 7)]);
+    }
+}
+
+// The part of the cube [c, c + edge) that lies in the box [lo, hi] set to v in out (as
+// copy_leaf).
+template <class T>
+inline void fill_cube(const Coord& c, int edge, T v, const Coord& lo, const Coord& hi, T* out, std::int64_t row,
+                      std::int64_t slice) {
+  const int x0 = std::max(c.x(), lo.x()), x1 = std::min(c.x() + edge - 1, hi.x());
+  const int y0 = std::max(c.y(), lo.y()), y1 = std::min(c.y() + edge - 1, hi.y());
+  const int z0 = std::max(c.z(), lo.z()), z1 = std::min(c.z() + edge - 1, hi.z());
+  for (int z = z0; z <= z1; ++z)
+    for (int y = y0; y <= y1; ++y) {
+      T* o = out + (z - lo.z()) * slice + (y - lo.y()) * row - lo.x();
+      std::fill(o + x0, o + x1 + 1, v);
+    }
+}
+
 // Copies the index box [lo, lo + n) of `grid` into out (x fastest, rows of `row`
 // samples, slices of `slice` samples): leaf buffers where there are leaves (VDB leaves
 // are z fastest: a transpose), the tile or background value elsewhere.
@@ -64,39 +109,11 @@ inline void copy_box(const GridT& grid, const Coord& lo, const Dims& n, T* out, 
   for (int bz = lo.z() & ~7; bz <= hi.z(); bz += 8)
     for (int by = lo.y() & ~7; by <= hi.y(); by += 8)
       for (int bx = lo.x() & ~7; bx <= hi.x(); bx += 8) {
-        const int x0 = std::max(bx, lo.x()), x1 = std::min(bx + 7, hi.x());
-        const int y0 = std::max(by, lo.y()), y1 = std::min(by + 7, hi.y());
-        const int z0 = std::max(bz, lo.z()), z1 = std::min(bz + 7, hi.z());
         const Coord block(bx, by, bz);
-        if (const auto* leaf = acc.probeConstLeaf(block)) {
-          const auto* d = leaf->buffer().data();
-          if (x1 - x0 == 7 && y1 - y0 == 7 && z1 - z0 == 7) {  // the whole leaf: fixed bounds unroll
-            // Read in storage order (z fastest: 8 contiguous values convert together) and
-            // scatter to the 8 slices.
-            T* o = out + (bz - lo.z()) * slice + (by - lo.y()) * row + (bx - lo.x());
-            for (int x = 0; x < 8; ++x)
-              for (int y = 0; y < 8; ++y) {
-                const auto* column = d + (x << 6) + (y << 3);
-                T converted[8];
-                voxel_values8(column, converted);
-                T* line = o + y * row + x;
-                for (int z = 0; z < 8; ++z) line[z * slice] = converted[z];
-              }
-            continue;
-          }
-          for (int z = z0; z <= z1; ++z)
-            for (int y = y0; y <= y1; ++y) {
-              T* o = out + (z - lo.z()) * slice + (y - lo.y()) * row - lo.x();
-              for (int x = x0; x <= x1; ++x) o[x] = voxel_value<T>(d[((x & 7) << 6) | ((y & 7) << 3) | (z & 7)]);
-            }
-        } else {
-          const T v = voxel_value<T>(acc.getValue(block));
-          for (int z = z0; z <= z1; ++z)
-            for (int y = y0; y <= y1; ++y) {
-              T* o = out + (z - lo.z()) * slice + (y - lo.y()) * row - lo.x();
-              std::fill(o + x0, o + x1 + 1, v);
-            }
-        }
+        if (const auto* leaf = acc.probeConstLeaf(block))
+          copy_leaf(leaf->buffer().data(), bx, by, bz, lo, hi, out, row, slice);
+        else
+          fill_cube(block, 8, voxel_value<T>(acc.getValue(block)), lo, hi, out, row, slice);
       }
 }
 

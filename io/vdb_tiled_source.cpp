@@ -14,6 +14,7 @@
 #include "io/vdb_apron.h"
 #include "io/vdb_box_copy.h"
 #include "io/vdb_sources.h"
+#include "io/vdb_tree_decode.h"
 #include "io/volume_payload.h"
 #include "io/volume_sources.h"
 
@@ -132,17 +133,26 @@ class TiledSource final : public VolumeSource {
   }
   IndexBox tree_box(const Dims& t) const { return held_box(t, true); }
 
-  // Tile t's grid, with its box checked against the tile's.
-  openvdb::GridBase::Ptr load_grid(const Dims& t) const {
-    const std::size_t index = tile_index(t);
-    IndexBox nodes = tree_box(t);  // in grid indices: the tile's nodes must be there
+  // Where tile t's nodes must lie, in grid indices.
+  IndexBox nodes_box(const Dims& t) const {
+    IndexBox nodes = tree_box(t);
     for (int axis = 0; axis < 3; ++axis) {
       nodes.lo[axis] += layout_.index_offset();
       nodes.hi[axis] += layout_.index_offset();
     }
-    const openvdb::GridBase::Ptr grid = reader_->read_grid(index, nodes);
-    const auto& gd = reader_->grids()[index];
+    return nodes;
+  }
+
+  // The bytes of tile t's grid, read.
+  void count_read(const Dims& t) const {
+    const auto& gd = reader_->grids()[tile_index(t)];
     file_bytes_ += std::uint64_t(gd.getEndPos() - gd.getGridPos());
+  }
+
+  // Tile t's grid, with its box checked against the tile's.
+  openvdb::GridBase::Ptr load_grid(const Dims& t) const {
+    const openvdb::GridBase::Ptr grid = reader_->read_grid(tile_index(t), nodes_box(t));
+    count_read(t);
     check_box(*grid, t);
     return grid;
   }
@@ -181,7 +191,6 @@ class TiledSource final : public VolumeSource {
   // Tile t, whole, from the cache or read into it.
   std::shared_ptr<const DenseTile> tile_samples(const Dims& t) const {
     return cache_.get(tile_index(t), [&] {
-      const openvdb::GridBase::Ptr grid = load_grid(t);
       auto tile = std::make_shared<DenseTile>();
       const IndexBox held = held_box(t), tree = tree_box(t);
       Dims at{}, part{};  // the tree's box: where in grid indices, how many samples
@@ -197,10 +206,38 @@ class TiledSource final : public VolumeSource {
       unsigned char* dst = tile->samples.data() +
                            std::size_t(((tree.lo[2] - held.lo[2]) * n[1] + (tree.lo[1] - held.lo[1])) * n[0] +
                                        (tree.lo[0] - held.lo[0])) * vs;
-      copy_grid(*grid, at, part, dst, n[0], n[0] * n[1]);
-      if (layout_.beside) copy_apron(*grid, t, *tile);
+      // Format 4's trees are decoded straight into the tile (io/vdb_tree_decode.h); a
+      // grid the decoder does not take, and older formats, through OpenVDB's tree.
+      bool decoded = false;
+      if (layout_.beside && !reader_->grids()[tile_index(t)].saveFloatAsHalf()) {
+        reader_->with_tree_bytes(tile_index(t), nodes_box(t), [&](const openvdb::GridBase& grid, std::string_view bytes,
+                                                                  std::uint32_t compression) {
+          check_box(grid, t);
+          decoded = decode_tree(bytes, compression, at, part, dst, n);
+          if (decoded) copy_apron(grid, t, *tile);
+        });
+        count_read(t);
+      }
+      if (!decoded) {
+        const openvdb::GridBase::Ptr grid = load_grid(t);
+        copy_grid(*grid, at, part, dst, n[0], n[0] * n[1]);
+        if (layout_.beside) copy_apron(*grid, t, *tile);
+      }
       const std::size_t bytes = tile->samples.size() + sizeof(DenseTile);
       return std::make_pair(std::shared_ptr<const DenseTile>(std::move(tile)), bytes);
+    });
+  }
+
+  // The tree's box [at, at + part) (grid indices) decoded from its bytes into dst (rows
+  // of n[0], slices of n[0] n[1]); false if the decoder does not take the grid.
+  bool decode_tree(std::string_view bytes, std::uint32_t compression, const Dims& at, const Dims& part,
+                   unsigned char* dst, const Dims& n) const {
+    return with_voxel_type(info_.type, [&](auto tag) {
+      using T = voxel_of<decltype(tag)>;
+      using V = typename StorageGrid<T>::ValueType;
+      const Coord lo{int(at[0]), int(at[1]), int(at[2])};
+      const Coord hi(int(at[0] + part[0] - 1), int(at[1] + part[1] - 1), int(at[2] + part[2] - 1));
+      return TreeDecoder<V, T>(bytes, compression, lo, hi, reinterpret_cast<T*>(dst), n[0], n[0] * n[1]).run();
     });
   }
 

@@ -59,8 +59,10 @@
 // per leaf: it read at a third of in-core extraction speed). Small grids give both
 // bounded memory and fast reads: the writer builds, compresses (in parallel) and writes
 // a few tiles at a time while it streams a layer of tiles' input slices, and the reader
-// (io/vdb_tiled_source.cpp) reads a tile grid whole with one read and keeps the tiles it used last
-// in a cache of ReadOptions::cache_bytes. A subclass of io::Archive writes the grids one
+// (io/vdb_tiled_source.cpp) reads a tile grid whole with one read, decodes a format-4 tree
+// straight from its checked bytes into a dense tile (io/vdb_tree_decode.h: no OpenVDB tree
+// is built), and keeps the tiles it used last in a cache of ReadOptions::cache_bytes. A
+// subclass of io::Archive writes the grids one
 // at a time instead of from one vector; the file stays a standard single .vdb (one
 // header, N grids). Peak memory while converting is one tile layer of input samples
 // (plus its apron's b + a slices) and a few tiles' trees. The reader copies a box from

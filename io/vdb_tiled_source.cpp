@@ -11,8 +11,10 @@
 #include "engine/brick_grid.h"
 #include "engine/voxel_dispatch.h"
 #include "io/tile_cache.h"
+#include "io/vdb_apron.h"
 #include "io/vdb_box_copy.h"
 #include "io/vdb_sources.h"
+#include "io/vdb_tree_decode.h"
 #include "io/volume_payload.h"
 #include "io/volume_sources.h"
 
@@ -119,30 +121,61 @@ class TiledSource final : public VolumeSource {
     });
   }
 
-  // Tile t's held samples, apron included (in sample indices).
-  IndexBox held_box(const Dims& t) const {
+  // Tile t's held samples, apron included (in sample indices); with `tree_only`, the
+  // samples its tree holds (all but format 4's apron).
+  IndexBox held_box(const Dims& t, bool tree_only = false) const {
     IndexBox box;
     for (int axis = 0; axis < 3; ++axis) {
-      box.lo[axis] = layout_.held_lo(t[axis]);
-      box.hi[axis] = layout_.held_hi(t[axis], info_.dims[axis]);
+      box.lo[axis] = tree_only ? layout_.tree_lo(t[axis]) : layout_.held_lo(t[axis]);
+      box.hi[axis] = tree_only ? layout_.tree_hi(t[axis], info_.dims[axis]) : layout_.held_hi(t[axis], info_.dims[axis]);
     }
     return box;
   }
+  IndexBox tree_box(const Dims& t) const { return held_box(t, true); }
 
-  // Tile t's grid, with its box checked against the tile's.
-  openvdb::GridBase::Ptr load_grid(const Dims& t) const {
-    const std::size_t index = tile_index(t);
-    const IndexBox held = held_box(t);
-    IndexBox nodes = held;  // in grid indices: the tile's nodes must be there
+  // Where tile t's nodes must lie, in grid indices.
+  IndexBox nodes_box(const Dims& t) const {
+    IndexBox nodes = tree_box(t);
     for (int axis = 0; axis < 3; ++axis) {
       nodes.lo[axis] += layout_.index_offset();
       nodes.hi[axis] += layout_.index_offset();
     }
-    const openvdb::GridBase::Ptr grid = reader_->read_grid(index, nodes);
-    const auto& gd = reader_->grids()[index];
+    return nodes;
+  }
+
+  // The bytes of tile t's grid, read.
+  void count_read(const Dims& t) const {
+    const auto& gd = reader_->grids()[tile_index(t)];
     file_bytes_ += std::uint64_t(gd.getEndPos() - gd.getGridPos());
+  }
+
+  // Tile t's grid, with its box checked against the tile's.
+  openvdb::GridBase::Ptr load_grid(const Dims& t) const {
+    const openvdb::GridBase::Ptr grid = reader_->read_grid(tile_index(t), nodes_box(t));
+    count_read(t);
     check_box(*grid, t);
     return grid;
+  }
+
+  // Format 4: the apron of `grid` (tile t, whose held samples `tile` receives) from its
+  // kApronKey string into `tile`.
+  void copy_apron(const openvdb::GridBase& grid, const Dims& t, DenseTile& tile) const {
+    const IndexBox held = held_box(t), own = tree_box(t);
+    if (held.lo == own.lo && held.hi == own.hi) return;
+    const auto* stored = meta<openvdb::StringMetadata>(grid, kApronKey);
+    if (!stored) bad_metadata("grid '" + grid.getName() + "' lacks its apron (" + kApronKey + ")");
+    const std::size_t vs = voxel_size(info_.type);
+    Buffer<unsigned char> bytes(std::size_t(apron_samples(held, own)) * vs);
+    if (const auto problem = decode_apron(stored->value(), bytes.data(), bytes.size()))
+      bad_metadata("grid '" + grid.getName() + "': " + *problem);
+    const unsigned char* from = bytes.data();
+    for_each_apron_run(held, own, [&](std::int64_t z, std::int64_t y, std::int64_t x0, std::int64_t count) {
+      const std::size_t n = std::size_t(count) * vs;
+      std::memcpy(tile.samples.data() + std::size_t(((z - held.lo[2]) * tile.n[1] + (y - held.lo[1])) * tile.n[0] +
+                                                    (x0 - held.lo[0])) * vs,
+                  from, n);
+      from += n;
+    });
   }
 
   // That grid `grid` of tile t holds the samples the layout gives it.
@@ -158,20 +191,53 @@ class TiledSource final : public VolumeSource {
   // Tile t, whole, from the cache or read into it.
   std::shared_ptr<const DenseTile> tile_samples(const Dims& t) const {
     return cache_.get(tile_index(t), [&] {
-      const openvdb::GridBase::Ptr grid = load_grid(t);
       auto tile = std::make_shared<DenseTile>();
-      const IndexBox held = held_box(t);
-      Dims at{};  // in grid indices
+      const IndexBox held = held_box(t), tree = tree_box(t);
+      Dims at{}, part{};  // the tree's box: where in grid indices, how many samples
       for (int axis = 0; axis < 3; ++axis) {
         tile->lo[axis] = held.lo[axis];
         tile->n[axis] = held.hi[axis] - held.lo[axis] + 1;
-        at[axis] = held.lo[axis] + layout_.index_offset();
+        at[axis] = tree.lo[axis] + layout_.index_offset();
+        part[axis] = tree.hi[axis] - tree.lo[axis] + 1;
       }
       const Dims& n = tile->n;
-      tile->samples.resize(std::size_t(n[0] * n[1] * n[2]) * voxel_size(info_.type));
-      copy_grid(*grid, at, n, tile->samples.data(), n[0], n[0] * n[1]);
+      const std::size_t vs = voxel_size(info_.type);
+      tile->samples.resize(std::size_t(n[0] * n[1] * n[2]) * vs);
+      unsigned char* dst = tile->samples.data() +
+                           std::size_t(((tree.lo[2] - held.lo[2]) * n[1] + (tree.lo[1] - held.lo[1])) * n[0] +
+                                       (tree.lo[0] - held.lo[0])) * vs;
+      // Format 4's trees are decoded straight into the tile (io/vdb_tree_decode.h); a
+      // grid the decoder does not take, and older formats, through OpenVDB's tree.
+      bool decoded = false;
+      if (layout_.beside && !reader_->grids()[tile_index(t)].saveFloatAsHalf()) {
+        reader_->with_tree_bytes(tile_index(t), nodes_box(t), [&](const openvdb::GridBase& grid, std::string_view bytes,
+                                                                  std::uint32_t compression) {
+          check_box(grid, t);
+          decoded = decode_tree(bytes, compression, at, part, dst, n);
+          if (decoded) copy_apron(grid, t, *tile);
+        });
+        count_read(t);
+      }
+      if (!decoded) {
+        const openvdb::GridBase::Ptr grid = load_grid(t);
+        copy_grid(*grid, at, part, dst, n[0], n[0] * n[1]);
+        if (layout_.beside) copy_apron(*grid, t, *tile);
+      }
       const std::size_t bytes = tile->samples.size() + sizeof(DenseTile);
       return std::make_pair(std::shared_ptr<const DenseTile>(std::move(tile)), bytes);
+    });
+  }
+
+  // The tree's box [at, at + part) (grid indices) decoded from its bytes into dst (rows
+  // of n[0], slices of n[0] n[1]); false if the decoder does not take the grid.
+  bool decode_tree(std::string_view bytes, std::uint32_t compression, const Dims& at, const Dims& part,
+                   unsigned char* dst, const Dims& n) const {
+    return with_voxel_type(info_.type, [&](auto tag) {
+      using T = voxel_of<decltype(tag)>;
+      using V = typename StorageGrid<T>::ValueType;
+      const Coord lo{int(at[0]), int(at[1]), int(at[2])};
+      const Coord hi(int(at[0] + part[0] - 1), int(at[1] + part[1] - 1), int(at[2] + part[2] - 1));
+      return TreeDecoder<V, T>(bytes, compression, lo, hi, reinterpret_cast<T*>(dst), n[0], n[0] * n[1]).run();
     });
   }
 
@@ -200,6 +266,7 @@ class TiledSource final : public VolumeSource {
       bad_metadata("missing or inconsistent edgegroups metadata");
     layout_.tile = tile->value();
     layout_.apron = version->value() == 2 ? kFormat2Apron : read_apron(first);
+    layout_.beside = version->value() >= kFirstApronBesideFormat;
     std::int64_t expected = 1;
     for (int a = 0; a < 3; ++a) {
       info_.dims[a] = dims->value()[a];
@@ -244,7 +311,7 @@ class TiledSource final : public VolumeSource {
     check_box(*last, {tiles_[0] - 1, tiles_[1] - 1, tiles_[2] - 1});
   }
 
-  // Format 3's apron widths: each at most a tile (a tile's held samples, which a read
+  // The apron widths of formats 3 and 4: each at most a tile (a tile's held samples, which a read
   // decodes whole, stay within (3 tile)^3).
   Apron read_apron(const openvdb::GridBase& first) const {
     const auto* below = meta<openvdb::Int32Metadata>(first, kApronBelowKey);

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <future>
 #include <limits>
 #include <memory>
 #include <ostream>
@@ -22,6 +23,7 @@
 #include "engine/brick_ranges.h"
 #include "engine/voxel_dispatch.h"
 #include "io/atomic_file.h"
+#include "io/vdb_apron.h"
 #include "io/vdb_grid.h"
 #include "io/vdb_volume.h"
 #include "io/volume_header.h"  // ends_with_nocase
@@ -241,8 +243,29 @@ struct Box {
 };
 
 struct TileCounts {
-  std::int64_t leaves = 0, tiles = 0;
+  std::int64_t leaves = 0, tiles = 0, apron_bytes = 0;
 };
+
+vdb::IndexBox inclusive(const Box& b) {
+  vdb::IndexBox box;
+  for (int a = 0; a < 3; ++a) box.lo[a] = b.lo[a], box.hi[a] = b.hi[a] - 1;
+  return box;
+}
+
+// The apron string (io/vdb_apron.h) of a tile holding `held` whose tree holds `own`, from
+// `slices` (as build_tile reads them).
+std::string apron_string(const unsigned char* slices, const Dims& dims, std::int64_t first_slice, const Box& held,
+                         const Box& own, std::size_t voxel_size, VdbCompression compression) {
+  const vdb::IndexBox h = inclusive(held), o = inclusive(own);
+  std::string bytes(std::size_t(vdb::apron_samples(h, o)) * voxel_size, '\0');
+  char* at = bytes.data();
+  vdb::for_each_apron_run(h, o, [&](std::int64_t z, std::int64_t y, std::int64_t x0, std::int64_t count) {
+    const std::size_t n = std::size_t(count) * voxel_size;
+    std::memcpy(at, slices + std::size_t(((z - first_slice) * dims[1] + y) * dims[0] + x0) * voxel_size, n);
+    at += n;
+  });
+  return vdb::encode_apron(bytes, compression, voxel_size);
+}
 
 // The tree of one tile: the samples in `samples` (a box of sample indices) of `slices` (a
 // slab of whole slices starting at z = first_slice), at grid index = sample index + `offset`
@@ -269,7 +292,7 @@ typename GridT::Ptr build_tile(const T* slices, const Dims& dims, std::int64_t f
         const bool region_full = lo == Dims{rx, ry, rz} && hi == Dims{rx + kRegion, ry + kRegion, rz + kRegion};
         bool all_tiles_equal = region_full;
         tiles.clear();
-        // Blocks on the 8^3 leaf lattice; the first tile's box starts one index past it.
+        // Blocks on the 8^3 leaf lattice (a box of format 3 started one index past it).
         for (std::int64_t bz = lo[2] & ~std::int64_t(7); bz < hi[2]; bz += 8)
           for (std::int64_t by = lo[1] & ~std::int64_t(7); by < hi[1]; by += 8)
             for (std::int64_t bx = lo[0] & ~std::int64_t(7); bx < hi[0]; bx += 8) {
@@ -278,12 +301,27 @@ typename GridT::Ptr build_tile(const T* slices, const Dims& dims, std::int64_t f
               const int y0 = int(std::max(lo[1] - by, std::int64_t(0))), y1 = int(std::min<std::int64_t>(8, hi[1] - by));
               const int z0 = int(std::max(lo[2] - bz, std::int64_t(0))), z1 = int(std::min<std::int64_t>(8, hi[2] - bz));
               const bool full = x0 == 0 && y0 == 0 && z0 == 0 && x1 == 8 && y1 == 8 && z1 == 8;
-              if (!full) std::fill(block, block + 512, ValueT(0));
-              for (int lz = z0; lz < z1; ++lz)
-                for (int ly = y0; ly < y1; ++ly) {
-                  const T* row = slices + ((bz + lz - offset - first_slice) * Y + (by + ly - offset)) * X + (bx - offset);
-                  for (int lx = x0; lx < x1; ++lx) block[(lx << 6) | (ly << 3) | lz] = ValueT(row[lx]);
+              const auto row = [&](int ly, int lz) {
+                return slices + ((bz + lz - offset - first_slice) * Y + (by + ly - offset)) * X + (bx - offset);
+              };
+              if (full) {
+                // The transpose to VDB's z-fastest order with fixed bounds, a column of 8
+                // contiguous values at a time (with the general loop below, building the
+                // tiles was 17 % of the conversion's profile; with this, 11 %).
+                for (int ly = 0; ly < 8; ++ly) {
+                  const T* rows[8];
+                  for (int lz = 0; lz < 8; ++lz) rows[lz] = row(ly, lz);
+                  for (int lx = 0; lx < 8; ++lx)
+                    for (int lz = 0; lz < 8; ++lz) block[(lx << 6) | (ly << 3) | lz] = ValueT(rows[lz][lx]);
                 }
+              } else {
+                std::fill(block, block + 512, ValueT(0));
+                for (int lz = z0; lz < z1; ++lz)
+                  for (int ly = y0; ly < y1; ++ly) {
+                    const T* r = row(ly, lz);
+                    for (int lx = x0; lx < x1; ++lx) block[(lx << 6) | (ly << 3) | lz] = ValueT(r[lx]);
+                  }
+              }
               const Coord c{int(bx), int(by), int(bz)};
               bool uniform = full;
               for (int i = 1; uniform && i < 512; ++i) uniform = same_bits(block[i], block[0]);
@@ -403,7 +441,7 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
   const Dims& d = info.dims;
   const BrickGrid bricks(d, options.brick);
   const std::int64_t tile = tile_size(options);
-  const vdb::TileLayout layout{tile, vdb::widest_apron()};
+  const vdb::TileLayout layout{tile, options.apron ? vdb::widest_apron() : vdb::Apron{}, /*beside=*/true};
   const Dims tiles = tile_counts(d, tile);
   const std::int64_t grid_count = tiles[0] * tiles[1] * tiles[2];
   BrickRanges ranges;
@@ -422,27 +460,33 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
   // first, which the ranges of its last brick layer include. The slices the next layer
   // holds too stay for it.
   const std::int64_t above = std::max(layout.apron.above, 1);
-  Buffer<unsigned char> slab(std::size_t(std::min(tile + layout.apron.below + above, d[2])) * slice);
-  std::int64_t s0 = 0, s1 = 0;  // slab holds slices [s0, s1)
+  // Two slabs: while the tiles of one layer are built from one, the next layer's slices
+  // are read into the other (and its ranges computed), on a thread of its own, instead of
+  // between the layers with the other cores idle.
+  struct Slab {
+    Buffer<unsigned char> bytes;
+    std::int64_t s0 = 0, s1 = 0;  // holds slices [s0, s1)
+  };
+  Slab slabs[2];
+  for (Slab& slab : slabs) slab.bytes.resize(std::size_t(std::min(tile + layout.apron.below + above, d[2])) * slice);
   std::int64_t layers_done = 0;
-  std::int64_t written = 0;
-  for (std::int64_t k = 0; k < tiles[2]; ++k) {
+  // Layer k's slices into `to`: those `from` (layer k - 1's) holds too copied, the rest read.
+  const auto load = [&](std::int64_t k, Slab& to, const Slab& from) {
     const std::int64_t z0 = k * tile, z1 = std::min(z0 + tile, d[2]);
     const std::int64_t lo = layout.held_lo(k), hi = std::min(z1 + above, d[2]);
-    if (lo > s0) {
-      std::memmove(slab.data(), slab.data() + std::size_t(lo - s0) * slice, std::size_t(s1 - lo) * slice);
-      s0 = lo;
+    to.s0 = to.s1 = lo;
+    if (from.s1 > lo) {
+      std::memcpy(to.bytes.data(), from.bytes.data() + std::size_t(lo - from.s0) * slice, std::size_t(from.s1 - lo) * slice);
+      to.s1 = from.s1;
     }
-    reader.read_slices(hi - s1, slab.data() + std::size_t(s1 - s0) * slice);
-    report.bytes_in += (hi - s1) * std::int64_t(slice);
-    s1 = hi;
-    const T* samples = reinterpret_cast<const T*>(slab.data());
-
+    reader.read_slices(hi - to.s1, to.bytes.data() + std::size_t(to.s1 - to.s0) * slice);
+    report.bytes_in += (hi - to.s1) * std::int64_t(slice);
+    to.s1 = hi;
     // The ranges of the brick layers whose cells start in this tile layer.
     const std::int64_t have = std::min(z1 + 1, d[2]) - z0;  // slices from z0 the ranges read
     const std::int64_t layers = std::min(bricks.counts()[2] - layers_done, (have - 1 + options.brick - 1) / options.brick);
     if (layers > 0) {
-      const VolumeView view{slab.data() + std::size_t(z0 - s0) * slice, {d[0], d[1], have}, info.type, info.spacing,
+      const VolumeView view{to.bytes.data() + std::size_t(z0 - to.s0) * slice, {d[0], d[1], have}, info.type, info.spacing,
                             info.origin};
       const BrickRanges part = compute_brick_ranges(*view_source(view), options.brick);
       const std::size_t n = std::size_t(layers * layer_bricks), at = std::size_t(layers_done * layer_bricks);
@@ -450,6 +494,19 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
       std::copy_n(part.max.begin(), n, ranges.max.begin() + long(at));
       layers_done += layers;
     }
+  };
+  std::int64_t written = 0;
+  load(0, slabs[0], slabs[1]);
+  for (std::int64_t k = 0; k < tiles[2]; ++k) {
+    const Slab& current = slabs[k % 2];
+    // Joined before `current` is refilled, and (the future's destructor) on a throw.
+    std::future<void> ahead;
+    if (k + 1 < tiles[2])
+      ahead = std::async(std::launch::async, [&, k] { load(k + 1, slabs[(k + 1) % 2], current); });
+    const std::int64_t z1 = std::min(k * tile + tile, d[2]);
+    const std::int64_t lo = current.s0, s0 = current.s0;
+    const T* samples = reinterpret_cast<const T*>(current.bytes.data());
+    const unsigned char* slab_bytes = current.bytes.data();
 
     const std::int64_t layer_tiles = tiles[0] * tiles[1];
     // Tiles go through a pipeline: built and compressed in parallel, appended in file
@@ -477,15 +534,23 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
                   auto out = std::make_shared<Serialized>();
                   const std::int64_t i = t % tiles[0], j = t / tiles[0];
                   // The tile and its apron (vdb::TileLayout), so that a brick of cells
-                  // inside the tile, read with its halo, reads one tile.
+                  // inside the tile, read with its halo, reads one tile: the tile's
+                  // own samples in the tree, the apron beside it.
                   const Box box{{layout.held_lo(i), layout.held_lo(j), lo},
                                 {layout.held_hi(i, d[0]) + 1, layout.held_hi(j, d[1]) + 1, layout.held_hi(k, d[2]) + 1}};
+                  const Box own{{layout.tree_lo(i), layout.tree_lo(j), layout.tree_lo(k)},
+                                {layout.tree_hi(i, d[0]) + 1, layout.tree_hi(j, d[1]) + 1, layout.tree_hi(k, d[2]) + 1}};
                   typename GridT::Ptr grid =
-                      build_tile<T, GridT>(samples, d, s0, box, layout.index_offset(), out->counts);
+                      build_tile<T, GridT>(samples, d, s0, own, layout.index_offset(), out->counts);
                   const std::int64_t index = written + t;
                   grid->setName(vdb::tile_grid_name(grid_count, i, j, k));
                   grid->setTransform(transform->copy());
                   set_metadata(*grid, box);
+                  if (!(box.lo == own.lo && box.hi == own.hi)) {
+                    std::string apron = apron_string(slab_bytes, d, s0, box, own, sizeof(T), options.compression);
+                    out->counts.apron_bytes += std::int64_t(apron.size());
+                    grid->insertMeta(vdb::kApronKey, openvdb::StringMetadata(std::move(apron)));
+                  }
                   if (index == 0) set_volume_metadata(*grid, info, options, layout, grid_count);
                   if (index + 1 == grid_count)
                     grid->insertMeta(vdb::kRangesKey, openvdb::StringMetadata(ranges_text(ranges, 0, ranges.min.size())));
@@ -498,8 +563,10 @@ void write_tiles(SlabReader& reader, const VdbWriteOptions& options, GridStreamW
                                                                   writer.append(std::move(tile_out->bytes), tile_out->hash);
                                                                   report.leaves += tile_out->counts.leaves;
                                                                   report.tiles += tile_out->counts.tiles;
+                                                                  report.apron_bytes += tile_out->counts.apron_bytes;
                                                                 }));
     written += layer_tiles;
+    if (ahead.valid()) ahead.get();  // rethrows what reading threw
     if (progress && !progress(double(z1) / double(d[2])))
       throw Error(ErrorCode::Cancelled, "conversion cancelled");
   }

@@ -190,7 +190,7 @@ class TreeDecoder {
     const std::size_t bytes = n * sizeof(V);
     if (!(compression_ & (kDecodeBlosc | kDecodeZip))) {
       if (std::size_t(end_ - p_) < bytes) return false;
-      std::memcpy(out, p_, bytes);
+      if (bytes) std::memcpy(out, p_, bytes);  // out may be null for no values
       p_ += bytes;
       return true;
     }
@@ -198,7 +198,7 @@ class TreeDecoder {
     if (!get(stored)) return false;
     if (stored <= 0) {  // kept uncompressed
       if (std::uint64_t(-stored) != bytes || std::size_t(end_ - p_) < bytes) return false;
-      std::memcpy(out, p_, bytes);
+      if (bytes) std::memcpy(out, p_, bytes);
       p_ += bytes;
       return true;
     }

@@ -377,8 +377,10 @@ class Pipeline {
         stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, &window_->vertex_edges());
         window_->end_brick(piece.triangle_cells, piece.bad_cells, piece.isovalue_error, piece.isovalue_distance);
       } else {
-        stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, run_.vertex_edges);
+        // The count first, so that a sink finds the piece's brick at the end of the list
+        // when the stitcher passes the piece on (BrickRun::brick_triangles).
         if (run_.brick_triangles) run_.brick_triangles->push_back({grid_.global(piece.brick), piece.mesh.triangle_count()});
+        stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, run_.vertex_edges);
       }
       bytes_read_ += piece.bytes_read;
       tally_.merge_guards(piece.stats);

@@ -37,7 +37,8 @@ struct BrickRun {
   // sink, in vertex id order.
   Buffer<std::uint64_t>* vertex_edges = nullptr;
   // When given, receives each stitched brick's triangle count, in order (not with the
-  // repair pass, whose pieces are not bricks: Error(Unsupported)).
+  // repair pass, whose pieces are not bricks: Error(Unsupported)), before the brick's
+  // piece reaches the sink: a sink finds the piece's brick at the end (mpi/rank_fragments.h).
   std::vector<BrickTriangles>* brick_triangles = nullptr;
   // With the repair pass and explicit bricks: the pass is left to the caller, which gets
   // the welded mesh unrepaired, in the kernels' frame (not yet oriented: the caller

@@ -20,6 +20,7 @@
 #include "mpi/agreement.h"
 #include "mpi/mesh_output.h"
 #include "mpi/partition.h"
+#include "mpi/rank_fragments.h"
 #include "mpi/rank_part.h"
 #include "mpi/rank_repair.h"
 #include "mpi/rank_spool.h"
@@ -71,19 +72,13 @@ BrickRanges job_ranges(MPI_Comm comm, int rank, int size, const VolumeSource& so
   return ranges;
 }
 
-// The pieces directory: this rank's fragments at its offset of the data file, then rank
-// 0 renames it into place and writes the manifest of every rank's fragments.
-void write_pieces(MPI_Comm comm, int rank, const DistributedJob& job, const VolumeSource& source,
-                  const BrickGrid& grid, const ExtractOptions& options, const Mesh& local,
-                  const Buffer<std::uint64_t>& vertex_edges, const std::vector<BrickTriangles>& per_brick,
-                  OutputReservation& output) {
-  const io::PrecomputedGrid target = io::precomputed_grid(source.info(), grid.brick(), job.write.draco_bits);
-  BrickFragments fragments;
-  agree(comm, [&] {
-    fragments = encode_brick_fragments(local, vertex_edges, per_brick, grid, target, options.threads, job.output);
-  });
-  agree(comm, [&] { write_bytes_collective(comm, output.temporary(), fragments.bytes); });
-  const std::vector<io::FragmentEntry> entries = gather_fragment_entries(comm, fragments.entries);
+// The pieces directory: this rank's spooled fragments at its offset of the data file,
+// then rank 0 renames it into place and writes the manifest of every rank's fragments
+// (their coordinates and sizes: the only part of them that leaves the rank).
+void write_pieces(MPI_Comm comm, int rank, const DistributedJob& job, const ExtractOptions& options,
+                  const io::PrecomputedGrid& target, const FragmentSpool& fragments, OutputReservation& output) {
+  agree(comm, [&] { write_spool_collective(comm, output.temporary(), fragments.file()); });
+  const std::vector<io::FragmentEntry> entries = gather_fragment_entries(comm, fragments.entries());
   agree(comm, [&] {
     if (rank != 0) return;
     output.commit();
@@ -159,7 +154,8 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
   me.ranges_seconds = seconds_since(t);
 
   // This rank's run, welded among itself: streamed into its spool (mpi/rank_spool.h)
-  // for a PLY, OBJ or STL, held (to gather it, or for --pieces) otherwise.
+  // for a PLY, OBJ or STL, encoded brick by brick into its fragment spool for --pieces
+  // (mpi/rank_fragments.h), held (to gather it) otherwise.
   t = Clock::now();
   Mesh local;
   Buffer<std::uint64_t> vertex_edges;
@@ -167,6 +163,9 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
   RunRepairKeys repair_keys;
   std::unique_ptr<RankWeld> weld;
   std::unique_ptr<RankSpool> spool;
+  std::unique_ptr<FragmentSpool> fragments;
+  const io::PrecomputedGrid target =
+      job.pieces ? io::precomputed_grid(source->info(), grid.brick(), job.write.draco_bits) : io::PrecomputedGrid{};
   // With the repair pass the pieces come in the kernels' frame, unrepaired: spooled ones
   // are oriented on their way into the spool, which keeps their keys for the pass's
   // patches. Only a PLY keeps face groups; an STL spool keeps every vertex's position.
@@ -182,13 +181,21 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
           format == io::MeshFormat::Ply && (options.face_groups || !options.repair),
           format == io::MeshFormat::Stl ? SpoolVertices::All : SpoolVertices::Owned);
       if (options.repair) oriented = oriented_sink(*spool, orientation);
+    } else if (job.pieces) {  // (never with the repair pass: refused above)
+      weld = std::make_unique<RankWeld>(partition, rank);
+      fragments = std::make_unique<FragmentSpool>(output.temporary() + ".rank" + std::to_string(rank) + ".fragments",
+                                                  job.output, grid, target, mine, *weld, vertex_edges, per_brick);
     }
     BrickStats stats;
-    const std::unique_ptr<MeshSink> memory = spooled ? nullptr : mesh_memory_sink(local);
+    const std::unique_ptr<MeshSink> memory = spooled || fragments ? nullptr : mesh_memory_sink(local);
+    MeshSink& sink = oriented ? *oriented
+                     : spooled ? static_cast<MeshSink&>(*spool)
+                     : fragments ? static_cast<MeshSink&>(*fragments)
+                                 : *memory;
     extract_brick_run(*source, options, bricks,
                       BrickRun{&mine, &vertex_edges, job.pieces ? &per_brick : nullptr,
                                options.repair ? &repair_keys : nullptr},
-                      oriented ? *oriented : spooled ? static_cast<MeshSink&>(*spool) : *memory, &stats);
+                      sink, &stats);
     me.bytes_read = double(stats.bytes_read);
     me.file_bytes_read = double(stats.file_bytes_read);
   });
@@ -222,15 +229,20 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
     me.repair_step_held_bytes = repaired.step_held_bytes;
   }
   // What the output path holds of the mesh: the pipeline's largest piece when it
-  // streamed (PLY, OBJ, STL), else the rank's whole mesh with its edges.
-  me.held_mesh_bytes = spooled ? double(spool->held_bytes()) : double(mesh_bytes(local) + 8 * vertex_edges.size());
+  // streamed (PLY, OBJ, STL; --pieces with its fragment and kept vertices), else the
+  // rank's whole mesh with its edges.
+  me.held_mesh_bytes = spooled     ? double(spool->held_bytes())
+                       : fragments ? double(fragments->held_bytes())
+                                   : double(mesh_bytes(local) + 8 * vertex_edges.size());
 
   // Owners, offsets, seam ids from the neighbours.
   t = Clock::now();
   agree(comm, [&] {
     if (!weld) weld = std::make_unique<RankWeld>(partition, rank, vertex_edges);
   });
-  std::uint64_t counts[2] = {weld->own_vertices(), spooled ? spool->triangles() : local.triangle_count()};
+  std::uint64_t counts[2] = {weld->own_vertices(), spooled     ? spool->triangles()
+                                                  : fragments ? fragments->triangles()
+                                                              : local.triangle_count()};
   std::uint64_t firsts[2] = {0, 0}, totals[2] = {0, 0};
   MPI_Exscan(counts, firsts, 2, MPI_UINT64_T, MPI_SUM, comm);
   if (rank == 0) firsts[0] = firsts[1] = 0;  // MPI_Exscan leaves rank 0's undefined
@@ -239,7 +251,10 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
     // Each brick's fragment is its own triangles: no seam ids to exchange.
     me.weld_seconds = seconds_since(t);
     t = Clock::now();
-    write_pieces(comm, rank, job, *source, grid, options, local, vertex_edges, per_brick, output);
+    write_pieces(comm, rank, job, options, target, *fragments, output);
+    me.spooled_bytes = double(fragments->file().size());
+    me.held_fragment_bytes = double(fragments->largest_fragment_bytes());
+    me.kept_vertex_bytes = double(fragments->kept_vertex_bytes());
     me.write_seconds = seconds_since(t);
   } else if (spooled) {
     agree(comm, [&] { weld->exchange(comm, firsts[0]); });

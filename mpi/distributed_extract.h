@@ -71,9 +71,14 @@ struct RankReport {
   // pipeline's largest with a PLY, OBJ or STL, which stream, with its keys in the default
   // mode; the rank's whole mesh and its edges otherwise), the seam lists of its weld, the
   // bytes it spooled (PLY, OBJ, STL); for an STL the position cache's slots (at most
-  // PositionCache's 6 MiB) and the bytes it read from the positions spool.
+  // PositionCache's 6 MiB) and the bytes it read from the positions spool. With --pieces
+  // the largest piece with the fragment it made and the vertices kept for later bricks.
   double held_mesh_bytes = 0, seam_held_bytes = 0, spooled_bytes = 0;
   double position_cache_bytes = 0, position_bytes_read = 0;
+  // --pieces (mpi/rank_fragments.h): the largest fragment held before it went to the
+  // spool (spooled_bytes: all of the rank's), and the most the spool kept of earlier
+  // bricks' vertices for the later bricks of its run (held_mesh_bytes counts them too).
+  double held_fragment_bytes = 0, kept_vertex_bytes = 0;
   double threads = 0;
 };
 

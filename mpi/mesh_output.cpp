@@ -84,6 +84,20 @@ std::string write_failure(int err, const MPI_Status& status, std::size_t size) {
   return {};
 }
 
+// Before a rank copies its spool into the job's file. A file size limit (ulimit -f) is an
+// I/O error there, like a full disk, not a signal that kills the rank in the middle of
+// the job. Tests make the copy fail half way (tests/test_mpi.cpp): a file size limit from
+// here on (EG_MPI_TEST_FILE_SIZE_LIMIT), which MPI_Init's own files need not meet.
+void limit_file_size_for_copy() {
+  std::signal(SIGXFSZ, SIG_IGN);
+  if (const char* limit = std::getenv("EG_MPI_TEST_FILE_SIZE_LIMIT")) {
+    rlimit r{};
+    getrlimit(RLIMIT_FSIZE, &r);
+    r.rlim_cur = rlim_t(std::strtoull(limit, nullptr, 10));
+    setrlimit(RLIMIT_FSIZE, &r);
+  }
+}
+
 struct Chunk {
   MPI_Offset at;
   const char* data;
@@ -289,17 +303,7 @@ void write_spooled(MPI_Comm comm, const std::string& temporary, const std::strin
   MPI_Offset at[kMostSections] = {MPI_Offset(header.size() + before[0]),
                                   MPI_Offset(header.size() + total[0] + before[1])};
 
-  // A file size limit (ulimit -f) is an I/O error here, like a full disk, not a signal
-  // that kills the rank in the middle of the job.
-  std::signal(SIGXFSZ, SIG_IGN);
-  // Tests make the copy fail half way (tests/test_mpi.cpp): a file size limit from here
-  // on, which MPI_Init's own files need not meet.
-  if (const char* limit = std::getenv("EG_MPI_TEST_FILE_SIZE_LIMIT")) {
-    rlimit r{};
-    getrlimit(RLIMIT_FSIZE, &r);
-    r.rlim_cur = rlim_t(std::strtoull(limit, nullptr, 10));
-    setrlimit(RLIMIT_FSIZE, &r);
-  }
+  limit_file_size_for_copy();
   auto check = [&](int err, const char* what) {
     if (err != MPI_SUCCESS && failure.empty()) failure = std::string(what) + ": " + mpi_error_text(err);
   };
@@ -347,6 +351,40 @@ void write_bytes_collective(MPI_Comm comm, const std::string& temporary, const s
   std::vector<Chunk> chunks;
   add_chunks(chunks, MPI_Offset(before), bytes);
   write_chunks_collective(comm, temporary, chunks);
+}
+
+void write_spool_collective(MPI_Comm comm, const std::string& temporary, const SpoolFile& spool) {
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  std::uint64_t mine = spool.size(), before = 0;
+  MPI_Exscan(&mine, &before, 1, MPI_UINT64_T, MPI_SUM, comm);
+  if (rank == 0) before = 0;  // MPI_Exscan leaves rank 0's undefined
+  limit_file_size_for_copy();
+  MPI_File file;
+  const int opened = MPI_File_open(comm, temporary.c_str(), MPI_MODE_WRONLY, MPI_INFO_NULL, &file);
+  // Opening is collective and fails on every rank or none (the same file for all).
+  if (opened != MPI_SUCCESS) throw Error(ErrorCode::IoError, "cannot write " + temporary + ": " + mpi_error_text(opened));
+  // Independent writes: each rank copies its spool a chunk at a time.
+  std::string failure, chunk;
+  try {
+    for (std::uint64_t done = 0; done < mine && failure.empty();) {
+      chunk.resize(std::size_t(std::min<std::uint64_t>(kCopyBytes, mine - done)));
+      spool.read(done, chunk.data(), chunk.size());
+      MPI_Status status;
+      failure = write_failure(
+          MPI_File_write_at(file, MPI_Offset(before + done), chunk.data(), int(chunk.size()), MPI_BYTE, &status), status,
+          chunk.size());
+      done += chunk.size();
+    }
+  } catch (const Error& e) {
+    failure = e.what();
+  }
+  auto check = [&](int err, const char* what) {
+    if (err != MPI_SUCCESS && failure.empty()) failure = std::string(what) + ": " + mpi_error_text(err);
+  };
+  check(MPI_File_sync(file), "sync");
+  check(MPI_File_close(&file), "close");
+  if (!failure.empty()) throw Error(ErrorCode::IoError, "cannot write " + temporary + ": " + failure);
 }
 
 std::vector<io::FragmentEntry> gather_fragment_entries(MPI_Comm comm, const std::vector<io::FragmentEntry>& mine) {

@@ -14,9 +14,10 @@
 // gathered to rank 0 (mpi/rank_part.h) and written there by the single-process sink
 // (rank 0 then holds the whole mesh). Either way the bytes go to a temporary file
 // beside the target that rank 0 renames over it once every rank is done, and removes
-// otherwise. A pieces directory (io/precomputed_mesh.h): every rank writes its bricks'
-// fragments into the data file at its offset (MPI_Exscan), rank 0 gathers their sizes
-// and writes the manifest.
+// otherwise. A pieces directory (io/precomputed_mesh.h): every rank spools its bricks'
+// fragments as its pipeline stitches them (mpi/rank_fragments.h), copies the spool into
+// the data file at its offset (MPI_Exscan), and rank 0 gathers their coordinates and
+// sizes and writes the manifest.
 #pragma once
 
 #include <mpi.h>
@@ -77,6 +78,11 @@ void write_ply_streamed(MPI_Comm comm, const std::string& temporary, RankSpool& 
 // Collective: every rank's `bytes` into the (reserved, empty) file `temporary`, one
 // after another in rank order. Throws as write_spooled.
 void write_bytes_collective(MPI_Comm comm, const std::string& temporary, const std::string& bytes);
+
+// Collective: every rank's spool file (flushed; mpi/rank_fragments.h) into the
+// (reserved, empty) file `temporary`, one after another in rank order, copied in chunks
+// of 8 MiB. Throws as write_spooled (and takes its EG_MPI_TEST_FILE_SIZE_LIMIT).
+void write_spool_collective(MPI_Comm comm, const std::string& temporary, const SpoolFile& spool);
 
 // Collective: every rank's fragment entries, received by rank 0 in rank order (empty on
 // the other ranks).

@@ -51,6 +51,8 @@ nlohmann::json rank_json(const mpi::RankReport& r) {
           {"spooled_bytes", r.spooled_bytes},
           {"position_cache_bytes", r.position_cache_bytes},
           {"position_bytes_read", r.position_bytes_read},
+          {"held_fragment_bytes", r.held_fragment_bytes},
+          {"kept_vertex_bytes", r.kept_vertex_bytes},
           {"seconds", {{"ranges", r.ranges_seconds},
                        {"extract", r.extract_seconds},
                        {"repair", r.repair_seconds},

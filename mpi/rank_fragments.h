@@ -1,0 +1,90 @@
+// One rank's share of a pieces directory (io/precomputed_mesh.h) on its way to the data
+// file, out of memory: the rank's pipeline streams its welded mesh, brick after brick,
+// into a FragmentSpool (a MeshSink), which encodes each brick's Draco fragment as soon as
+// the stitcher passes the brick on (plain and --no-repair modes: a stitched brick's
+// vertices are final) and appends it to a spool file beside the output (unlinked at once,
+// mpi/rank_spool.h: SpoolFile). Once every rank is done, the ranks copy their spools into
+// the data file at their offsets (mpi/mesh_output.h: write_spool_collective) and rank 0
+// writes the manifest from the fragments' coordinates and sizes, gathered as metadata.
+//
+// A fragment needs the positions of the earlier bricks' vertices its triangles use: the
+// spool keeps a vertex only while a later brick of the rank's run that shares its grid
+// edge has not come yet (as the stitcher keeps its seam ids), so it holds a piece, one
+// fragment and the seam front of its run, never its mesh part.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "accel/pipeline.h"
+#include "edgegroups/edgegroups.h"
+#include "engine/brick_grid.h"
+#include "io/precomputed_mesh.h"
+#include "mpi/rank_spool.h"
+#include "mpi/rank_weld.h"
+
+namespace eg::mpi {
+
+class FragmentSpool final : public MeshSink {
+ public:
+  // `path`: the spool file (created, unlinked at once); `output` names the job's
+  // output in every message ("cannot write OUTPUT: ..."). `grid`: the whole grid's bricks; `target`: the fragments' grid; `run`: the rank's
+  // bricks in order (BrickRun::bricks). `vertex_edges` and `brick_triangles`: the
+  // pipeline's buffers (BrickRun::vertex_edges, ::brick_triangles), appended before each
+  // piece reaches this sink: the sink takes the piece's edges from the end of
+  // `vertex_edges` and empties it, and the piece's brick from the end of
+  // `brick_triangles`. Every vertex goes through weld.add() (for the rank's counts).
+  FragmentSpool(const std::string& path, const std::string& output, const BrickGrid& grid,
+                const io::PrecomputedGrid& target, const std::vector<std::uint32_t>& run, RankWeld& weld,
+                Buffer<std::uint64_t>& vertex_edges, const std::vector<BrickTriangles>& brick_triangles);
+
+  void append(const MeshPiece& piece) override;
+  void finish() override;  // flushes the spool file
+
+  // The fragments so far, in the run's order (bricks without triangles have none), and
+  // the spool file holding their bytes in that order.
+  const std::vector<io::FragmentEntry>& entries() const { return entries_; }
+  const SpoolFile& file() const { return file_; }
+  std::uint64_t triangles() const { return triangles_; }
+  // The most this sink held at once, in bytes: a piece (positions, triangles, edges),
+  // the kept vertices, the fragment's gathered mesh and its encoded bytes.
+  std::size_t held_bytes() const { return held_bytes_; }
+  // The largest kept-vertex map it had, in bytes (the seam front of the run), and the
+  // largest fragment.
+  std::size_t kept_vertex_bytes() const { return kept_bytes_; }
+  std::size_t largest_fragment_bytes() const { return largest_fragment_; }
+
+ private:
+  struct Kept {
+    float position[3];
+    std::uint64_t edge;
+    std::uint32_t left;  // later bricks of the run sharing its edge that have not used it
+  };
+
+  const BrickGrid& grid_;
+  const io::PrecomputedGrid& target_;
+  RankWeld& weld_;
+  Buffer<std::uint64_t>& edges_;
+  const std::vector<BrickTriangles>& bricks_;
+  std::string output_;
+  SpoolFile file_;
+  io::PieceTally tally_;
+  std::unordered_map<std::int64_t, std::size_t> place_;  // brick -> its place in the run
+  std::unordered_map<std::uint32_t, Kept> kept_;         // by rank-local vertex id
+  std::vector<io::FragmentEntry> entries_;
+  std::uint64_t triangles_ = 0;
+  std::size_t pieces_ = 0, held_bytes_ = 0, kept_bytes_ = 0, largest_fragment_ = 0;
+  // Scratch reused across pieces: the fragment's vertices and triangles, in its own ids.
+  Buffer<float> positions_;
+  Buffer<std::uint64_t> fragment_edges_;
+  Buffer<std::uint32_t> triangles_out_;
+  std::unordered_map<std::uint32_t, std::uint32_t> local_;
+  std::vector<std::uint32_t> used_old_;
+
+  // How many bricks of the run after `place` share grid edge `edge`.
+  std::uint32_t later_sharers(std::uint64_t edge, std::size_t place) const;
+};
+
+}  // namespace eg::mpi

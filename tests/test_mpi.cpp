@@ -5,7 +5,8 @@
 // failure on any rank gives every rank a non-zero exit, one message and no file. And the
 // partition itself: contiguous, balanced, with symmetric neighbours. With --pieces, the
 // neuroglancer directory is byte-identical to `edgegroups extract --pieces` for 1, 2 and
-// 3 ranks, and its fragments cover the single-file mesh.
+// 3 ranks, its fragments cover the single-file mesh, and each rank streams its fragments
+// (holding a brick's, not its part), also when the copy into the data file fails.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -292,6 +293,51 @@ TEST(Mpi, PiecesSameBytesForOneTwoThreeRanks) {
   }
 }
 
+// --pieces streams (mpi/rank_fragments.h): each rank encodes a brick's fragment as the
+// stitcher passes the brick on and spools it; what it holds is a piece, a fragment and
+// the vertices kept for its later bricks, far less than its part of the mesh (held
+// whole before), and the largest fragment is a small share of what it spooled. The
+// directory is byte-identical to the single process's for 1, 2 and 3 ranks, in plain
+// and quality mode, and the ranks' spools add up to the data file.
+TEST(Mpi, PiecesAreStreamedBrickByBrick) {
+  TempDir tmp;
+  const std::string input =
+      write_raw(tmp, "torus_96x80x72_float32.raw", test::torus_field({96, 80, 72}, {47.5, 39.2, 35.6}, 28.0, 12.5));
+  for (const char* mode : {"--plain", "--no-repair"}) {
+    SCOPED_TRACE(mode);
+    const std::string common = "extract '" + input + "' -q --iso 0 --brick 8 --memory-limit 64M " + std::string(mode);
+    const std::string ref = tmp.file(std::string("ref") + mode);
+    ASSERT_EQ(test::run_cli(common + " --pieces -o '" + ref + "/'").exit_code, 0);
+    const std::size_t data_bytes = test::read_file(ref + "/1").size();
+    for (int ranks : {1, 2, 3}) {
+      SCOPED_TRACE(ranks);
+      TempDir out;
+      const std::string dir = out.file("m"), stats = tmp.file("s.json");
+      const auto m = run_mpi(ranks, common + " --pieces -o '" + dir + "/' --stats '" + stats + "'");
+      ASSERT_EQ(m.exit_code, 0) << m.err;
+      for (const char* f : {"info", "1.index", "1", "segment_properties/info"})
+        EXPECT_TRUE(test::read_file(ref + "/" + f) == test::read_file(dir + "/" + f)) << f;
+      EXPECT_EQ(test::list_dir(out.path()).size(), 1u);
+      EXPECT_EQ(test::list_dir(dir).size(), 4u);  // no spool file, no temporary
+      const auto j = nlohmann::json::parse(test::read_file(stats));
+      double spooled = 0;
+      for (const auto& r : j["mpi"]["per_rank"]) {
+        const double part = 12 * r["vertices"].get<double>() + 12 * r["triangles"].get<double>();
+        const double held = r["held_mesh_bytes"].get<double>(), kept = r["kept_vertex_bytes"].get<double>();
+        EXPECT_GT(r["bricks"].get<double>(), 50.0);
+        EXPECT_GT(held, 0.0);
+        EXPECT_LT(held, part / 8);
+        EXPECT_GT(kept, 0.0);  // seam vertices waited for a later brick
+        EXPECT_LE(kept, held);
+        EXPECT_GT(r["held_fragment_bytes"].get<double>(), 0.0);
+        EXPECT_LT(r["held_fragment_bytes"].get<double>(), r["spooled_bytes"].get<double>() / 20);
+        spooled += r["spooled_bytes"].get<double>();
+      }
+      EXPECT_EQ(spooled, double(data_bytes));
+    }
+  }
+}
+
 // Failures: a non-zero exit code on every rank (mpirun passes it on; 2 for usage and
 // input errors unless `any_code`), exactly one message, no output file and no temporary.
 void expect_clean_failure(const test::CliResult& r, const TempDir& out_dir, const std::string& needle,
@@ -420,6 +466,24 @@ TEST(Mpi, AWriteFailureMidCopyLeavesNoFile) {
                              "-x EG_MPI_TEST_FILE_SIZE_LIMIT=" + std::to_string(limit) + " ");
       expect_clean_failure(r, out, "cannot write", true);
     }
+  }
+}
+
+// --pieces: a write failure half way through the ranks' copies of their fragment spools
+// into the data file (EG_MPI_TEST_FILE_SIZE_LIMIT below the data file's size; any
+// rank's spool is written before): every rank exits non-zero with one message,
+// and the directory is left empty (no data file, no temporary, no spool, no manifest).
+TEST(Mpi, PiecesWriteFailureMidCopyLeavesNoFile) {
+  TempDir ref_dir;
+  const std::string common = "extract '" + volumes().closed + "' -q --iso 0 --brick 8 --memory-limit 64M --plain";
+  ASSERT_EQ(test::run_cli(common + " --pieces -o '" + ref_dir.file("ref") + "/'").exit_code, 0);
+  const std::size_t size = test::read_file(ref_dir.file("ref/1")).size();
+  for (int ranks : {1, 2, 3}) {
+    SCOPED_TRACE(ranks);
+    TempDir out;  // the pieces directory itself: it must be left empty
+    const auto r = run_mpi(ranks, common + " --pieces -o '" + out.path() + "/'",
+                           "-x EG_MPI_TEST_FILE_SIZE_LIMIT=" + std::to_string(size / 2) + " ");
+    expect_clean_failure(r, out, "cannot write", true);
   }
 }
 

@@ -184,7 +184,8 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
     } else if (job.pieces) {  // (never with the repair pass: refused above)
       weld = std::make_unique<RankWeld>(partition, rank);
       fragments = std::make_unique<FragmentSpool>(output.temporary() + ".rank" + std::to_string(rank) + ".fragments",
-                                                  job.output, grid, target, mine, *weld, vertex_edges, per_brick);
+                                                  job.output, grid, target, mine, *weld, vertex_edges, per_brick,
+                                                  options.threads);
     }
     BrickStats stats;
     const std::unique_ptr<MeshSink> memory = spooled || fragments ? nullptr : mesh_memory_sink(local);

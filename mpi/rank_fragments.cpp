@@ -1,5 +1,7 @@
 #include "mpi/rank_fragments.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <limits>
 
@@ -9,9 +11,11 @@ namespace eg::mpi {
 
 FragmentSpool::FragmentSpool(const std::string& path, const std::string& output, const BrickGrid& grid,
                              const io::PrecomputedGrid& target, const std::vector<std::uint32_t>& run, RankWeld& weld,
-                             Buffer<std::uint64_t>& vertex_edges, const std::vector<BrickTriangles>& brick_triangles)
+                             Buffer<std::uint64_t>& vertex_edges, const std::vector<BrickTriangles>& brick_triangles,
+                             int threads)
     : grid_(grid), target_(target), weld_(weld), edges_(vertex_edges), bricks_(brick_triangles), output_(output),
-      file_(path, "cannot write " + output), tally_("cannot write " + output) {
+      file_(path, "cannot write " + output), tally_("cannot write " + output),
+      batch_most_(threads > 1 ? 2 * std::size_t(threads) : 1) {
   place_.reserve(run.size());
   for (std::size_t i = 0; i < run.size(); ++i) place_.emplace(std::int64_t(run[i]), i);
 }
@@ -25,6 +29,10 @@ std::uint32_t FragmentSpool::later_sharers(std::uint64_t edge, std::size_t place
     if (it != place_.end() && it->second > place) ++later;
   }
   return later;
+}
+
+std::size_t FragmentSpool::kept_bytes() const {
+  return kept_.size() * (sizeof(Kept) + sizeof(std::uint32_t) + 2 * sizeof(void*));  // with the map's node
 }
 
 void FragmentSpool::append(const MeshPiece& piece) {
@@ -41,50 +49,32 @@ void FragmentSpool::append(const MeshPiece& piece) {
   ++pieces_;
 
   // The fragment's own mesh: the vertices its triangles use (this piece's, or kept from
-  // an earlier brick), which encode_fragment numbers by first use as it would in the
+  // an earlier brick) in order of first use, as encode_fragment numbers them in the
   // rank's whole mesh, so the bytes are the same.
   local_.clear();
-  positions_.clear();
-  fragment_edges_.clear();
   used_old_.clear();
-  triangles_out_.resize(3 * piece.triangle_count);
+  Pending p;
+  p.coords = grid_.coords(brick.brick);
+  p.triangles.resize(3 * piece.triangle_count);
   for (std::size_t i = 0; i < 3 * piece.triangle_count; ++i) {
     const std::uint32_t id = piece.triangles[i];
     const auto [it, added] = local_.emplace(id, std::uint32_t(local_.size()));
-    triangles_out_[i] = it->second;
+    p.triangles[i] = it->second;
     if (!added) continue;
     if (id >= piece.first_vertex) {
       const std::size_t v = std::size_t(id - piece.first_vertex);
-      positions_.insert(positions_.end(), piece.positions + 3 * v, piece.positions + 3 * v + 3);
-      fragment_edges_.push_back(edges[v]);
+      p.positions.insert(p.positions.end(), piece.positions + 3 * v, piece.positions + 3 * v + 3);
+      p.edges.push_back(edges[v]);
       continue;
     }
     const auto k = kept_.find(id);
     if (k == kept_.end())
       throw Error(ErrorCode::Internal, context + ": a brick uses an earlier brick's vertex that no later brick shares");
-    positions_.insert(positions_.end(), k->second.position, k->second.position + 3);
-    fragment_edges_.push_back(k->second.edge);
+    p.positions.insert(p.positions.end(), k->second.position, k->second.position + 3);
+    p.edges.push_back(k->second.edge);
     used_old_.push_back(id);
   }
-  std::string bytes;
-  if (piece.triangle_count > 0) {
-    bytes = io::encode_fragment(target_, grid_.coords(brick.brick), positions_.data(), fragment_edges_.data(),
-                                triangles_out_.data(), piece.triangle_count, output_);
-    if (bytes.size() > std::numeric_limits<std::uint32_t>::max())
-      throw Error(ErrorCode::Unsupported, "a mesh fragment over 4 GiB");
-    file_.append(bytes.data(), bytes.size());
-    entries_.push_back({grid_.coords(brick.brick), std::uint32_t(bytes.size())});
-    largest_fragment_ = std::max(largest_fragment_, bytes.size());
-  }
   triangles_ += piece.triangle_count;
-
-  // What is held now: the piece, the kept vertices, the fragment's mesh and bytes.
-  const std::size_t kept_bytes = kept_.size() * (sizeof(Kept) + sizeof(std::uint32_t) + 2 * sizeof(void*));
-  kept_bytes_ = std::max(kept_bytes_, kept_bytes);
-  held_bytes_ = std::max(held_bytes_, piece.vertex_count * (3 * sizeof(float) + 8) +
-                                          piece.triangle_count * 3 * sizeof(std::uint32_t) + kept_bytes +
-                                          local_.size() * (3 * sizeof(float) + 8 + 16) + triangles_out_.size() * 4 +
-                                          bytes.size());
 
   // A kept vertex is dropped once every later brick sharing its edge has used it; this
   // piece's vertices are kept for the later bricks that share their edges.
@@ -100,9 +90,43 @@ void FragmentSpool::append(const MeshPiece& piece) {
     kept_.emplace(std::uint32_t(piece.first_vertex + v), k);
   }
   edges_.clear();
+  kept_bytes_ = std::max(kept_bytes_, kept_bytes());
+
+  if (piece.triangle_count > 0) {
+    batch_bytes_ += p.mesh_bytes();
+    batch_.push_back(std::move(p));
+  }
+  held_bytes_ = std::max(held_bytes_, piece.vertex_count * (3 * sizeof(float) + 8) +
+                                          piece.triangle_count * 3 * sizeof(std::uint32_t) + kept_bytes() + batch_bytes_);
+  if (batch_.size() >= batch_most_) encode_batch();
+}
+
+void FragmentSpool::encode_batch() {
+  // In the pipeline's arena (this runs in its serial stitch stage): the other threads
+  // take a share between their bricks.
+  tbb::parallel_for(std::size_t(0), batch_.size(), [&](std::size_t i) {
+    Pending& p = batch_[i];
+    p.bytes = io::encode_fragment(target_, p.coords, p.positions.data(), p.edges.data(), p.triangles.data(),
+                                  p.triangles.size() / 3, output_);
+  });
+  std::size_t encoded = 0;
+  for (const Pending& p : batch_) {
+    if (p.bytes.size() > std::numeric_limits<std::uint32_t>::max())
+      throw Error(ErrorCode::Unsupported, "a mesh fragment over 4 GiB");
+    encoded += p.bytes.size();
+    largest_fragment_ = std::max(largest_fragment_, p.bytes.size());
+  }
+  held_bytes_ = std::max(held_bytes_, kept_bytes() + batch_bytes_ + encoded);
+  for (const Pending& p : batch_) {
+    file_.append(p.bytes.data(), p.bytes.size());
+    entries_.push_back({p.coords, std::uint32_t(p.bytes.size())});
+  }
+  batch_.clear();
+  batch_bytes_ = 0;
 }
 
 void FragmentSpool::finish() {
+  encode_batch();
   tally_.finish();
   file_.flush();
 }

@@ -9,8 +9,10 @@
 //
 // A fragment needs the positions of the earlier bricks' vertices its triangles use: the
 // spool keeps a vertex only while a later brick of the rank's run that shares its grid
-// edge has not come yet (as the stitcher keeps its seam ids), so it holds a piece, one
-// fragment and the seam front of its run, never its mesh part.
+// edge has not come yet (as the stitcher keeps its seam ids). The fragments' meshes are
+// gathered a few bricks at a time (twice the rank's threads) and encoded in parallel,
+// as the single process encodes all of them: so it holds a piece, a few bricks'
+// fragments and the seam front of its run, never its mesh part.
 #pragma once
 
 #include <cstdint>
@@ -36,12 +38,13 @@ class FragmentSpool final : public MeshSink {
   // piece reaches this sink: the sink takes the piece's edges from the end of
   // `vertex_edges` and empties it, and the piece's brick from the end of
   // `brick_triangles`. Every vertex goes through weld.add() (for the rank's counts).
+  // `threads`: the rank's (the batch of fragments encoded at once is twice that).
   FragmentSpool(const std::string& path, const std::string& output, const BrickGrid& grid,
                 const io::PrecomputedGrid& target, const std::vector<std::uint32_t>& run, RankWeld& weld,
-                Buffer<std::uint64_t>& vertex_edges, const std::vector<BrickTriangles>& brick_triangles);
+                Buffer<std::uint64_t>& vertex_edges, const std::vector<BrickTriangles>& brick_triangles, int threads);
 
   void append(const MeshPiece& piece) override;
-  void finish() override;  // flushes the spool file
+  void finish() override;  // encodes the last batch, flushes the spool file
 
   // The fragments so far, in the run's order (bricks without triangles have none), and
   // the spool file holding their bytes in that order.
@@ -49,7 +52,7 @@ class FragmentSpool final : public MeshSink {
   const SpoolFile& file() const { return file_; }
   std::uint64_t triangles() const { return triangles_; }
   // The most this sink held at once, in bytes: a piece (positions, triangles, edges),
-  // the kept vertices, the fragment's gathered mesh and its encoded bytes.
+  // the kept vertices, the batch's gathered fragment meshes and their encoded bytes.
   std::size_t held_bytes() const { return held_bytes_; }
   // The largest kept-vertex map it had, in bytes (the seam front of the run), and the
   // largest fragment.
@@ -57,6 +60,16 @@ class FragmentSpool final : public MeshSink {
   std::size_t largest_fragment_bytes() const { return largest_fragment_; }
 
  private:
+  // One brick's fragment on its way: its own mesh (vertices in order of first use),
+  // then its encoded bytes.
+  struct Pending {
+    Dims coords{0, 0, 0};
+    Buffer<float> positions;
+    Buffer<std::uint64_t> edges;
+    Buffer<std::uint32_t> triangles;
+    std::string bytes;
+    std::size_t mesh_bytes() const { return 4 * positions.size() + 8 * edges.size() + 4 * triangles.size(); }
+  };
   struct Kept {
     float position[3];
     std::uint64_t edge;
@@ -76,15 +89,19 @@ class FragmentSpool final : public MeshSink {
   std::vector<io::FragmentEntry> entries_;
   std::uint64_t triangles_ = 0;
   std::size_t pieces_ = 0, held_bytes_ = 0, kept_bytes_ = 0, largest_fragment_ = 0;
-  // Scratch reused across pieces: the fragment's vertices and triangles, in its own ids.
-  Buffer<float> positions_;
-  Buffer<std::uint64_t> fragment_edges_;
-  Buffer<std::uint32_t> triangles_out_;
+  std::size_t batch_most_ = 1;
+  std::vector<Pending> batch_;
+  std::size_t batch_bytes_ = 0;  // the batch's gathered meshes
+  // Scratch reused across pieces: the mesh's vertex id -> the fragment's, the earlier
+  // bricks' vertices the piece used.
   std::unordered_map<std::uint32_t, std::uint32_t> local_;
   std::vector<std::uint32_t> used_old_;
 
   // How many bricks of the run after `place` share grid edge `edge`.
   std::uint32_t later_sharers(std::uint64_t edge, std::size_t place) const;
+  std::size_t kept_bytes() const;
+  // Encodes the batch (in parallel) and appends its fragments to the spool in order.
+  void encode_batch();
 };
 
 }  // namespace eg::mpi

@@ -50,7 +50,8 @@ void add_brick_command(CLI::App& app) {
   auto args = std::make_shared<BrickArgs>();
   CLI::App* cmd = app.add_subcommand("brick", "Convert a volume into a bricked OpenVDB file for out-of-core extraction");
   cmd->footer(
-      "Reads any input extract reads, a few slices at a time (memory stays at one layer of tiles),\n"
+      "Reads any input extract reads, a few slices at a time (memory stays at two layers of tiles:\n"
+      "one read while the other is written; about 600 MiB for a 2048 x 2048 cross-section),\n"
       "and writes an OpenVDB file holding the exact voxel values (uint8..int16 and float32 as float\n"
       "grids, int32 as int32, uint32 as int64, float64 as double), uniform regions as tiles, and the\n"
       "[min, max] of every brick, so `extract` reads only the bricks the isosurface crosses.\n"

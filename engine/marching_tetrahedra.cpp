@@ -383,11 +383,14 @@ class Kernel {
       out[a] = float(origin_[a] + ia[a] * spacing_[a] + double(t * Real((ib[a] - ia[a]) * spacing_[a])));
       len2 += (ib[a] - ia[a]) * (ib[a] - ia[a]);
     }
+    // Where the vertex's guard counts go (counted: only for a vertex that has one to count,
+    // as the cube kernel asks it).
     ExtractStats shared;  // what a vertex another brick counts adds to
-    ExtractStats& mine = counted(type, x, y, z) ? tally : shared;
+    auto mine = [&]() -> ExtractStats& { return counted(type, x, y, z) ? tally : shared; };
     if (t != t_plain) {
-      ++mine.vertices_moved;
-      mine.max_displacement = std::max(mine.max_displacement, std::abs(t - t_plain) * std::sqrt(len2));
+      ExtractStats& m = mine();
+      ++m.vertices_moved;
+      m.max_displacement = std::max(m.max_displacement, std::abs(t - t_plain) * std::sqrt(len2));
     }
     if (!normals_) return;
     double g0[3], g1[3], n[3];
@@ -401,7 +404,7 @@ class Kernel {
     len = std::sqrt(len);
     if (!(len > 1e-12) || !std::isfinite(len)) {
       // Flat field: along the edge, from the above end toward the below end.
-      ++mine.flat_gradients;
+      ++mine().flat_gradients;
       len = 0;
       for (int a = 0; a < 3; ++a) {
         n[a] = (ib[a] - ia[a]) * spacing_[a] * (f0 < f1 ? -1.0 : 1.0);

@@ -30,11 +30,11 @@ Mesh extract(const VolumeView& volume, const ExtractOptions& options, ExtractSta
   auto in_frame = [&] {
     if (plan.cell != Cell::Cube) {  // Marching Tetrahedra (engine/marching_tetrahedra.h)
       plan.tets.progress = options.progress;
-      plan.tets.stats = &guards;
+      plan.tets.stats = stats ? &guards : nullptr;
       return marching_tetrahedra(volume, plan.tets);
     }
     MarchingCubesParams& params = plan.cubes;
-    params.stats = &guards;
+    params.stats = stats ? &guards : nullptr;  // the guards' counts cost per vertex: only when asked for
     if (options.box) {  // the box's cells (and margin), with the samples around it for gradients and Macet
       params.grid = volume.dims;
       params.box_lo = box.lo;

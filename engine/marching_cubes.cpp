@@ -614,7 +614,7 @@ class Kernel {
       b.count = 0;
       return;
     }
-    place_edge_batch(b, Real(iso_), rule_, normals_);
+    place_edge_batch(b, Real(iso_), rule_, normals_, stats_ != nullptr);
     for (std::size_t i = 0; i < b.count; ++i) {
       const auto& e = scratch.batch_edge[i];
       const std::size_t id = scratch.batch_id[i];
@@ -630,7 +630,7 @@ class Kernel {
         for (int c = 0; c < 3; ++c) nout[kFrameAxis[axis][c]] = float(b.normal[c][i]);
       }
       if (vertex_edges_) (*vertex_edges_)[id] = edge_key(field_.grid, p[0], p[1], p[2], axis);
-      if (moves_ || b.flat[i] || b.shortened[i]) {
+      if (stats_ && (moves_ || b.flat[i] || b.shortened[i])) {
         ExtractStats shared;
         tally_vertex(b, i, moves_, counted(e[0], e[1], e[2], axis) ? scratch.tally : shared);
       }

@@ -19,14 +19,16 @@ namespace eg {
 #define EG_CLONES
 #endif
 
-EG_CLONES void place_edge_batch(EdgeBatch<float>& b, float iso, const PlacementRule<float>& rule, bool want_normal) {
+EG_CLONES void place_edge_batch(EdgeBatch<float>& b, float iso, const PlacementRule<float>& rule, bool want_normal,
+                                bool moves) {
   place_edges(b, iso, rule, want_normal);
-  move_distances(b);
+  if (moves) move_distances(b);
 }
 
-EG_CLONES void place_edge_batch(EdgeBatch<double>& b, double iso, const PlacementRule<double>& rule, bool want_normal) {
+EG_CLONES void place_edge_batch(EdgeBatch<double>& b, double iso, const PlacementRule<double>& rule, bool want_normal,
+                                bool moves) {
   place_edges(b, iso, rule, want_normal);
-  move_distances(b);
+  if (moves) move_distances(b);
 }
 
 EG_CLONES void place_point_batch(PointBatch<float>& b, const float (&spacing)[3], bool warp,

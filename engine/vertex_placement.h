@@ -352,9 +352,12 @@ template <class Real>
 }
 
 // place_edges for the kernel's batches, in the widest vector instructions the CPU has
-// (engine/place_edge_batch.cpp): the same bits on every CPU.
-void place_edge_batch(EdgeBatch<float>& b, float iso, const PlacementRule<float>& rule, bool want_normal);
-void place_edge_batch(EdgeBatch<double>& b, double iso, const PlacementRule<double>& rule, bool want_normal);
+// (engine/place_edge_batch.cpp): the same bits on every CPU. With `moves`, also
+// move_distances (b.moved, what tally_vertex counts; a caller without statistics skips it).
+void place_edge_batch(EdgeBatch<float>& b, float iso, const PlacementRule<float>& rule, bool want_normal,
+                      bool moves = true);
+void place_edge_batch(EdgeBatch<double>& b, double iso, const PlacementRule<double>& rule, bool want_normal,
+                      bool moves = true);
 
 // The distance of every vertex of a placed batch from its plain cut point, in cells,
 // into b.moved (what tally_vertex counts); a loop that vectorizes.

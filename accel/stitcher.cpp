@@ -25,10 +25,12 @@ void Stitcher::add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint6
   const std::size_t n = mesh.vertex_count();
   const bool with_normals = !mesh.normals.empty();
   global_.resize(n);
-  positions_.clear();
-  normals_.clear();
-  values_.clear();
+  // At most n new vertices: sized once (no initialisation), trimmed after.
   const bool with_values = !mesh.values.empty();
+  positions_.resize(3 * n);
+  normals_.resize(with_normals ? 3 * n : 0);
+  values_.resize(with_values ? n : 0);
+  std::size_t fresh = 0;
   const std::uint64_t first = next_id_;
   opened_.clear();
   closed_.clear();
@@ -57,10 +59,15 @@ void Stitcher::add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint6
       opened_.push_back(global_[v]);
     }
     if (new_vertex_edges) new_vertex_edges->push_back(key);
-    positions_.insert(positions_.end(), &mesh.positions[3 * v], &mesh.positions[3 * v] + 3);
-    if (with_normals) normals_.insert(normals_.end(), &mesh.normals[3 * v], &mesh.normals[3 * v] + 3);
-    if (with_values) values_.push_back(mesh.values[v]);
+    for (int a = 0; a < 3; ++a) positions_[3 * fresh + std::size_t(a)] = mesh.positions[3 * v + std::size_t(a)];
+    if (with_normals)
+      for (int a = 0; a < 3; ++a) normals_[3 * fresh + std::size_t(a)] = mesh.normals[3 * v + std::size_t(a)];
+    if (with_values) values_[fresh] = mesh.values[v];
+    ++fresh;
   }
+  positions_.resize(3 * fresh);
+  if (with_normals) normals_.resize(3 * fresh);
+  if (with_values) values_.resize(fresh);
   triangles_out_.resize(mesh.triangles.size());
   for (std::size_t i = 0; i < mesh.triangles.size(); ++i) triangles_out_[i] = global_[mesh.triangles[i]];
   MeshPiece piece;

@@ -390,29 +390,22 @@ class Kernel {
 
   // What gather_point reads of one row at global (gy, gz), found once per row: its
   // samples and its y and z neighbour rows (a missing one, on the grid boundary, given as
-  // the row itself), all indexed by box x, the y and z gradient spans and whether the row
-  // lies on the grid's y and z faces.
+  // the row itself), all indexed by box x, and which y and z neighbours its points have
+  // (engine/point_batch.h's neighbour_bits: off where the row lies on a grid face).
   struct RowSamples {
     const T *row, *ym, *yp, *zm, *zp;
-    Real span_y, span_z;
-    Real lo_y, hi_y, lo_z, hi_z;  // the warp's move bounds: 0 on a face, else unbounded
+    std::int32_t neighbours;
   };
   RowSamples row_samples(std::int64_t gy, std::int64_t gz) const {
     const Dims& n = field_.grid;
     const std::int64_t bx = box_lo_[0];
     const bool has[4] = {gy > 0, gy + 1 < n[1], gz > 0, gz + 1 < n[2]};
-    const Real inf = std::numeric_limits<Real>::infinity();
     return RowSamples{view_row(gy, gz) + bx,
                       view_row(has[0] ? gy - 1 : gy, gz) + bx,
                       view_row(has[1] ? gy + 1 : gy, gz) + bx,
                       view_row(gy, has[2] ? gz - 1 : gz) + bx,
                       view_row(gy, has[3] ? gz + 1 : gz) + bx,
-                      Real(double(int(has[0]) + int(has[1])) * spacing_[1]),
-                      Real(double(int(has[2]) + int(has[3])) * spacing_[2]),
-                      has[0] ? -inf : Real(0),
-                      has[1] ? inf : Real(0),
-                      has[2] ? -inf : Real(0),
-                      has[3] ? inf : Real(0)};
+                      neighbour_bits(has[0], has[1], 1) | neighbour_bits(has[2], has[3], 2)};
   }
 
   // Pass 4: one vertex per active edge whose lower end is in row r: the edges from the
@@ -553,21 +546,16 @@ class Kernel {
   }
 
   // The samples of the point at box x of a row, into entry i of a point batch: its value,
-  // its six neighbours (a missing one, on the grid boundary, given as the point itself),
-  // its gradient spans and move bounds (vertex_placement.h's and macet_warp.h's rules).
+  // its six neighbours (a missing one, on the grid boundary, given as the point itself)
+  // and which of them exist.
   void gather_point(const RowSamples& r, std::int64_t x, PointBatch<Real>& b, std::size_t i) const {
     const std::int64_t g = box_lo_[0] + x;
     const bool has_xm = g > 0, has_xp = g + 1 < field_.grid[0];
-    const Real inf = std::numeric_limits<Real>::infinity();
     b.v[i] = Real(r.row[x]);
     b.nb[0][i] = Real(r.row[has_xm ? x - 1 : x]), b.nb[1][i] = Real(r.row[has_xp ? x + 1 : x]);
     b.nb[2][i] = Real(r.ym[x]), b.nb[3][i] = Real(r.yp[x]);
     b.nb[4][i] = Real(r.zm[x]), b.nb[5][i] = Real(r.zp[x]);
-    b.span[0][i] = (has_xm & has_xp) ? span_x2_ : ((has_xm | has_xp) ? span_x1_ : Real(0));
-    b.span[1][i] = r.span_y, b.span[2][i] = r.span_z;
-    b.lo[0][i] = has_xm ? -inf : Real(0), b.hi[0][i] = has_xp ? inf : Real(0);
-    b.lo[1][i] = r.lo_y, b.hi[1][i] = r.hi_y;
-    b.lo[2][i] = r.lo_z, b.hi[2][i] = r.hi_z;
+    b.neighbours[i] = r.neighbours | neighbour_bits(has_xm, has_xp, 0);
   }
 
   // The vertex pass reads the samples of a row and of its y+1 and z+1 rows (and, for
@@ -871,7 +859,6 @@ class Kernel {
   const bool linear_ = !normals_ && cut_.gain == 0 && cut_.macet == Macet::None;
   const Vec3 spacing_, origin_;
   const Real warp_h_[3] = {Real(spacing_[0]), Real(spacing_[1]), Real(spacing_[2])};  // the warp's spacing
-  const Real span_x1_ = Real(spacing_[0]), span_x2_ = Real(2.0 * spacing_[0]);  // x gradient spans
   const bool moves_;  // the cut policy can move vertices off the plain cut point
   StatsTally tally_;
   const CaseTable& table_;

@@ -7,11 +7,20 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
+#include <limits>
 
 #include "engine/macet_warp.h"
 #include "engine/vertex_placement.h"
 
 namespace eg {
+
+// Which of a grid point's six axis neighbours exist (bit 2a: the lower one along axis a,
+// bit 2a + 1: the upper one): off on a grid face the point lies on.
+inline constexpr std::int32_t kAllNeighbours = 0x3f;
+inline std::int32_t neighbour_bits(bool lower, bool upper, int axis) {
+  return (std::int32_t(lower) | std::int32_t(upper) << 1) << (2 * axis);
+}
 
 template <class Real>
 struct PointBatch {
@@ -20,10 +29,13 @@ struct PointBatch {
   static std::size_t padded(std::size_t n) { return (n + kLanes - 1) / kLanes * kLanes; }
   std::size_t count = 0;
   // Inputs per point: its value, its neighbours {x-, x+, y-, y+, z-, z+} (a missing one
-  // given as the value itself), its gradient spans per axis and its move bounds per axis
-  // (0 toward a grid face the point lies on, else unbounded). Points of several rows
-  // share a batch.
-  Real v[kSize], nb[6][kSize], span[3][kSize], lo[3][kSize], hi[3][kSize];
+  // given as the value itself) and which of them exist (neighbour_bits). Its gradient
+  // spans ((number of neighbours) x spacing, per axis) and its move bounds (0 toward a
+  // grid face the point lies on, else unbounded) follow from those bits in the loop:
+  // one input instead of nine, as the gather is the vertex pass's largest part (`perf`).
+  // Points of several rows share a batch.
+  Real v[kSize], nb[6][kSize];
+  std::int32_t neighbours[kSize];
   // Outputs.
   Real gradient[3][kSize];
   Real sigma[kSize], length[kSize], move[3][kSize];  // the warp (warp only)
@@ -34,6 +46,13 @@ struct PointBatch {
 // the time (`perf annotate` of the warp on Bonsai). The extra lanes compute from whatever
 // their inputs hold (zeros or an earlier batch's points: finite, and read by nobody).
 // h is the spacing (the warp's cut distances).
+// The gradient span along axis a of a point with these neighbour bits: 0, 1 or 2
+// spacings (exact: Real(n) * h is the double n * spacing rounded, for n <= 2).
+template <class Real>
+[[gnu::always_inline]] inline Real neighbour_span(std::int32_t bits, int a, Real h) {
+  return Real(((bits >> (2 * a)) & 1) + ((bits >> (2 * a + 1)) & 1)) * h;
+}
+
 template <class Real>
 [[gnu::always_inline]] inline void place_points(PointBatch<Real>& b, const Real (&spacing)[3], bool warp,
                                                 const WarpConstants<Real>& c) {
@@ -44,31 +63,24 @@ template <class Real>
   const Real* __restrict n3 = b.nb[3];
   const Real* __restrict n4 = b.nb[4];
   const Real* __restrict n5 = b.nb[5];
-  const Real* __restrict sx = b.span[0];
-  const Real* __restrict sy = b.span[1];
-  const Real* __restrict sz = b.span[2];
+  const std::int32_t* __restrict bits = b.neighbours;
   Real* __restrict g0 = b.gradient[0];
   Real* __restrict g1 = b.gradient[1];
   Real* __restrict g2 = b.gradient[2];
+  // Locals, so that the loops read no shared value through a pointer their stores could alias.
+  const Real h[3] = {spacing[0], spacing[1], spacing[2]};
   if (!warp) {
     _Pragma("omp simd")
     for (std::size_t i = 0; i < n; ++i) {
-      g0[i] = gradient_component(n0[i], n1[i], sx[i]);
-      g1[i] = gradient_component(n2[i], n3[i], sy[i]);
-      g2[i] = gradient_component(n4[i], n5[i], sz[i]);
+      g0[i] = gradient_component(n0[i], n1[i], neighbour_span(bits[i], 0, h[0]));
+      g1[i] = gradient_component(n2[i], n3[i], neighbour_span(bits[i], 1, h[1]));
+      g2[i] = gradient_component(n4[i], n5[i], neighbour_span(bits[i], 2, h[2]));
     }
     return;
   }
-  // Locals, so that the loop reads no shared value through a pointer its stores could alias.
   const WarpConstants<Real> k = c;
-  const Real h[3] = {spacing[0], spacing[1], spacing[2]};
+  const Real inf = std::numeric_limits<Real>::infinity();
   const Real* __restrict v = b.v;
-  const Real* __restrict lx = b.lo[0];
-  const Real* __restrict ly = b.lo[1];
-  const Real* __restrict lz = b.lo[2];
-  const Real* __restrict hx = b.hi[0];
-  const Real* __restrict hy = b.hi[1];
-  const Real* __restrict hz = b.hi[2];
   Real* __restrict m0 = b.move[0];
   Real* __restrict m1 = b.move[1];
   Real* __restrict m2 = b.move[2];
@@ -77,9 +89,15 @@ template <class Real>
   _Pragma("omp simd")
   for (std::size_t i = 0; i < n; ++i) {
     const Real nb[6] = {n0[i], n1[i], n2[i], n3[i], n4[i], n5[i]};
-    const Real g[3] = {gradient_component(nb[0], nb[1], sx[i]), gradient_component(nb[2], nb[3], sy[i]),
-                       gradient_component(nb[4], nb[5], sz[i])};
-    const Real lo[3] = {lx[i], ly[i], lz[i]}, hi[3] = {hx[i], hy[i], hz[i]};
+    const std::int32_t f = bits[i];
+    const Real g[3] = {gradient_component(nb[0], nb[1], neighbour_span(f, 0, h[0])),
+                       gradient_component(nb[2], nb[3], neighbour_span(f, 1, h[1])),
+                       gradient_component(nb[4], nb[5], neighbour_span(f, 2, h[2]))};
+    Real lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = (f >> (2 * a)) & 1 ? -inf : Real(0);
+      hi[a] = (f >> (2 * a + 1)) & 1 ? inf : Real(0);
+    }
     const WarpPoint<Real> w = warp_point(v[i], nb, g, h, lo, hi, k);
     g0[i] = g[0], g1[i] = g[1], g2[i] = g[2];
     m0[i] = w.move[0], m1[i] = w.move[1], m2[i] = w.move[2];

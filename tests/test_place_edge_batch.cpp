@@ -87,7 +87,6 @@ void expect_same_point_bits(bool warp) {
   CutPolicy cut;
   cut.macet = Macet::Warp;
   const WarpConstants<Real> c = warp_constants<Real>(cut, {1.0, 0.5, 2.0}, 0.0);
-  const Real inf = std::numeric_limits<Real>::infinity();
   const Real spacing[3] = {Real(1.0), Real(0.5), Real(2.0)};
   auto wide = std::make_unique<PointBatch<Real>>(), base = std::make_unique<PointBatch<Real>>();
   const std::size_t n = PointBatch<Real>::kSize - 3;
@@ -97,11 +96,8 @@ void expect_same_point_bits(bool warp) {
     wide->v[i] = Real(i % 17 == 0 ? 0.0 : 0.3 * value(rng));
     for (int k = 0; k < 6; ++k) wide->nb[k][i] = i % 13 == 1 ? wide->v[i] : Real(value(rng));
     if (i % 29 == 7) wide->nb[3][i] = std::numeric_limits<Real>::quiet_NaN();
-    const bool face = i % 19 == 2;
-    wide->span[0][i] = Real(face ? 1.0 : 2.0), wide->span[1][i] = Real(1.0), wide->span[2][i] = Real(4.0);
-    wide->lo[0][i] = face ? Real(0) : -inf, wide->hi[0][i] = inf;
-    wide->lo[1][i] = -inf, wide->hi[1][i] = inf;
-    wide->lo[2][i] = Real(0), wide->hi[2][i] = inf;
+    // Every combination of grid faces (a point of a one-sample axis has neither neighbour).
+    wide->neighbours[i] = std::int32_t((i * 37) % 64);
   }
   std::memcpy(base.get(), wide.get(), sizeof(PointBatch<Real>));
   place_point_batch(*wide, spacing, warp, c);

@@ -424,12 +424,13 @@ class Kernel {
     // 2), each grid point's made once for all its edges (engine/row_cache.h).
     const bool warp = cut_.macet == Macet::Warp;
     RowCache<Real>* cache = gradients ? &scratch.row_cache<Real>(warp ? 8 : 3) : nullptr;
-    const std::size_t stride = cache ? cache->stride() : 0;
+    const std::size_t width = cache ? cache->arrays() : 0;  // values per cached point
     typename RowCache<Real>::Row cached[3] = {};  // k: 0 own, 1 y+1, 2 z+1
     for (int k = 0; cache && k < 3; ++k)
       if (k == 0 || (k == 1 ? n.has_y : n.has_z)) cached[k] = cache->row(gy + (k == 1), gz + (k == 2));
     auto warp_at = [&](const Real* row, std::int64_t x) {
-      const auto at = [&](int a) { return row[std::size_t(a) * stride + std::size_t(x)]; };
+      const Real* p = row + std::size_t(x) * width;
+      const auto at = [&](int a) { return p[a]; };
       return WarpPoint<Real>{at(3), at(4), {at(5), at(6), at(7)}};
     };
     std::size_t id = vertex_base_[std::size_t(r)];
@@ -446,7 +447,7 @@ class Kernel {
       counts[axis] = axis == 0 ? bits_.active_x(r, info.lo, info.hi, xs)
                                : bits_.active_between(r, axis == 1 ? r + 1 : r + Y_, n.first, n.last, xs);
     }
-    if (cache) fill_points(gy, gz, lists, counts, cached, warp, stride, scratch);
+    if (cache) fill_points(gy, gz, lists, counts, cached, warp, width, scratch);
     for (int axis = 0; axis < 3; ++axis) {
       if (counts[axis] == 0) continue;
       const std::int32_t* xs = lists[axis];
@@ -478,8 +479,8 @@ class Kernel {
           const Real* p1 = cached[k1].values;
           for (int c = 0; c < 3 && (normals_ || !warp); ++c) {  // the warp's cut reads no gradient
             const int a = (axis + c) % 3;
-            b.g0[c][i] = p0[std::size_t(a) * stride + std::size_t(x)];
-            b.g1[c][i] = p1[std::size_t(a) * stride + std::size_t(x + step)];
+            b.g0[c][i] = p0[std::size_t(x) * width + std::size_t(a)];
+            b.g1[c][i] = p1[std::size_t(x + step) * width + std::size_t(a)];
           }
           if (warp) b.set_warp(i, warp_at(p0, x), warp_at(p1, x + step), axis);
         }
@@ -504,7 +505,7 @@ class Kernel {
   // gradient's length, 5-7 the move). Filling each point as its first edge asked for it
   // left its long chain of divisions and square roots unoverlapped.
   void fill_points(std::int64_t gy, std::int64_t gz, std::int32_t* const (&xs)[3], const std::size_t (&counts)[3],
-                   typename RowCache<Real>::Row (&cached)[3], bool warp, std::size_t stride, Scratch& scratch) const {
+                   typename RowCache<Real>::Row (&cached)[3], bool warp, std::size_t width, Scratch& scratch) const {
     std::int32_t* pending[3] = {scratch.pending.data(), scratch.pending.data() + (X_ + 1), scratch.pending.data() + 2 * (X_ + 1)};
     std::size_t np[3] = {0, 0, 0};
     auto claim = [&](int k, std::int32_t x) {  // appends x, kept when fresh: no branch
@@ -522,13 +523,12 @@ class Kernel {
     auto flush = [&] {
       place_point_batch(b, warp_h_, warp, warp_);
       for (std::size_t i = 0; i < b.count; ++i) {
-        const std::size_t x = std::size_t(x_of[i]);
-        Real* out = cached[row_of[i]].values;
-        for (int a = 0; a < 3; ++a) out[std::size_t(a) * stride + x] = b.gradient[a][i];
+        Real* out = cached[row_of[i]].values + std::size_t(x_of[i]) * width;
+        for (int a = 0; a < 3; ++a) out[a] = b.gradient[a][i];
         if (!warp) continue;
-        out[3 * stride + x] = b.sigma[i];
-        out[4 * stride + x] = b.length[i];
-        for (int a = 0; a < 3; ++a) out[std::size_t(5 + a) * stride + x] = b.move[a][i];
+        out[3] = b.sigma[i];
+        out[4] = b.length[i];
+        for (int a = 0; a < 3; ++a) out[5 + a] = b.move[a][i];
       }
       b.count = 0;
     };

@@ -32,8 +32,10 @@ inline std::int64_t tile_row(std::int64_t o, std::int64_t Y, std::int64_t Z) {
   return y0 + rest % width + Y * (rest / width);
 }
 
-// Rows of `arrays` arrays of Real, each `stride` long, indexed by box x; each point is
-// filled once, when first claimed (most points of a row are no edge's end).
+// Rows of `stride` points of `arrays` values of Real each, indexed by box x, a point's
+// values side by side (value a of point x at values[x * arrays + a]: an edge reads all of
+// its end's values, one cache line instead of one per array); each point is filled once,
+// when first claimed (most points of a row are no edge's end).
 template <class Real>
 class RowCache {
  public:
@@ -41,7 +43,7 @@ class RowCache {
       : stride_(stride), arrays_(std::size_t(arrays)), data_(std::size_t(kSlots) * arrays_ * stride),
         filled_(std::size_t(kSlots) * stride, 0) {}
 
-  // One cached row: array a at values + a * stride; point x holds the row's values when
+  // One cached row: point x's values at values + x * arrays; they are the row's when
   // filled[x] == generation.
   struct Row {
     Real* values;
@@ -65,6 +67,7 @@ class RowCache {
     return Row{data_.data() + i * arrays_ * stride_, filled_.data() + i * stride_, s.generation};
   }
   std::size_t stride() const { return stride_; }
+  std::size_t arrays() const { return arrays_; }
 
  private:
   static constexpr int kSlots = int(2 * (kTileRows + 1));

@@ -20,7 +20,8 @@ namespace eg::io::vdb {
 // the way io::File::readGrid does, from its own stream.
 class ArchiveReader::Stream final : public openvdb::io::Archive {
  public:
-  Stream(int fd, std::int64_t size, const std::string& path) : path_(path), buffer_(fd, size, path), in_(&buffer_) {
+  Stream(int fd, std::int64_t size, const std::string& path, std::int64_t descriptors_pos)
+      : path_(path), buffer_(fd, size, path), in_(&buffer_) {
     in_.exceptions(std::ios::badbit);  // rethrows a read error from the buffer
     (void)readHeader(in_);  // returns whether the file is new to this archive: always, here
     metadata_ = std::make_shared<openvdb::io::StreamMetadata>();
@@ -29,10 +30,25 @@ class ArchiveReader::Stream final : public openvdb::io::Archive {
     setFormatVersion(in_);
     setLibraryVersion(in_);
     setDataCompression(in_);
-    openvdb::MetaMap().readMeta(in_);  // file-level metadata: not used
+    // File-level metadata: not used, and checked (check_file). Skipped, not read: it
+    // holds the edgegroups index, a megabyte for 32768 grids, and every stream opens so.
+    in_.seekg(descriptors_pos);
   }
 
-  std::vector<openvdb::io::GridDescriptor> read_descriptors() {
+  // The grid descriptors: OpenVDB's reading of them, or for an indexed file
+  // (FileLayout::indexed) the grids the layout check took from the index.
+  std::vector<openvdb::io::GridDescriptor> read_descriptors(const FileLayout& layout) {
+    if (layout.indexed) {
+      std::vector<openvdb::io::GridDescriptor> grids;
+      grids.reserve(layout.grids.size());
+      for (const GridEntry& e : layout.grids) {
+        grids.emplace_back(e.unique_name, e.type, e.half);
+        grids.back().setGridPos(e.grid_pos);
+        grids.back().setBlockPos(e.block_pos);
+        grids.back().setEndPos(e.end_pos);
+      }
+      return grids;
+    }
     if (!inputHasGridOffsets())
       OPENVDB_THROW(openvdb::IoError, "the file was written as a stream, without grid offsets");
     const std::int32_t count = readGridCount(in_);
@@ -49,8 +65,8 @@ class ArchiveReader::Stream final : public openvdb::io::Archive {
   // f(grid, bytes from its topology on, compression flags) while they are held.
   void with_tree_bytes(const openvdb::io::GridDescriptor& gd, const GridEntry& entry, const std::optional<IndexBox>& within,
                        const TreeBytesFunction& f) {
-    buffer_.window(gd.getGridPos(), gd.getEndPos());
-    check_grid(path_, entry, buffer_.bytes(), within);
+    const std::string_view bytes = window(entry, gd.getEndPos());
+    check_grid(path_, entry, bytes, within);
     in_.clear();
     gd.seekToGrid(in_);
     openvdb::GridBase::Ptr grid = openvdb::GridBase::createGrid(gd.gridType());
@@ -59,7 +75,6 @@ class ArchiveReader::Stream final : public openvdb::io::Archive {
     grid->readMeta(in_);
     grid->readTransform(in_);
     const std::int64_t topology = std::int64_t(in_.tellg()) - gd.getGridPos();
-    const std::string_view bytes = buffer_.bytes();
     if (topology < 0 || topology > std::int64_t(bytes.size()))
       throw Error(ErrorCode::Internal, path_ + ": a grid's topology outside its bytes");
     f(*grid, bytes.substr(std::size_t(topology)), openvdb::io::getDataCompression(in_));
@@ -69,11 +84,11 @@ class ArchiveReader::Stream final : public openvdb::io::Archive {
   // `entry` describes them.
   openvdb::GridBase::Ptr read(const openvdb::io::GridDescriptor& gd, const GridEntry& entry, bool whole,
                               const std::optional<IndexBox>& within) {
-    buffer_.window(gd.getGridPos(), whole ? gd.getEndPos() : gd.getBlockPos());
+    const std::string_view bytes = window(entry, whole ? gd.getEndPos() : gd.getBlockPos());
     if (whole)
-      check_grid(path_, entry, buffer_.bytes(), within);
+      check_grid(path_, entry, bytes, within);
     else
-      check_grid_header(path_, entry, buffer_.bytes());
+      check_grid_header(path_, entry, bytes);
     in_.clear();
     gd.seekToGrid(in_);
     openvdb::GridBase::Ptr grid = openvdb::GridBase::createGrid(gd.gridType());
@@ -89,6 +104,15 @@ class ArchiveReader::Stream final : public openvdb::io::Archive {
   }
 
  private:
+  // Reads grid `entry`'s descriptor and its bytes up to `end` with one read, checks the
+  // descriptor (it was taken from the index: check_descriptor) and returns the bytes from
+  // the grid's start on.
+  std::string_view window(const GridEntry& entry, std::int64_t end) {
+    buffer_.window(entry.header_pos, end);
+    check_descriptor(path_, entry, buffer_.bytes());
+    return buffer_.bytes().substr(std::size_t(entry.grid_pos - entry.header_pos));
+  }
+
   std::string path_;
   PreadStreambuf buffer_;
   std::istream in_;
@@ -119,7 +143,7 @@ ArchiveReader::ArchiveReader(const std::string& path) : path_(path) {
   try {
     layout_ = check_file(path_, FileByteReader(fd_, size_, path_));
     Borrowed b = borrow();
-    grids_ = b.stream->read_descriptors();
+    grids_ = b.stream->read_descriptors(layout_);
     if (grids_.size() != layout_.grids.size())
       throw Error(ErrorCode::Internal, path_ + ": OpenVDB and the layout check read different grid counts");
   } catch (...) {
@@ -149,7 +173,7 @@ ArchiveReader::Borrowed ArchiveReader::borrow() const {
       return Borrowed{this, std::move(stream)};
     }
   }
-  return Borrowed{this, std::make_unique<Stream>(fd_, size_, path_)};
+  return Borrowed{this, std::make_unique<Stream>(fd_, size_, path_, layout_.descriptors_pos)};
 }
 
 openvdb::GridBase::Ptr ArchiveReader::read_metadata(std::size_t i) const {
@@ -169,7 +193,12 @@ void ArchiveReader::with_tree_bytes(std::size_t i, const std::optional<IndexBox>
 }
 
 void ArchiveReader::check_for_delayed_loading(std::size_t i) const {
-  check_grid_for_delayed_loading(path_, layout_.grids.at(i), FileByteReader(fd_, size_, path_));
+  const GridEntry& entry = layout_.grids.at(i);
+  const FileByteReader file(fd_, size_, path_);
+  std::string descriptor(std::size_t(entry.grid_pos - entry.header_pos), '\0');
+  descriptor.resize(file.read(entry.header_pos, descriptor.data(), descriptor.size()));
+  check_descriptor(path_, entry, descriptor);
+  check_grid_for_delayed_loading(path_, entry, file);
 }
 
 }  // namespace eg::io::vdb

@@ -11,6 +11,7 @@
 #include <set>
 
 #include "io/text_excerpt.h"
+#include "io/vdb_index.h"
 #include "io/volume_error.h"
 
 namespace eg::io::vdb {
@@ -55,6 +56,13 @@ class Cursor {
   void copy(char* dst, std::size_t n) {
     need(std::int64_t(n));
     while (n > 0) {
+      // What is left of a field longer than the buffer (the edgegroups index) in one
+      // read, not a buffer at a time.
+      if (reader_ && n > buffer_.size() && !(pos_ >= data_begin_ && pos_ < data_end_)) {
+        if (reader_->read(pos_, dst, n) != n) corrupt("the file ends inside it (it shrank while being read?)");
+        pos_ += std::int64_t(n);
+        return;
+      }
       available();
       const std::size_t k = std::min<std::size_t>(n, std::size_t(data_end_ - pos_));
       std::memcpy(dst, data_ + (pos_ - data_begin_), k);
@@ -138,6 +146,7 @@ std::optional<std::int64_t> fixed_metadata_size(const std::string& type) {
 // The entries OpenVDB reads back: what check_metadata found of them.
 struct MetadataSeen {
   std::optional<bool> half;  // "is_saved_as_half_float": how the grid's values are stored
+  std::optional<std::string> index;  // the edgegroups index (io/vdb_index.h), a string
 };
 
 MetadataSeen check_metadata(Cursor& c) {
@@ -160,6 +169,9 @@ MetadataSeen check_metadata(Cursor& c) {
       const auto b = c.get<std::uint8_t>();
       if (b > 1) c.corrupt(what + " is neither 0 nor 1");
       if (half_entry) seen.half = b == 1;
+    } else if (name == kIndexKey && type == "string") {
+      seen.index.emplace(size, '\0');
+      c.copy(seen.index->data(), size);
     } else {
       c.skip(size);
     }
@@ -472,13 +484,18 @@ FileLayout check_file(const std::string& path, const ByteReader& reader) {
       c.corrupt("its UUID is not 36 characters of hex digits and dashes");
   }
   c.set_context("file metadata: ");
-  (void)check_metadata(c);
+  const MetadataSeen file_metadata = check_metadata(c);
   c.set_context("grid descriptors: ");
+  layout.descriptors_pos = c.pos();
   const auto count = c.get<std::int32_t>();
   if (count < 0 || std::int64_t(count) * 36 > c.left()) c.corrupt("a grid count of " + std::to_string(count));
+  layout.indexed = file_metadata.index.has_value();
+  if (layout.indexed && count < 1) c.corrupt("an edgegroups index in a file without grids");
   std::set<std::string> names;
-  for (std::int32_t g = 0; g < count; ++g) {
+  // With an index, the first descriptor only (read here as without one), the rest from it.
+  for (std::int32_t g = 0; g < (layout.indexed ? 1 : count); ++g) {
     GridEntry e;
+    e.header_pos = c.pos();
     e.unique_name = c.string("a grid name");
     e.type = c.string("a grid type name");
     constexpr std::string_view kHalf = "_HalfFloat";
@@ -503,7 +520,31 @@ FileLayout check_file(const std::string& path, const ByteReader& reader) {
     c.set_context("grid descriptors: ");
     layout.grids.push_back(std::move(e));
   }
+  if (layout.indexed) layout.grids = grids_from_index(path, *file_metadata.index, count, layout.grids[0], size);
   return layout;
+}
+
+std::string descriptor_bytes(const GridEntry& grid) {
+  std::string out;
+  const auto put_string = [&](const std::string& s) {
+    const auto n = std::uint32_t(s.size());
+    out.append(reinterpret_cast<const char*>(&n), sizeof n);
+    out += s;
+  };
+  put_string(grid.unique_name);
+  put_string(grid.half ? grid.type + "_HalfFloat" : grid.type);
+  put_string(grid.instance_parent);
+  for (std::int64_t pos : {grid.grid_pos, grid.block_pos, grid.end_pos})
+    out.append(reinterpret_cast<const char*>(&pos), sizeof pos);
+  return out;
+}
+
+void check_descriptor(const std::string& path, const GridEntry& grid, std::string_view bytes) {
+  const std::string expected = descriptor_bytes(grid);
+  if (std::int64_t(expected.size()) != grid.grid_pos - grid.header_pos || bytes.substr(0, expected.size()) != expected)
+    fail(ErrorCode::InvalidInput, path,
+         "corrupt OpenVDB file: grid '" + excerpt(grid_name(grid)) + "': its descriptor (at byte " +
+             std::to_string(grid.header_pos) + ") differs from the file's edgegroups index");
 }
 
 void check_grid_header(const std::string& path, const GridEntry& grid, std::string_view bytes) {

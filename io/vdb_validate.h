@@ -39,12 +39,15 @@ struct GridEntry {
   std::string type;         // e.g. "Tree_float_5_4_3", without "_HalfFloat"
   bool half = false;        // values stored as 16-bit floats
   std::string instance_parent;  // non-empty for an instanced grid (shares a tree)
+  std::int64_t header_pos = 0;  // where its descriptor starts (it ends at grid_pos)
   std::int64_t grid_pos = 0, block_pos = 0, end_pos = 0;
 };
 
 struct FileLayout {
   std::uint32_t version = 0;
   std::vector<GridEntry> grids;
+  std::int64_t descriptors_pos = 0;  // the grid count's position: the file metadata ends there
+  bool indexed = false;  // the grids past the first came from the edgegroups index (io/vdb_index.h)
 };
 
 // An inclusive index box.
@@ -77,8 +80,18 @@ class FileByteReader final : public ByteReader {
   std::string path_;
 };
 
-// Header, file metadata and grid descriptors of the file `reader` reads.
+// Header, file metadata and grid descriptors of the file `reader` reads. With an
+// edgegroups index in its metadata (io/vdb_index.h) only the first descriptor is read,
+// the other grids come from the index, checked against the file.
 FileLayout check_file(const std::string& path, const ByteReader& reader);
+
+// Grid `grid`'s descriptor as OpenVDB writes it (GridDescriptor::writeHeader and
+// writeStreamPos): grid_pos - header_pos bytes when `grid` was read from the file.
+std::string descriptor_bytes(const GridEntry& grid);
+// That `bytes`, the file's bytes from grid.header_pos on (at least to grid_pos), are
+// `grid`'s descriptor: for a grid taken from an index, the grid's own descriptor agrees
+// with it. Throws Error(InvalidInput) otherwise.
+void check_descriptor(const std::string& path, const GridEntry& grid, std::string_view bytes);
 
 // Grid `grid`'s compression flags, metadata and transform: `bytes` are the file's bytes
 // from grid.grid_pos on (at least up to its block position).

@@ -98,6 +98,9 @@ struct VdbWriteOptions {
   // Each tile's apron (1 sample below and 2 above, io/vdb_apron.h); false: none, so that
   // a brick read with a halo reads neighbouring tiles (for comparing sizes).
   bool apron = true;
+  // The grid index in the file metadata (io/vdb_index.h: opening reads it instead of
+  // every grid's descriptor); false: none, as files written before it (for comparing).
+  bool index = true;
 };
 
 // What convert_to_vdb did.

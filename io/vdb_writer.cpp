@@ -8,12 +8,14 @@
 #include <tbb/parallel_pipeline.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <future>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <ostream>
 #include <sstream>
 #include <streambuf>
@@ -25,6 +27,7 @@
 #include "io/atomic_file.h"
 #include "io/vdb_apron.h"
 #include "io/vdb_grid.h"
+#include "io/vdb_index.h"
 #include "io/vdb_volume.h"
 #include "io/volume_header.h"  // ends_with_nocase
 #include "io/volume_slabs.h"
@@ -90,10 +93,12 @@ class AtomicFileBuf : public std::streambuf {
 // file metadata, grid count, grids) one grid at a time, so only a few tiles' trees
 // exist at once. serialize() is Archive::writeGrid into memory, safe to run for several
 // grids in parallel (compression is most of the time); append() then copies the bytes
-// in, shifting the grid's three stream offsets by where it lands.
+// in, shifting the grid's three stream offsets by where it lands. With `tiles`, the file
+// metadata holds the grid index (io/vdb_index.h): reserved here, filled in by finish().
 class GridStreamWriter : public openvdb::io::Archive {
  public:
-  GridStreamWriter(std::ostream& os, std::uint32_t compression, std::int32_t grid_count)
+  GridStreamWriter(std::ostream& os, std::uint32_t compression, std::int32_t grid_count,
+                   std::optional<std::array<std::int64_t, 3>> tiles)
       : os_(os), expected_(grid_count), stream_metadata_(new openvdb::io::StreamMetadata) {
     setCompression(compression);
     openvdb::io::setStreamMetadataPtr(os_, stream_metadata_, /*transfer=*/false);
@@ -101,7 +106,16 @@ class GridStreamWriter : public openvdb::io::Archive {
     openvdb::io::setWriteGridStatsMetadata(os_, isGridStatsMetadataEnabled());
     writeHeader(os_, /*seekable=*/true);
     uuid_at_ = std::int64_t(os_.tellp()) - kUuidChars;  // the header ends with the file's UUID
-    openvdb::MetaMap().writeMeta(os_);
+    openvdb::MetaMap file_metadata;
+    if (tiles) {
+      index_.emplace();
+      index_->tiles = *tiles;
+      index_->grids.resize(std::size_t(grid_count));  // all positions 0 until finish()
+      file_metadata.insertMeta(vdb::kIndexKey, openvdb::StringMetadata(vdb::encode_index(*index_)));
+    }
+    file_metadata.writeMeta(os_);
+    // The index string is the metadata's only entry, so its value is its last bytes.
+    if (index_) index_at_ = std::int64_t(os_.tellp()) - std::int64_t(vdb::index_chars(grid_count));
     os_.write(reinterpret_cast<const char*>(&grid_count), sizeof grid_count);
   }
 
@@ -176,12 +190,14 @@ class GridStreamWriter : public openvdb::io::Archive {
       at += sizeof n + n;
     }
     const std::int64_t base = std::int64_t(os_.tellp());
+    std::int64_t positions[3];
     for (int i = 0; i < 3; ++i) {
-      std::int64_t offset = 0;
+      std::int64_t& offset = positions[i];
       std::memcpy(&offset, bytes.data() + at + 8 * i, sizeof offset);
       offset += base;
       std::memcpy(bytes.data() + at + 8 * i, &offset, sizeof offset);
     }
+    if (index_) index_->grids.at(std::size_t(written_)) = {positions[0], positions[1], positions[2]};
     os_.write(bytes.data(), std::streamsize(bytes.size()));
     ++written_;
   }
@@ -200,6 +216,11 @@ class GridStreamWriter : public openvdb::io::Archive {
     const std::streampos end = os_.tellp();
     os_.seekp(uuid_at_);
     os_.write(uuid, kUuidChars);
+    if (index_) {
+      const std::string text = vdb::encode_index(*index_);
+      os_.seekp(index_at_);
+      os_.write(text.data(), std::streamsize(text.size()));
+    }
     os_.seekp(end);
     os_.flush();
   }
@@ -211,6 +232,8 @@ class GridStreamWriter : public openvdb::io::Archive {
   static constexpr int kUuidChars = 36;
   std::int64_t uuid_at_ = 0;
   std::uint64_t hash_ = 0;
+  std::optional<vdb::GridIndex> index_;
+  std::int64_t index_at_ = 0;  // where the index string's characters start
   static std::uint64_t mix(std::uint64_t x) {  // splitmix64's finalizer
     x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
     x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
@@ -619,7 +642,9 @@ VdbWriteReport convert_to_vdb(const std::string& input, const ReadOptions& read_
     const std::int64_t grids = tiles[0] * tiles[1] * tiles[2];
     if (grids > std::numeric_limits<std::int32_t>::max())
       throw Error(ErrorCode::Unsupported, input + ": too many tiles for one OpenVDB file: use a larger --brick");
-    GridStreamWriter writer(os, flags, std::int32_t(grids));
+    GridStreamWriter writer(os, flags, std::int32_t(grids),
+                            options.index ? std::optional<std::array<std::int64_t, 3>>({tiles[0], tiles[1], tiles[2]})
+                                          : std::nullopt);
     with_voxel_type(info.type, [&](auto tag) {
       write_tiles<voxel_of<decltype(tag)>>(*reader, options, writer, report, progress);
     });

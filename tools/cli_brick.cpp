@@ -21,6 +21,7 @@ struct BrickArgs {
   std::string compression = "blosc";
   bool quiet = false;
   bool no_apron = false;
+  bool no_index = false;
 };
 
 void run_brick(const BrickArgs& a) {
@@ -29,6 +30,7 @@ void run_brick(const BrickArgs& a) {
   options.brick = a.brick;
   options.tile = a.tile;
   options.apron = !a.no_apron;
+  options.index = !a.no_index;
   options.compression = *io::parse_vdb_compression(a.compression);  // checked by CLI11
   const io::VdbWriteReport r =
       io::convert_to_vdb(a.input, read_options(a.volume), a.output, options, progress_bar(progress_enabled(a.quiet), "bricking"));
@@ -57,6 +59,7 @@ void add_brick_command(CLI::App& app) {
       "[min, max] of every brick, so `extract` reads only the bricks the isosurface crosses.\n"
       "Each tile of 64^3 samples (whole bricks) is its own grid, so a tile is read with one read,\n"
       "with an apron of 1 sample below and 2 above, so that a brick with its halo reads one tile.\n"
+      "An index of the grids' positions at the start of the file lets `extract` open it with one read.\n"
       "The output is written to a temporary file and renamed: a failure leaves nothing.\n"
       "Exit codes: 0 success, 2 usage or input error, 1 internal error.");
   cmd->add_option("input", args->input, "Volume file to read (.raw, .raw.gz, .nrrd, .nhdr, .mhd, .mha)")->required();
@@ -74,6 +77,9 @@ void add_brick_command(CLI::App& app) {
   cmd->add_flag("--no-apron", args->no_apron,
                 "Tiles without their apron: a smaller file, but a brick read with a halo (normals, Macet, "
                 "the repair pass) then reads neighbouring tiles too");
+  cmd->add_flag("--no-index", args->no_index,
+                "No grid index in the file metadata: opening the file then reads every tile's descriptor "
+                "(one small random read per tile, slow with a cold page cache) instead of the index");
   add_volume_options(cmd, args->volume);
   cmd->add_flag("-q,--quiet", args->quiet, "No progress and no summary on stdout");
   cmd->callback([args] { run_brick(*args); });

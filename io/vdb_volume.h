@@ -41,6 +41,12 @@
 //   second compression of every leaf, and our reader reads tiles whole), and the header's
 //   UUID is a hash of the grids instead of random: the same input and options give the
 //   same file, byte for byte, whatever the thread count.
+// - File metadata: edgegroups_index (string), the position of every grid in the file
+//   (io/vdb_index.h, 36 characters a grid), so that opening the file reads the index
+//   instead of every grid's descriptor (a random read of the disk per tile). Reserved
+//   before the first grid and filled in after the last; `brick --no-index`
+//   (VdbWriteOptions::index false) writes none, as files from before the index, which are
+//   read as before, through the descriptor walk. Other tools ignore it.
 // - Grid metadata. Every grid: edgegroups_format (int 4), edgegroups_box_min and
 //   edgegroups_box_max (vec3i: the sample indices it holds, apron included, inclusive),
 //   edgegroups_apron (string, io/vdb_apron.h) when it holds any apron.

@@ -67,11 +67,15 @@ CompressedDataSize = $(stat -c %s "$tmp/small_f32.zraw")
 # ---- vdb_tiled: files from `edgegroups brick` -------------------------------------------
 # (No --compression none seed: without mask compression each grid stores its 32^3 top
 # node values raw, 170 KB, which only slows the fuzzer down.)
+# seed_index_*: with the grid index in the file metadata (io/vdb_index.h), as brick writes
+# them; the others without it (--no-index: the files brick wrote before the index).
 for comp in zip blosc; do
-  "$cli" brick "$tmp/ball_12x12x12_uint8.raw" -o $c/vdb_tiled/seed_ball_$comp.vdb --compression $comp -q
+  "$cli" brick "$tmp/ball_12x12x12_uint8.raw" -o $c/vdb_tiled/seed_ball_$comp.vdb --compression $comp -q --no-index
 done
-"$cli" brick "$tmp/long_70x10x10_uint8.raw" -o $c/vdb_tiled/seed_two_tiles.vdb --compression zip --brick 32 -q
-"$cli" brick $c/nrrd/seed_flipped_raw.nrrd -o $c/vdb_tiled/seed_flipped.vdb --compression zip -q
+"$cli" brick "$tmp/long_70x10x10_uint8.raw" -o $c/vdb_tiled/seed_two_tiles.vdb --compression zip --brick 32 -q --no-index
+"$cli" brick $c/nrrd/seed_flipped_raw.nrrd -o $c/vdb_tiled/seed_flipped.vdb --compression zip -q --no-index
+"$cli" brick "$tmp/ball_12x12x12_uint8.raw" -o $c/vdb_tiled/seed_index_ball_blosc.vdb --compression blosc -q
+"$cli" brick "$tmp/long_70x10x10_uint8.raw" -o $c/vdb_tiled/seed_index_two_tiles.vdb --compression zip --brick 32 -q
 # (seed_format2_*.vdb and seed_format3_*.vdb, kept from before: the same files in format 2,
 # one-sample aprons, and format 3, the apron in each tile's tree: older layouts the reader
 # still takes)

@@ -6,7 +6,8 @@
 // InternalNode and LeafNode, io::readCompressedValues), with every length checked
 // against the byte range it must fit in:
 // - the file: header, file metadata, grid descriptors (each grid's bytes inside the file,
-//   grids in order, unique names);
+//   grids in order, unique names); for a file with an edgegroups index (io/vdb_index.h),
+//   the first descriptor and the index, and each grid's descriptor when it is read;
 // - a grid's header: its compression flags, metadata (fixed-size types must have their
 //   size, booleans 0 or 1) and transform (a known map type);
 // - a scalar grid's tree (float, double, int32, int64; half floats included): node masks,

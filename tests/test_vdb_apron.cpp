@@ -311,17 +311,23 @@ TEST(VdbApron, ApronsCostAtMostFifteenPercent) {
   }
 }
 
-// Opening a converted file finds the grid descriptors, one before each grid, with small
-// reads: a 1 MiB buffer read the whole file (from the disk, with a cold page cache)
-// before the first tile.
+// Opening a converted file without the grid index (brick --no-index, and files from
+// before it) finds the grid descriptors, one before each grid, with small reads: a 1 MiB
+// buffer read the whole file (from the disk, with a cold page cache) before the first
+// tile. (With the index: tests/test_vdb_index.cpp.)
 TEST(VdbApron, FindingTheGridsReadsLittleOfTheFile) {
   Files f;
-  const std::int64_t size = std::int64_t(read_file(f.vdb).size());
-  const int fd = ::open(f.vdb.c_str(), O_RDONLY);
+  io::VdbWriteOptions options = f.options;
+  options.index = false;
+  const std::string path = f.dir.file("no_index.vdb");
+  io::convert_to_vdb(f.raw, {}, path, options);
+  const std::int64_t size = std::int64_t(read_file(path).size());
+  const int fd = ::open(path.c_str(), O_RDONLY);
   ASSERT_GE(fd, 0);
-  const io::vdb::FileByteReader file(fd, size, f.vdb);
+  const io::vdb::FileByteReader file(fd, size, path);
   const CountingReader counting(file);
-  const io::vdb::FileLayout layout = io::vdb::check_file(f.vdb, counting);
+  const io::vdb::FileLayout layout = io::vdb::check_file(path, counting);
+  EXPECT_FALSE(layout.indexed);
   ::close(fd);
   EXPECT_EQ(layout.grids.size(), 36u);
   EXPECT_LE(counting.bytes, std::size_t(37 * 4096));  // the header's, then one small read per grid

@@ -140,6 +140,14 @@ ArchiveReader::ArchiveReader(const std::string& path) : path_(path) {
     fail(ErrorCode::IoError, path, "cannot read: " + errno_text(err));
   }
   size_ = std::int64_t(st.st_size);
+  // Every read is a piece of the file: the grid descriptors (one before each grid, when the
+  // file has no index), then whole grids, a tile each, skipping the inactive ones. The
+  // kernel's own read-ahead (8 MiB windows on this VM's disk) also read what lies between:
+  // measured on 1024^3 with a cold page cache, 848-892 MB read from the disk without this
+  // hint, 639-696 MB with it, for 348 MB of active tiles (bench/results/out_of_core.md,
+  // "Cold cache"); before the descriptor walk too, since the walk alone read the whole
+  // 5.3 GB of a 2048^3 file ("Index"). A hint: its failure changes nothing but speed.
+  (void)::posix_fadvise(fd_, 0, 0, POSIX_FADV_RANDOM);
   try {
     layout_ = check_file(path_, FileByteReader(fd_, size_, path_));
     Borrowed b = borrow();
@@ -151,12 +159,6 @@ ArchiveReader::ArchiveReader(const std::string& path) : path_(path) {
     ::close(fd_);
     throw;
   }
-  // From here on the reads are whole grids, a tile each, skipping the inactive ones: the
-  // kernel's own read-ahead (8 MiB windows on this VM's disk) also read the tiles between
-  // them. Measured on 1024^3 with a cold page cache: 848-892 MB read from the disk without
-  // this hint, 639-696 MB with it, for 348 MB of active tiles (bench/results/out_of_core.md,
-  // "Cold cache"). A hint: its failure changes nothing but speed.
-  (void)::posix_fadvise(fd_, 0, 0, POSIX_FADV_RANDOM);
 }
 
 ArchiveReader::~ArchiveReader() {

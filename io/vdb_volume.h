@@ -41,6 +41,12 @@
 //   second compression of every leaf, and our reader reads tiles whole), and the header's
 //   UUID is a hash of the grids instead of random: the same input and options give the
 //   same file, byte for byte, whatever the thread count.
+// - File metadata: edgegroups_index (string), the position of every grid in the file
+//   (io/vdb_index.h, 36 characters a grid), so that opening the file reads the index
+//   instead of every grid's descriptor (a random read of the disk per tile). Reserved
+//   before the first grid and filled in after the last; `brick --no-index`
+//   (VdbWriteOptions::index false) writes none, as files from before the index, which are
+//   read as before, through the descriptor walk. Other tools ignore it.
 // - Grid metadata. Every grid: edgegroups_format (int 4), edgegroups_box_min and
 //   edgegroups_box_max (vec3i: the sample indices it holds, apron included, inclusive),
 //   edgegroups_apron (string, io/vdb_apron.h) when it holds any apron.
@@ -98,6 +104,9 @@ struct VdbWriteOptions {
   // Each tile's apron (1 sample below and 2 above, io/vdb_apron.h); false: none, so that
   // a brick read with a halo reads neighbouring tiles (for comparing sizes).
   bool apron = true;
+  // The grid index in the file metadata (io/vdb_index.h: opening reads it instead of
+  // every grid's descriptor); false: none, as files written before it (for comparing).
+  bool index = true;
 };
 
 // What convert_to_vdb did.

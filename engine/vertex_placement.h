@@ -86,16 +86,41 @@ EdgeFrame<Real> edge_frame(const Vec3& spacing, const Dims& grid, const std::int
   return f;
 }
 
+// Perlin's bias exponent e for the float gain (pow_unit below), computed once per rule:
+// e = hi + lo with hi of 20 significant bits, so that hi k is exact in float for the
+// binary exponent k of the argument (|k| <= 15, 4 bits) and its integer part splits off
+// exactly (Cody & Waite's reduction). Without the split e k + e log2 m would be rounded
+// at |e k| (up to 7.7 for the paper's g = 0.3): about 2 ulps of the result lost there.
+struct SplitExponent {
+  float whole = 1, hi = 1, lo = 0;  // float(e), and e = hi + lo to about 2^-44 e
+};
+
+inline SplitExponent split_exponent(double e) {
+  int binary = 0;
+  const double fraction = std::frexp(e, &binary);  // e = fraction 2^binary, fraction in [1/2, 1)
+  const double hi = std::ldexp(std::nearbyint(std::ldexp(fraction, 20)), binary - 20);
+  return {float(e), float(hi), float(e - hi)};
+}
+
 // The cut policy with its constants in the placement precision.
 template <class Real>
 struct PlacementRule {
   explicit PlacementRule(const CutPolicy& c)
       : cut(c), gain_exponent(c.gain > 0 ? std::log(1.0 - c.gain) / std::log(0.5) : 1.0),
-        strength(Real(c.strength)), max_move(Real(c.max_move)), target(Real(c.target)) {}
+        gain_split(split_exponent(gain_exponent)), strength(Real(c.strength)), max_move(Real(c.max_move)),
+        target(Real(c.target)) {}
   CutPolicy cut;
-  double gain_exponent;  // Perlin's bias exponent ln(1 - g) / ln(0.5)
+  double gain_exponent;     // Perlin's bias exponent ln(1 - g) / ln(0.5)
+  SplitExponent gain_split;  // the same, as the float gain takes it
   Real strength, max_move, target;
   bool needs_gradients(bool want_normal) const { return want_normal || cut.macet != Macet::None; }
+  // The exponent in the form fast_gain takes in precision Real (gained_cut).
+  auto gain_power() const {
+    if constexpr (std::is_same_v<Real, float>)
+      return gain_split;
+    else
+      return gain_exponent;
+  }
 };
 
 // x^e for x in [2^-10, 1] and e > 0, to about 1e-12 relative (0 below 2^-127):
@@ -151,6 +176,68 @@ inline double fast_gain(double e, double t) {
   return low ? 0.5 * p : 1.0 - 0.5 * p;
 }
 
+// x^e in float for x in [2^-15, 1] and e > 0, to a few float ulps (0 below 2^-63, where
+// the gain's cut is clamped to kCutMargin anyway): the double pow_unit's method with the
+// polynomials cut to float's 24 bits and the exponent split (SplitExponent), for the
+// vertices placed in float, 8 lanes wide under AVX2. Only +, -, *, / and selects: the
+// same bits on every CPU. tests/test_cut_policy.cpp checks it against std::pow in ulps.
+//
+// Degrees (|u| <= 3 - 2 sqrt 2 = 0.1716 after the reduction, |f| <= 1/2):
+//   log2 m = (2 / ln 2) (u + u^3/3 + ... + u^9/9): the first term left out, (2 / ln 2)
+//     u^11 / 11 < 1.1e-9, is below 0.02 ulp of x^e for e <= 1 (through u^7/7 it would be
+//     4.3e-8: 0.5 ulp at e = 1);
+//   2^f = sum (f ln 2)^i / i! to degree 7: the remainder, sqrt 2 (ln 2 / 2)^8 / 8!
+//     = 7.3e-9, is below 0.1 ulp (degree 6 leaves 1.7e-7: 1.4 ulps).
+// Against 7 and 11 terms in double.
+inline float pow_unit(float x, const SplitExponent& e) {
+  // x = m 2^k with m in [sqrt(1/2), sqrt(2)), by exact scalings by powers of two.
+  float m = x, k = 0;
+  auto up = [&](float step, float scale) {  // x >= 2^-15: at most 15 doublings
+    const bool take = m * scale < 1.41421354f;  // still below sqrt(2) (so m was below sqrt(1/2))
+    m = take ? m * scale : m;
+    k = take ? k - step : k;
+  };
+  up(8.0f, 256.0f), up(4.0f, 16.0f), up(2.0f, 4.0f), up(1.0f, 2.0f);
+  const float u = (m - 1.0f) / (m + 1.0f), u2 = u * u;
+  // log2 m = (2 / ln 2) atanh u, the coefficients 2 / ((2j + 1) ln 2).
+  const float log2_m =
+      u * (2.88539008f + u2 * (0.961796694f + u2 * (0.577078016f + u2 * (0.412198583f + u2 * 0.320598898f))));
+  // e log2 x = hi k + (lo k + e log2 m), the integer part of hi k taken off exactly: the
+  // rest, |s| <= 1/2 + e/2, is rounded at its own size (the sum with 1.5 2^23 rounds to an
+  // integer).
+  const float hk = e.hi * k;  // exact: 20 + 4 significant bits
+  const float n1 = (hk + 12582912.0f) - 12582912.0f;
+  const float s = (hk - n1) + (e.lo * k + e.whole * log2_m);  // hk - n1 is exact
+  const float n2 = (s + 12582912.0f) - 12582912.0f;
+  const float f = s - n2;  // exact, |f| <= 1/2
+  // 2^f, the coefficients (ln 2)^i / i!.
+  float p = 1.52527336e-5f;
+  p = p * f + 1.54035304e-4f;
+  p = p * f + 1.33335581e-3f;
+  p = p * f + 9.61812911e-3f;
+  p = p * f + 5.55041087e-2f;
+  p = p * f + 0.240226507f;
+  p = p * f + 0.693147181f;
+  p = p * f + 1.0f;
+  // times 2^n, n = n1 + n2 <= 0, by its binary digits.
+  float left = -(n1 + n2);
+  auto down = [&](float b, float scale) {
+    const bool take = left >= b;
+    p = take ? p * scale : p;
+    left = take ? left - b : left;
+  };
+  down(32.0f, 0x1p-32f), down(16.0f, 0x1p-16f), down(8.0f, 0x1p-8f);
+  down(4.0f, 0x1p-4f), down(2.0f, 0x1p-2f), down(1.0f, 0x1p-1f);
+  return left > 0 ? 0.0f : p;
+}
+
+// fast_gain in float: Perlin & Hoffert's gain to a few float ulps.
+inline float fast_gain(const SplitExponent& e, float t) {
+  const bool low = t < 0.5f;
+  const float p = pow_unit(low ? 2.0f * t : 2.0f - 2.0f * t, e);
+  return low ? 0.5f * p : 1.0f - 0.5f * p;
+}
+
 // The plain cut parameter of an edge from f0 (t = 0) to f1 (t = 1), clamped to
 // [kCutMargin, 1 - kCutMargin]. Infinite samples are beyond every isovalue: an edge from
 // a finite to an infinite end is cut at its finite end, one between two infinite ends
@@ -162,10 +249,21 @@ inline Real plain_cut(Real f0, Real f1, Real iso) {
   return std::clamp(t, Real(kCutMargin), Real(1.0 - kCutMargin));
 }
 
+// The cut parameter t displaced by the gain with exponent e (PlacementRule::gain_power:
+// in the placement precision, float or double), clamped to [kCutMargin, 1 - kCutMargin]
+// (exact in float). The one rule of every caller: the batch loop (place_edges) and the
+// lattices (cut_parameter).
+template <class Real, class Power>
+inline Real gained_cut(const Power& e, Real t) {
+  const Real g = fast_gain(e, t);
+  const Real above = g < Real(kCutMargin) ? Real(kCutMargin) : g;  // clamp_value's selects
+  return above > Real(1.0 - kCutMargin) ? Real(1.0 - kCutMargin) : above;
+}
+
 // The cut parameter of a policy: plain, then displaced by the gain when one is set.
 template <class Real>
 inline Real cut_parameter(Real t_plain, const PlacementRule<Real>& rule) {
-  return rule.cut.gain > 0 ? Real(clamp_cut(fast_gain(rule.gain_exponent, double(t_plain)))) : t_plain;
+  return rule.cut.gain > 0 ? gained_cut(rule.gain_power(), t_plain) : t_plain;
 }
 
 // A batch of edges in structure-of-arrays form, every vector in the edge's own frame:
@@ -256,9 +354,9 @@ template <class Real>
     for (std::size_t i = 0; i < n; ++i) t[i] = tp[i];
   }
   if (rule.cut.gain > 0) {
-    const double e = rule.gain_exponent;
+    const auto e = rule.gain_power();
     _Pragma("omp simd")
-    for (std::size_t i = 0; i < n; ++i) t[i] = Real(clamp_cut(fast_gain(e, double(t[i]))));
+    for (std::size_t i = 0; i < n; ++i) t[i] = gained_cut(e, t[i]);
   }
   Real* __restrict oa = b.offset[0];
   Real* __restrict ob = b.offset[1];

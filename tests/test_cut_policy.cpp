@@ -3,11 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <algorithm>
 #include <tuple>
 
 #include "edgegroups/edgegroups.h"
 #include "engine/cut_policy.h"
 #include "engine/macet_transform.h"
+#include "engine/vertex_placement.h"
 #include "support/test_support.h"
 
 namespace eg {
@@ -22,6 +25,74 @@ TEST(PerlinGain, FixedPointsSymmetryAndDirection) {
   }
   EXPECT_GT(perlin_gain(0.3, 0.1), 0.2);  // the biggest moves are near the ends
   EXPECT_NEAR(perlin_gain(0.5, 0.2), 0.2, 1e-12);  // g = 0.5 is the identity
+}
+
+// The gains the sweeps below check: the paper's 0.3, weaker and stronger ones, and 0.5
+// (exponent 1: the identity).
+constexpr double kSweepGains[] = {0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.7, 0.9};
+
+// The exponent of Perlin's bias, as PlacementRule computes it.
+double bias_exponent(double g) { return std::log(1.0 - g) / std::log(0.5); }
+
+TEST(PowUnit, DoubleMatchesStdPow) {
+  for (double g : kSweepGains) {
+    const double e = bias_exponent(g);
+    double worst = 0;
+    for (int i = 1; i <= (1 << 16); ++i) {
+      const double x = std::ldexp(double(i), -16) * (1 - std::ldexp(1.0, -10)) + std::ldexp(1.0, -10);
+      worst = std::max(worst, std::abs(pow_unit(x, e) - std::pow(x, e)) / std::pow(x, e));
+    }
+    EXPECT_LT(worst, 1e-12 * std::max(1.0, e)) << "g = " << g;  // the rounding of e log2 x grows with e
+  }
+}
+
+// The error of float r against the exact value v, in ulps of float at v.
+double float_ulps(float r, double v) {
+  int binary = 0;
+  std::frexp(v, &binary);  // v in [2^(binary-1), 2^binary)
+  return std::abs(double(r) - v) / std::ldexp(1.0, binary - 1 - 23);
+}
+
+// The float pow_unit and fast_gain (the cut parameter of vertices placed in float) against
+// std::pow in double, over every t = i 2^-20 in (0, 1) and x = 2t in the part of
+// [2^-15, 1] the kernel reaches and below it. The bound is what the method gives (the
+// comment of pow_unit): the polynomials' truncation below 0.1 ulp, the rest rounding;
+// one term fewer in either polynomial, or the exponent not split, exceeds it. Deterministic
+// (no libm in the float path), so the tight bound is stable.
+TEST(PowUnit, FloatIsWithinAFewUlpsOfTheExactGain) {
+  for (double g : kSweepGains) {
+    const double e = bias_exponent(g);
+    const SplitExponent split = split_exponent(e);
+    EXPECT_NEAR(double(split.hi) + double(split.lo), e, std::ldexp(e, -44)) << "g = " << g;
+    double worst_pow = 0, worst_gain = 0;
+    for (int i = 1; i < (1 << 20); ++i) {
+      const float t = std::ldexp(float(i), -20);
+      const float x = std::max(2.0f * t, 0x1p-15f);
+      if (x <= 1.0f) worst_pow = std::max(worst_pow, float_ulps(pow_unit(x, split), std::pow(double(x), e)));
+      if (t >= float(kCutMargin) && t <= float(1 - kCutMargin))  // the kernel's cut parameters
+        worst_gain = std::max(worst_gain, float_ulps(fast_gain(split, t), perlin_gain(g, double(t))));
+    }
+    std::printf("g = %.2f: pow_unit %.3f ulps, fast_gain %.3f ulps\n", g, worst_pow, worst_gain);
+    // 1.6 ulps to e = 1 (g = 0.5), measured 1.55 at g = 0.4; beyond, the rounding of
+    // log2 m is scaled by e. Degree 6 for 2^f gives 2.9 ulps here, log2 m through u^7/7
+    // 1.67 (at g = 0.3), no split of e 2.9.
+    const double bound = 1.6 * std::max(1.0, e);
+    EXPECT_LE(worst_pow, bound) << "g = " << g;
+    EXPECT_LE(worst_gain, bound) << "g = " << g;
+  }
+}
+
+// Both precisions of the gained cut keep Perlin's fixed points and symmetry.
+TEST(PowUnit, FloatGainKeepsTheMiddleAndTheMargins) {
+  const PlacementRule<float> rule([] {
+    CutPolicy c;
+    c.gain = 0.3;
+    return c;
+  }());
+  EXPECT_EQ(gained_cut(rule.gain_power(), 0.5f), 0.5f);
+  EXPECT_EQ(gained_cut(rule.gain_power(), 0.0f), float(kCutMargin));
+  EXPECT_EQ(gained_cut(rule.gain_power(), 1.0f), float(1 - kCutMargin));
+  EXPECT_EQ(cut_parameter(0.25f, rule), gained_cut(rule.gain_power(), 0.25f));
 }
 
 TEST(MacetProjection, MidpointLandsOnTheTangentPlane) {

@@ -66,18 +66,46 @@ void expect_same_bits(const CutPolicy& cut, bool normals) {
 }
 
 TEST(PlaceEdgeBatch, GivesTheBaselineLoopsBitsForEveryPolicy) {
-  CutPolicy plain, gain, warp, projection, warp_gain;
+  CutPolicy plain, gain, weak_gain, warp, projection, warp_gain;
   gain.gain = 0.3;
+  weak_gain.gain = 0.1;
   warp.macet = Macet::Warp;
   warp_gain.macet = Macet::Warp, warp_gain.gain = 0.3;  // the default mode's
   projection.macet = Macet::Projection;
   CutPolicy edge_normal = projection;
   edge_normal.normal = NormalEstimate::EdgeDerivative;
-  for (const CutPolicy& cut : {plain, gain, warp, warp_gain, projection, edge_normal})
+  for (const CutPolicy& cut : {plain, gain, weak_gain, warp, warp_gain, projection, edge_normal})
     for (bool normals : {false, true}) {
       expect_same_bits<float>(cut, normals);
       expect_same_bits<double>(cut, normals);
     }
+}
+
+// The batch's gain is the scalar rule of the same precision (gained_cut, what the
+// lattices' cut_parameter calls): float for vertices placed in float, double otherwise.
+template <class Real>
+void expect_scalar_gain(double g) {
+  std::mt19937_64 rng(5);
+  CutPolicy cut;
+  cut.gain = g;
+  const PlacementRule<Real> rule(cut);
+  auto b = std::make_unique<EdgeBatch<Real>>();
+  random_batch(*b, rng, EdgeBatch<Real>::kSize);
+  place_edge_batch(*b, Real(0), rule, false);
+  std::size_t moved = 0;
+  for (std::size_t i = 0; i < b->count; ++i) {
+    const Real t = cut_parameter(b->t_plain[i], rule);
+    EXPECT_EQ(b->offset[0][i], t * b->h[0][i]) << "edge " << i << ", g = " << g;
+    moved += t != b->t_plain[i];
+  }
+  EXPECT_GT(moved, b->count / 2);  // the gain moved most cut points
+}
+
+TEST(PlaceEdgeBatch, GainIsTheScalarRuleOfItsPrecision) {
+  for (double g : {0.1, 0.3, 0.45}) {
+    expect_scalar_gain<float>(g);
+    expect_scalar_gain<double>(g);
+  }
 }
 
 template <class Real>

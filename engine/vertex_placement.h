@@ -123,20 +123,43 @@ struct PlacementRule {
   }
 };
 
+// x = m 2^k with m in [sqrt(1/2), sqrt(2)) for x in [2^-15, 1], by exact scalings by
+// powers of two (at most 15 doublings): the argument reduction of both pow_unit.
+template <class Real>
+inline void split_unit(Real x, Real& m, Real& k) {
+  m = x, k = 0;
+  auto up = [&](Real step, Real scale) {
+    const bool take = m * scale < Real(1.4142135623730951);  // still below sqrt(2) (so m was below sqrt(1/2))
+    m = take ? m * scale : m;
+    k = take ? k - step : k;
+  };
+  up(Real(8), Real(256)), up(Real(4), Real(16)), up(Real(2), Real(4)), up(Real(1), Real(2));
+}
+
+// p 2^-n for an integer n >= 0, by its binary digits, in exact scalings: 0 from n = 128
+// on in double, from n = 64 on in float (a cut's gain is clamped to kCutMargin long before).
+template <class Real>
+inline Real times_power_of_half(Real p, Real n) {
+  Real left = n;
+  auto down = [&](Real b, Real scale) {
+    const bool take = left >= b;
+    p = take ? p * scale : p;
+    left = take ? left - b : left;
+  };
+  if constexpr (sizeof(Real) == 8) down(64.0, 5.421010862427522e-20);
+  down(Real(32), Real(2.3283064365386963e-10)), down(Real(16), Real(1.52587890625e-05));
+  down(Real(8), Real(0.00390625)), down(Real(4), Real(0.0625)), down(Real(2), Real(0.25)), down(Real(1), Real(0.5));
+  return left > 0 ? Real(0) : p;
+}
+
 // x^e for x in [2^-10, 1] and e > 0, to about 1e-12 relative (0 below 2^-127):
 // exp2(e log2 x) with log2 from the series of atanh and exp2 from a Taylor polynomial,
 // the powers of two applied by exact scalings. Only +, -, *, / and selects, so it
 // vectorizes, and the same result on every CPU (the C library's pow picks FMA variants
 // at run time). Checked against std::pow by tests/test_cut_policy.cpp.
 inline double pow_unit(double x, double e) {
-  // x = m 2^k with m in [sqrt(1/2), sqrt(2)), by exact scalings by powers of two.
-  double m = x, k = 0;
-  auto up = [&](double step, double scale) {  // x >= 2^-10: at most 15 doublings
-    const bool take = m * scale < 1.4142135623730951;  // still below sqrt(2) (so m was below sqrt(1/2))
-    m = take ? m * scale : m;
-    k = take ? k - step : k;
-  };
-  up(8.0, 256.0), up(4.0, 16.0), up(2.0, 4.0), up(1.0, 2.0);
+  double m, k;
+  split_unit(x, m, k);
   const double u = (m - 1.0) / (m + 1.0), u2 = u * u;
   // ln m = 2 atanh u = 2 (u + u^3/3 + u^5/5 + ...), |u| < 0.1716
   const double ln_m =
@@ -157,23 +180,7 @@ inline double pow_unit(double x, double e) {
   p = p * f + 0.5;
   p = p * f + 1.0;
   p = p * f + 1.0;
-  // times 2^n, n <= 0, by its binary digits (below 2^-127 the result is 0 for a cut).
-  double left = -n;
-  auto down = [&](double b, double scale) {
-    const bool take = left >= b;
-    p = take ? p * scale : p;
-    left = take ? left - b : left;
-  };
-  down(64.0, 5.421010862427522e-20), down(32.0, 2.3283064365386963e-10), down(16.0, 1.52587890625e-05);
-  down(8.0, 0.00390625), down(4.0, 0.0625), down(2.0, 0.25), down(1.0, 0.5);
-  return left > 0 ? 0.0 : p;
-}
-
-// Perlin & Hoffert's gain with exponent e = ln(1 - g) / ln(0.5) (engine/cut_policy.h).
-inline double fast_gain(double e, double t) {
-  const bool low = t < 0.5;
-  const double p = pow_unit(low ? 2.0 * t : 2.0 - 2.0 * t, e);
-  return low ? 0.5 * p : 1.0 - 0.5 * p;
+  return times_power_of_half(p, -n);  // n <= 0
 }
 
 // x^e in float for x in [2^-15, 1] and e > 0, to a few float ulps (0 below 2^-63, where
@@ -190,14 +197,8 @@ inline double fast_gain(double e, double t) {
 //     = 7.3e-9, is below 0.1 ulp (degree 6 leaves 1.7e-7: 1.4 ulps).
 // Against 7 and 11 terms in double.
 inline float pow_unit(float x, const SplitExponent& e) {
-  // x = m 2^k with m in [sqrt(1/2), sqrt(2)), by exact scalings by powers of two.
-  float m = x, k = 0;
-  auto up = [&](float step, float scale) {  // x >= 2^-15: at most 15 doublings
-    const bool take = m * scale < 1.41421354f;  // still below sqrt(2) (so m was below sqrt(1/2))
-    m = take ? m * scale : m;
-    k = take ? k - step : k;
-  };
-  up(8.0f, 256.0f), up(4.0f, 16.0f), up(2.0f, 4.0f), up(1.0f, 2.0f);
+  float m, k;
+  split_unit(x, m, k);
   const float u = (m - 1.0f) / (m + 1.0f), u2 = u * u;
   // log2 m = (2 / ln 2) atanh u, the coefficients 2 / ((2j + 1) ln 2).
   const float log2_m =
@@ -219,24 +220,22 @@ inline float pow_unit(float x, const SplitExponent& e) {
   p = p * f + 0.240226507f;
   p = p * f + 0.693147181f;
   p = p * f + 1.0f;
-  // times 2^n, n = n1 + n2 <= 0, by its binary digits.
-  float left = -(n1 + n2);
-  auto down = [&](float b, float scale) {
-    const bool take = left >= b;
-    p = take ? p * scale : p;
-    left = take ? left - b : left;
-  };
-  down(32.0f, 0x1p-32f), down(16.0f, 0x1p-16f), down(8.0f, 0x1p-8f);
-  down(4.0f, 0x1p-4f), down(2.0f, 0x1p-2f), down(1.0f, 0x1p-1f);
-  return left > 0 ? 0.0f : p;
+  return times_power_of_half(p, -(n1 + n2));  // n1 + n2 <= 0
 }
 
-// fast_gain in float: Perlin & Hoffert's gain to a few float ulps.
-inline float fast_gain(const SplitExponent& e, float t) {
-  const bool low = t < 0.5f;
-  const float p = pow_unit(low ? 2.0f * t : 2.0f - 2.0f * t, e);
-  return low ? 0.5f * p : 1.0f - 0.5f * p;
+// Perlin & Hoffert's gain (engine/cut_policy.h) from pow_unit of either precision.
+template <class Real, class Power>
+inline Real symmetric_gain(const Power& e, Real t) {
+  const bool low = t < Real(0.5);
+  const Real p = pow_unit(low ? Real(2) * t : Real(2) - Real(2) * t, e);
+  return low ? Real(0.5) * p : Real(1) - Real(0.5) * p;
 }
+
+// Perlin & Hoffert's gain with exponent e = ln(1 - g) / ln(0.5) (engine/cut_policy.h).
+inline double fast_gain(double e, double t) { return symmetric_gain(e, t); }
+
+// fast_gain in float: Perlin & Hoffert's gain to a few float ulps.
+inline float fast_gain(const SplitExponent& e, float t) { return symmetric_gain(e, t); }
 
 // The plain cut parameter of an edge from f0 (t = 0) to f1 (t = 1), clamped to
 // [kCutMargin, 1 - kCutMargin]. Infinite samples are beyond every isovalue: an edge from

@@ -89,8 +89,9 @@ EdgeFrame<Real> edge_frame(const Vec3& spacing, const Dims& grid, const std::int
 // Perlin's bias exponent e for the float gain (pow_unit below), computed once per rule:
 // e = hi + lo with hi of 20 significant bits, so that hi k is exact in float for the
 // binary exponent k of the argument (|k| <= 15, 4 bits) and its integer part splits off
-// exactly (Cody & Waite's reduction). Without the split e k + e log2 m would be rounded
-// at |e k| (up to 7.7 for the paper's g = 0.3): about 2 ulps of the result lost there.
+// exactly (Cody & Waite's reduction). Without the split, e (k + log2 m) is rounded at its
+// own size (up to 4.6 for the paper's g = 0.3 on a cut at kCutMargin): 2.9 ulps of the
+// gain at g = 0.3 instead of 1.4 (tests/test_cut_policy.cpp).
 struct SplitExponent {
   float whole = 1, hi = 1, lo = 0;  // float(e), and e = hi + lo to about 2^-44 e
 };

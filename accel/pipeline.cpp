@@ -170,6 +170,7 @@ class Pipeline {
       ranges = grown_ranges(*ranges, surface_halo_);  // cells reading past their brick (BCC)
       active_ = ordered_active_bricks(grid_, *ranges, options_.isovalue, brick_order());
     }
+    count_guards_ = report != nullptr;  // the guards' per-vertex counts go only to the report
     const ProgressCallback bricks_progress = stages.stage(1);
     ProgressReporter progress(bricks_progress, double(active_.size()));
     progress_ = &progress;
@@ -335,7 +336,7 @@ class Pipeline {
   template <class Params>
   Params brick_params(Params params, const BrickBox& box, const BrickBox& read, Piece& piece) const {
     params.progress = nullptr;
-    params.stats = &piece.stats;
+    params.stats = count_guards_ ? &piece.stats : nullptr;
     params.offset = read.lo;
     params.grid = info_.dims;
     params.box_lo = box.lo;
@@ -414,6 +415,7 @@ class Pipeline {
   MarchingTetrahedraParams tets_;       // with Kuhn or BCC cells
   const tet::TetLattice* lattice_ = nullptr;  // likewise
   const bool measure_;  // fill the report's quality, topology, edge groups and isovalue error
+  bool count_guards_ = true;  // the kernels' guard statistics (ExtractStats), for the report
   const bool measure_distance_;  // and its isovalue distance
   QualityTally quality_;
   TopologyTally topology_;

@@ -18,6 +18,7 @@
 #endif
 
 #include "edgegroups/edgegroups.h"
+#include "engine/bit_count.h"
 
 namespace eg {
 
@@ -129,7 +130,7 @@ class StateBits {
     for (std::size_t w = std::size_t(lo >> 6); w <= std::size_t((x - 1) >> 6) && lo < x; ++w) {
       std::uint64_t a = b[w] ^ ((b[w] >> 1) | next(b, w));
       if (n) a &= ~(n[w] | (n[w] >> 1) | next(n, w));
-      count += std::uint32_t(__builtin_popcountll(a & range_mask(w, lo, x)));
+      count += std::uint32_t(bit_count(a & range_mask(w, lo, x)));
     }
     return count;
   }
@@ -143,7 +144,7 @@ class StateBits {
     for (std::size_t w = std::size_t(first >> 6); w <= std::size_t((x - 1) >> 6) && first < x; ++w) {
       std::uint64_t a = a0[w] ^ b0[w];
       if (an) a &= ~(an[w] | bn[w]);
-      count += std::uint32_t(__builtin_popcountll(a & range_mask(w, first, x)));
+      count += std::uint32_t(bit_count(a & range_mask(w, first, x)));
     }
     return count;
   }

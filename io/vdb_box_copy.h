@@ -64,9 +64,39 @@ inline void copy_leaf(const S* d, int bx, int by, int bz, const Coord& lo, const
   const int y0 = std::max(by, lo.y()), y1 = std::min(by + 7, hi.y());
   const int z0 = std::max(bz, lo.z()), z1 = std::min(bz + 7, hi.z());
   if (x1 - x0 == 7 && y1 - y0 == 7 && z1 - z0 == 7) {  // the whole leaf: fixed bounds unroll
+    T* o = out + (bz - lo.z()) * slice + (by - lo.y()) * row + (bx - lo.x());
+#if defined(__SSE2__)
+    if constexpr (std::is_same_v<S, float> && std::is_same_v<T, std::uint8_t>) {
+      // Bytes from floats (the clamp and truncation of voxel_value, NaN to 0), an 8 x 8
+      // transpose per y in registers, one 8-byte store per row of x: 64 stores a leaf
+      // instead of 512 single bytes (copy_leaf was 5 % of a plain extraction from .vdb).
+      const __m128 zero = _mm_setzero_ps(), top = _mm_set1_ps(255.0f);
+      auto bytes8 = [&](const float* in) {  // 8 values into the low 8 bytes
+        const __m128i a = _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(_mm_loadu_ps(in), zero), top));
+        const __m128i b = _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(_mm_loadu_ps(in + 4), zero), top));
+        return _mm_packus_epi16(_mm_packs_epi32(a, b), _mm_setzero_si128());
+      };
+      for (int y = 0; y < 8; ++y) {
+        __m128i c[8];  // c[x]: the z column at (x, y), z in bytes 0..7
+        for (int x = 0; x < 8; ++x) c[x] = bytes8(d + (x << 6) + (y << 3));
+        const __m128i t0 = _mm_unpacklo_epi8(c[0], c[1]), t1 = _mm_unpacklo_epi8(c[2], c[3]);
+        const __m128i t2 = _mm_unpacklo_epi8(c[4], c[5]), t3 = _mm_unpacklo_epi8(c[6], c[7]);
+        const __m128i u0 = _mm_unpacklo_epi16(t0, t1), u1 = _mm_unpackhi_epi16(t0, t1);
+        const __m128i u2 = _mm_unpacklo_epi16(t2, t3), u3 = _mm_unpackhi_epi16(t2, t3);
+        // rows[k]: x = 0..7 at z = 2k (low 8 bytes) and 2k + 1 (high 8 bytes)
+        const __m128i rows[4] = {_mm_unpacklo_epi32(u0, u2), _mm_unpackhi_epi32(u0, u2), _mm_unpacklo_epi32(u1, u3),
+                                 _mm_unpackhi_epi32(u1, u3)};
+        T* line = o + y * row;
+        for (int k = 0; k < 4; ++k) {
+          _mm_storel_epi64(reinterpret_cast<__m128i*>(line + 2 * k * slice), rows[k]);
+          _mm_storel_epi64(reinterpret_cast<__m128i*>(line + (2 * k + 1) * slice), _mm_unpackhi_epi64(rows[k], rows[k]));
+        }
+      }
+      return;
+    }
+#endif
     // Read in storage order (z fastest: 8 contiguous values convert together) and
     // scatter to the 8 slices.
-    T* o = out + (bz - lo.z()) * slice + (by - lo.y()) * row + (bx - lo.x());
     for (int x = 0; x < 8; ++x)
       for (int y = 0; y < 8; ++y) {
         const S* column = d + (x << 6) + (y << 3);

@@ -17,6 +17,7 @@
 #include <string_view>
 #include <vector>
 
+#include "engine/bit_count.h"
 #include "io/vdb_box_copy.h"
 
 namespace eg::io::vdb {
@@ -175,7 +176,7 @@ class TreeDecoder {
     std::size_t stored = count;
     if ((compression_ & kDecodeActiveMask) && flag != kAllValues) {
       stored = 0;
-      for (std::size_t w = 0; w < count / 64; ++w) stored += std::size_t(__builtin_popcountll(mask[w]));
+      for (std::size_t w = 0; w < count / 64; ++w) stored += std::size_t(bit_count(mask[w]));
     }
     if (stored == count) return read_data(out, count);
     temp_.resize(stored);

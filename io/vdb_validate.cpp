@@ -10,6 +10,7 @@
 #include <cstring>
 #include <set>
 
+#include "engine/bit_count.h"
 #include "io/text_excerpt.h"
 #include "io/vdb_index.h"
 #include "io/volume_error.h"
@@ -218,7 +219,7 @@ struct Mask {
   bool on(std::size_t i) const { return (words[i >> 6] >> (i & 63)) & 1u; }
   std::int64_t count() const {
     std::int64_t n = 0;
-    for (std::uint64_t w : words) n += __builtin_popcountll(w);
+    for (std::uint64_t w : words) n += bit_count(w);
     return n;
   }
 };

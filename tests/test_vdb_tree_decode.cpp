@@ -41,6 +41,19 @@ void expect_same_box(const io::vdb::ArchiveReader& reader, std::size_t g, const 
   EXPECT_TRUE(std::memcmp(expected.data(), got.data(), count * sizeof(T)) == 0) << "grid " << g;
 }
 
+// The decoder's bit count (engine/bit_count.h) is the compiler's, on words of every density.
+TEST(VdbTreeDecode, BitCountIsThePopulationCount) {
+  std::mt19937_64 rng(5);
+  for (int i = 0; i < 100000; ++i) {
+    std::uint64_t w = rng();
+    if (i % 3 == 1) w &= rng();  // sparse
+    if (i % 3 == 2) w |= rng();  // dense
+    ASSERT_EQ(eg::bit_count(w), __builtin_popcountll(w)) << w;
+  }
+  EXPECT_EQ(eg::bit_count(0), 0);
+  EXPECT_EQ(eg::bit_count(~std::uint64_t(0)), 64);
+}
+
 TEST(VdbTreeDecode, TheWritersGridsDecodeAsOpenVdbReadsThem) {
   io::vdb::initialize();
   const Dims d{70, 40, 20};  // 2 x 1 x 1 tiles of 64, partial leaves on every axis

@@ -293,21 +293,26 @@ class TreeCheck {
     for (std::size_t w = 0; w < children.words.size(); ++w)
       if (children.words[w] & active.words[w]) c_.corrupt("an internal node slot is both a child and an active tile");
     values(std::int64_t(slots), active.count(), std::int64_t(slots / 8), /*decode=*/true);
-    for (std::size_t i = 0; i < slots; ++i) {
-      if (!children.on(i) && !active.on(i)) continue;
-      const Coord o{origin[0] + (std::int64_t(i >> (2 * log2)) << child_total),
-                    origin[1] + (std::int64_t((i >> log2) & ((1u << log2) - 1)) << child_total),
-                    origin[2] + (std::int64_t(i & ((1u << log2) - 1)) << child_total)};
-      if (!children.on(i)) {
-        check_inside(o, std::int64_t(1) << child_total, "an active tile");
-        continue;
-      }
-      check_inside(o, std::int64_t(1) << child_total, "a node");
-      if (log2 == 5) {
-        internal_node(4, o);
-      } else {
-        const Mask leaf = read_mask(512);
-        leaf_active_.push_back(std::uint16_t(leaf.count()));
+    // The slots that are a child or an active tile, in order (their set bits: most of a
+    // tile grid's 32768 top slots are neither, and testing each was 2 % of a plain
+    // extraction from .vdb).
+    for (std::size_t w = 0; w < children.words.size(); ++w) {
+      for (std::uint64_t bits = children.words[w] | active.words[w]; bits; bits &= bits - 1) {
+        const std::size_t i = 64 * w + std::size_t(__builtin_ctzll(bits));
+        const Coord o{origin[0] + (std::int64_t(i >> (2 * log2)) << child_total),
+                      origin[1] + (std::int64_t((i >> log2) & ((1u << log2) - 1)) << child_total),
+                      origin[2] + (std::int64_t(i & ((1u << log2) - 1)) << child_total)};
+        if (!children.on(i)) {
+          check_inside(o, std::int64_t(1) << child_total, "an active tile");
+          continue;
+        }
+        check_inside(o, std::int64_t(1) << child_total, "a node");
+        if (log2 == 5) {
+          internal_node(4, o);
+        } else {
+          const Mask leaf = read_mask(512);
+          leaf_active_.push_back(std::uint16_t(leaf.count()));
+        }
       }
     }
   }

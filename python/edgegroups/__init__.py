@@ -409,16 +409,19 @@ def groups(cell="cube", *, samples=101):
     return {name: _ext.group_table(name, int(samples)) for name in _GROUP_TABLES[cell]}
 
 
-def brick(input, output, *, brick=64, compression="blosc", dims=None, dtype=None, spacing=None, origin=None,
-          progress=None):
+def brick(input, output, *, brick=64, compression="blosc", apron=True, index=True, dims=None, dtype=None,
+          spacing=None, origin=None, progress=None):
     """Converts a volume file into a bricked OpenVDB file, as ``edgegroups brick``.
 
     The .vdb keeps every value exactly, with the per-brick value ranges that let
     extract_file read only the bricks the surface crosses. brick: cells per brick edge
     for the stored ranges (32 or 64 are what extract_file picks up); compression "blosc",
-    "zip" or "none"; dims, dtype, spacing, origin as for read_volume; progress as for
-    extract. Returns a dict: dims, dtype, brick, bricks, grids, tile, leaves, tiles,
-    bytes_in, bytes_out, seconds, mb_per_second.
+    "zip" or "none"; apron=False: no apron beside each tile (``--no-apron``: a brick read
+    with its halo then reads neighbouring tiles; for comparing sizes); index=False: no grid
+    index (``--no-index``: opening walks every grid's descriptor); dims, dtype, spacing,
+    origin as for read_volume; progress as for extract. Returns a dict: dims, dtype,
+    brick, bricks, grids, tile, leaves, tiles, bytes_in, bytes_out, seconds,
+    mb_per_second, apron_bytes.
     """
     return _ext.brick(os.fspath(input), os.fspath(output), _read_options(dims, dtype, spacing, origin), int(brick),
-                      compression, _progress(progress))
+                      compression, bool(apron), bool(index), _progress(progress))

@@ -152,6 +152,8 @@ def brick(
     *,
     brick: int = 64,
     compression: Literal["blosc", "zip", "none"] = "blosc",
+    apron: bool = True,
+    index: bool = True,
     dims: Optional[Sequence[int]] = None,
     dtype: Optional[_VoxelDType] = None,
     spacing: Optional[_Triple] = None,

@@ -54,9 +54,11 @@ py::tuple read_mesh(const std::string& path) {
 
 // What `edgegroups brick` prints, as a dict.
 py::dict brick(const std::string& input, const std::string& output, const py::dict& read, std::int64_t brick,
-               const std::string& compression, py::object progress) {
+               const std::string& compression, bool apron, bool index, py::object progress) {
   eg::io::VdbWriteOptions options;
   options.brick = brick;
+  options.apron = apron;
+  options.index = index;
   const auto c = eg::io::parse_vdb_compression(compression);
   if (!c) throw py::value_error("unknown compression '" + compression + "' (use blosc, zip or none)");
   options.compression = *c;
@@ -78,6 +80,7 @@ py::dict brick(const std::string& input, const std::string& output, const py::di
   out["bytes_out"] = r.bytes_out;
   out["seconds"] = r.seconds;
   out["mb_per_second"] = r.mb_per_second;
+  out["apron_bytes"] = r.apron_bytes;
   return out;
 }
 
@@ -90,7 +93,7 @@ void bind_files(py::module_& m) {
   m.def("format_carries", &format_carries, py::arg("path"), py::arg("draco"));
   m.def("read_mesh", &read_mesh, py::arg("path"));
   m.def("brick", &brick, py::arg("input"), py::arg("output"), py::arg("read"), py::arg("brick"),
-        py::arg("compression"), py::arg("progress"));
+        py::arg("compression"), py::arg("apron"), py::arg("index"), py::arg("progress"));
 }
 
 }  // namespace egpy

@@ -122,6 +122,18 @@ def test_brick_and_extract_file_out_of_core_equal_in_core(tmp_path, silicium):
     assert sorted(map(tuple, out.vertices)) == sorted(map(tuple, in_core.vertices))
 
 
+def test_brick_without_apron_or_index_is_the_cli_and_extracts_the_same(tmp_path):
+    full = eg.brick(SILICIUM, tmp_path / "full.vdb", brick=32)
+    bare = eg.brick(SILICIUM, tmp_path / "bare.vdb", brick=32, apron=False, index=False)
+    assert full["apron_bytes"] > 0 and bare["apron_bytes"] == 0
+    assert bare["bytes_out"] < full["bytes_out"] and bare["grids"] == full["grids"]
+    run_cli("brick", SILICIUM, "-o", tmp_path / "cli.vdb", "--brick", "32", "--no-apron", "--no-index", "-q")
+    assert (tmp_path / "cli.vdb").read_bytes() == (tmp_path / "bare.vdb").read_bytes()
+    for name in ("full", "bare"):
+        eg.extract_file(tmp_path / f"{name}.vdb", tmp_path / f"{name}.ply", SILICIUM_ISO, memory_limit="64M")
+    assert (tmp_path / "full.ply").read_bytes() == (tmp_path / "bare.ply").read_bytes()
+
+
 def test_extract_file_in_core_is_the_cli(tmp_path):
     stats = eg.extract_file(SILICIUM, tmp_path / "py.ply", SILICIUM_ISO, mode="plain", face_groups=True)
     run_cli("extract", SILICIUM, "-o", tmp_path / "cli.ply", "--iso", SILICIUM_ISO, "--plain", "--face-groups",

@@ -1,6 +1,5 @@
 #include "accel/stitcher.h"
 
-#include "engine/grid_keys.h"
 #include "engine/lattice_bricks.h"
 
 #include <limits>
@@ -10,56 +9,43 @@ namespace eg {
 namespace {
 
 // How many bricks contain each grid edge of a brick's mesh (1, 2 or 4: two per axis
-// across which the edge lies on a seam, BrickGrid::edge_bricks' rule), for keys in the
-// kernel's order, row by row: the last key's row is kept, so a key of the same row
-// decodes with a subtraction instead of three 64-bit divisions (`perf`: the per-vertex
-// decode was half of the stitcher, which runs in the pipeline's serial stage).
+// across which the edge lies on a seam, BrickGrid::on_seam), for keys in the kernel's
+// order, row by row: the last key's row is kept, so a key of the same row decodes with a
+// subtraction instead of three 64-bit divisions (`perf`: the per-vertex decode was half
+// of the stitcher, which runs in the pipeline's serial stage).
 class GridEdgeSharers {
  public:
-  explicit GridEdgeSharers(const BrickGrid& g)
-      : grid_(g), X_(std::uint64_t(g.dims()[0])),
-        mask_((g.brick() & (g.brick() - 1)) == 0 ? g.brick() - 1 : -1) {}
+  explicit GridEdgeSharers(const BrickGrid& g) : grid_(g), X_(std::uint64_t(g.dims()[0])) {}
 
   std::uint32_t operator()(std::uint64_t key) {
     const std::uint64_t index = key / 3;
     const int axis = int(key % 3);
     if (index - row_ >= X_) start_row(index);  // another row (unsigned: also below it)
-    const std::int64_t x = std::int64_t(index - row_);
     std::uint32_t n = 1;
-    if (axis != 0) n <<= std::uint32_t(on_seam(x, 0));
+    if (axis != 0) n <<= std::uint32_t(grid_.on_seam(std::int64_t(index - row_), 0));
     if (axis != 1) n <<= std::uint32_t(seam_y_);
     if (axis != 2) n <<= std::uint32_t(seam_z_);
     return n;
   }
 
  private:
-  bool on_seam(std::int64_t c, int a) const {
-    const bool multiple = mask_ >= 0 ? (c & mask_) == 0 : c % grid_.brick() == 0;
-    return multiple && c > grid_.lo()[a] && c < grid_.hi()[a];
-  }
   void start_row(std::uint64_t index) {
     row_ = index - index % X_;
-    const std::uint64_t yz = index / X_;
-    const std::int64_t y = std::int64_t(yz % std::uint64_t(grid_.dims()[1])), z = std::int64_t(yz / std::uint64_t(grid_.dims()[1]));
-    seam_y_ = on_seam(y, 1), seam_z_ = on_seam(z, 2);
+    const std::uint64_t yz = index / X_, Y = std::uint64_t(grid_.dims()[1]);
+    seam_y_ = grid_.on_seam(std::int64_t(yz % Y), 1), seam_z_ = grid_.on_seam(std::int64_t(yz / Y), 2);
   }
 
   const BrickGrid& grid_;
   std::uint64_t X_;
-  std::int64_t mask_;  // brick - 1 for a power of two, else -1
   std::uint64_t row_ = ~std::uint64_t(0) / 2;  // linear index of the current row's x = 0
   bool seam_y_ = false, seam_z_ = false;
 };
 
 }  // namespace
 
-std::uint32_t Stitcher::sharers(std::uint64_t key) const {
-  if (lattice_) {
-    std::int64_t bricks[kMaxLatticeEdgeBricks];
-    return std::uint32_t(lattice_edge_bricks(grid_, *lattice_, key, bricks));
-  }
-  std::int64_t bricks[4];
-  return std::uint32_t(grid_.edge_bricks(decode_edge(key, grid_.dims()), bricks));
+std::uint32_t Stitcher::lattice_sharers(std::uint64_t key) const {
+  std::int64_t bricks[kMaxLatticeEdgeBricks];
+  return std::uint32_t(lattice_edge_bricks(grid_, *lattice_, key, bricks));
 }
 
 void Stitcher::add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint64_t>& vertex_edges,
@@ -83,7 +69,7 @@ void Stitcher::add(std::int64_t brick, const Mesh& mesh, const Buffer<std::uint6
   GridEdgeSharers grid_sharers(grid_);
   for (std::size_t v = 0; v < n; ++v) {
     const std::uint64_t key = vertex_edges[v];
-    const std::uint32_t shared = lattice_ ? sharers(key) : grid_sharers(key);
+    const std::uint32_t shared = lattice_ ? lattice_sharers(key) : grid_sharers(key);
     if (shared > 1) {
       const auto it = seams_.find(key);
       if (it != seams_.end()) {  // an earlier brick has it

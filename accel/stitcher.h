@@ -47,8 +47,9 @@ class Stitcher {
     std::uint32_t id;
     std::uint32_t sharers_left;  // bricks still to stitch that contain the edge
   };
-  // How many bricks contain the edge `key` (for grid edges 1, 2 or 4).
-  std::uint32_t sharers(std::uint64_t key) const;
+  // How many bricks contain the lattice edge `key` (grid edges: stitcher.cpp's
+  // GridEdgeSharers, by rows).
+  std::uint32_t lattice_sharers(std::uint64_t key) const;
 
   BrickGrid grid_;
   MeshSink& sink_;

@@ -23,7 +23,8 @@ class BrickGrid {
   // their boxes clipped to it. They keep their places in the whole grid's lattice (so a
   // whole-grid brick's stored range covers its clipped part) and are numbered among
   // themselves, x fastest; global() gives a brick's index in the whole grid.
-  BrickGrid(const Dims& dims, std::int64_t brick, const Dims& lo, const Dims& hi) : dims_(dims), brick_(brick), lo_(lo), hi_(hi) {
+  BrickGrid(const Dims& dims, std::int64_t brick, const Dims& lo, const Dims& hi)
+      : dims_(dims), brick_(brick), brick_mask_((brick & (brick - 1)) == 0 ? brick - 1 : -1), lo_(lo), hi_(hi) {
     if (brick < 1) throw Error(ErrorCode::InvalidArgument, "the brick size must be at least one cell");
     for (int a = 0; a < 3; ++a) {
       global_counts_[a] = std::max<std::int64_t>(1, (dims[a] - 1 + brick - 1) / brick);
@@ -64,6 +65,14 @@ class BrickGrid {
     return b;
   }
 
+  // Whether a grid edge at coordinate c on axis a, across a (not along it), lies on a
+  // brick seam inside the box: the bricks on both sides then hold it. (A division per
+  // call unless the brick size is a power of two: the stitcher asks for every vertex.)
+  bool on_seam(std::int64_t c, int a) const {
+    const bool multiple = brick_mask_ >= 0 ? (c & brick_mask_) == 0 : c % brick_ == 0;
+    return multiple && c > lo_[a] && c < hi_[a];
+  }
+
   // The bricks whose boxes contain grid edge `e` (1, 2 or 4: one per side of every brick
   // seam the edge lies on), into out; returns how many.
   int edge_bricks(const GridEdge& e, std::int64_t out[4]) const {
@@ -71,8 +80,7 @@ class BrickGrid {
     for (int a = 0; a < 3; ++a) {
       const std::int64_t c = std::min(e.p[a] / brick_ - first_[a], counts_[a] - 1);
       lo[a] = hi[a] = c;
-      // On a seam across a (not along it), inside the box: the brick below holds it too.
-      if (a != e.axis && e.p[a] % brick_ == 0 && e.p[a] > lo_[a] && e.p[a] < hi_[a]) lo[a] = c - 1;
+      if (a != e.axis && on_seam(e.p[a], a)) lo[a] = c - 1;  // the brick below holds it too
     }
     int n = 0;
     for (std::int64_t k = lo[2]; k <= hi[2]; ++k)
@@ -107,6 +115,7 @@ class BrickGrid {
 
   Dims dims_;
   std::int64_t brick_;
+  std::int64_t brick_mask_;  // brick - 1 for a power of two, else -1
   Dims lo_, hi_;
   Dims counts_{1, 1, 1}, global_counts_{1, 1, 1}, first_{0, 0, 0};
 };

@@ -501,8 +501,8 @@ class Kernel {
   // (cached[0..2]) that an edge of the row reads (x of the three axes' edges: xs[0..2])
   // and no earlier row filled: first the list of them per row, then all of them in
   // batches (engine/point_batch.h): gathered, computed in one vectorized loop,
-  // scattered into the cache rows (0-2 the gradient, 3 the deficit, 4 the
-  // gradient's length, 5-7 the move). Filling each point as its first edge asked for it
+  // scattered into the cache rows (per point, values 0-2 the gradient, 3 the deficit, 4
+  // the gradient's length, 5-7 the move). Filling each point as its first edge asked for it
   // left its long chain of divisions and square roots unoverlapped.
   void fill_points(std::int64_t gy, std::int64_t gz, std::int32_t* const (&xs)[3], const std::size_t (&counts)[3],
                    typename RowCache<Real>::Row (&cached)[3], bool warp, std::size_t width, Scratch& scratch) const {

@@ -17,7 +17,6 @@ namespace eg {
 
 // Which of a grid point's six axis neighbours exist (bit 2a: the lower one along axis a,
 // bit 2a + 1: the upper one): off on a grid face the point lies on.
-inline constexpr std::int32_t kAllNeighbours = 0x3f;
 inline std::int32_t neighbour_bits(bool lower, bool upper, int axis) {
   return (std::int32_t(lower) | std::int32_t(upper) << 1) << (2 * axis);
 }
@@ -31,8 +30,8 @@ struct PointBatch {
   // Inputs per point: its value, its neighbours {x-, x+, y-, y+, z-, z+} (a missing one
   // given as the value itself) and which of them exist (neighbour_bits). Its gradient
   // spans ((number of neighbours) x spacing, per axis) and its move bounds (0 toward a
-  // grid face the point lies on, else unbounded) follow from those bits in the loop:
-  // one input instead of nine, as the gather is the vertex pass's largest part (`perf`).
+  // grid face the point lies on, else unbounded) follow from those bits in the loop, so
+  // the gather, the vertex pass's largest part (`perf`), writes one input, not nine.
   // Points of several rows share a batch.
   Real v[kSize], nb[6][kSize];
   std::int32_t neighbours[kSize];
@@ -41,11 +40,6 @@ struct PointBatch {
   Real sigma[kSize], length[kSize], move[3][kSize];  // the warp (warp only)
 };
 
-// The loops run over the batch rounded up to whole vectors (kLanes points): the batches
-// of the vertex pass are often a few points, and the scalar remainder loop took most of
-// the time (`perf annotate` of the warp on Bonsai). The extra lanes compute from whatever
-// their inputs hold (zeros or an earlier batch's points: finite, and read by nobody).
-// h is the spacing (the warp's cut distances).
 // The gradient span along axis a of a point with these neighbour bits: 0, 1 or 2
 // spacings (exact: Real(n) * h is the double n * spacing rounded, for n <= 2).
 template <class Real>
@@ -53,6 +47,11 @@ template <class Real>
   return Real(((bits >> (2 * a)) & 1) + ((bits >> (2 * a + 1)) & 1)) * h;
 }
 
+// The loops run over the batch rounded up to whole vectors (kLanes points): the batches
+// of the vertex pass are often a few points, and the scalar remainder loop took most of
+// the time (`perf annotate` of the warp on Bonsai). The extra lanes compute from whatever
+// their inputs hold (zeros or an earlier batch's points: finite, and read by nobody).
+// `spacing` is the grid's (gradient spans, the warp's cut distances).
 template <class Real>
 [[gnu::always_inline]] inline void place_points(PointBatch<Real>& b, const Real (&spacing)[3], bool warp,
                                                 const WarpConstants<Real>& c) {

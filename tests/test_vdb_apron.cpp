@@ -24,6 +24,7 @@
 #include "io/vdb_grid.h"
 #include "io/vdb_validate.h"
 #include "io/vdb_volume.h"
+#include "support/refusal.h"
 #include "support/test_support.h"
 #include "support/volume_samples.h"
 
@@ -449,20 +450,15 @@ TEST(VdbApron, HostileApronMetadataIsRefused) {
   rewrite("wider.vdb", [](openvdb::GridBase& g) { g.insertMeta(io::vdb::kApronBelowKey, openvdb::Int32Metadata(5)); });
   for (const auto& [name, part] : expected) {
     SCOPED_TRACE(name);
-    try {
-      const auto source = open_volume_source(f.dir.file(name));
-      Buffer<unsigned char> out;
-      source->read_box({0, 0, 0}, {kDims[0] - 1, kDims[1] - 1, kDims[2] - 1}, out);
-      ADD_FAILURE() << "no error";
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), ErrorCode::InvalidInput);
-      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
-      EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
-    }
-    const CliResult r = run_cli("extract " + f.dir.file(name) + " -o " + f.dir.file("m.ply") + " --iso 100.5 -q");
-    EXPECT_EQ(r.exit_code, 2);
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    EXPECT_FALSE(file_exists(f.dir.file("m.ply")));
+    expect_refused(
+        [&] {
+          const auto source = open_volume_source(f.dir.file(name));
+          Buffer<unsigned char> out;
+          source->read_box({0, 0, 0}, {kDims[0] - 1, kDims[1] - 1, kDims[2] - 1}, out);
+        },
+        part);
+    expect_cli_refuses("extract " + f.dir.file(name) + " -o " + f.dir.file("m.ply") + " --iso 100.5 -q",
+                       f.dir.file("m.ply"), /*part=*/"");
   }
 }
 

@@ -22,6 +22,7 @@
 #include "io/vdb_index.h"
 #include "io/vdb_validate.h"
 #include "io/vdb_volume.h"
+#include "support/refusal.h"
 #include "support/test_support.h"
 
 namespace eg::test {
@@ -270,20 +271,10 @@ TEST(VdbIndex, ACorruptIndexIsRefusedWithOneLine) {
   };
   for (const auto& [name, part] : expected) {
     SCOPED_TRACE(name);
-    try {
-      all_samples(f.dir.file(name));
-      ADD_FAILURE() << "no error";
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), ErrorCode::InvalidInput);
-      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
-      EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
-    }
+    expect_refused([&] { all_samples(f.dir.file(name)); }, part);
     // The CLI reads all tiles of a low isovalue (every brick active).
-    const CliResult r = run_cli("extract " + f.dir.file(name) + " -o " + f.dir.file("m.ply") + " --iso 0.5 -q --memory-limit 64M");
-    EXPECT_EQ(r.exit_code, 2) << r.err;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    EXPECT_NE(r.err.find(part), std::string::npos) << r.err;
-    EXPECT_FALSE(file_exists(f.dir.file("m.ply")));
+    expect_cli_refuses("extract " + f.dir.file(name) + " -o " + f.dir.file("m.ply") + " --iso 0.5 -q --memory-limit 64M",
+                       f.dir.file("m.ply"), part);
   }
 }
 

@@ -472,13 +472,31 @@ TEST(HostileInput, KillMinusNineLeavesNothingWhereThereIsOTmpfile) {
   const pid_t pid = start_cli({"extract", in, "-q", "--plain", "--memory-limit", "64M", "--iso", "127.5", "-o", out.file("m.drc")},
                               /*named=*/false);
   ASSERT_GT(pid, 0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  // Wait until the process holds the anonymous temporary (its /proc fd link names the
+  // directory: "DIR/#INODE (deleted)" for O_TMPFILE), so the kill lands while the mesh is being written.
+  bool open_seen = false;
+  for (int i = 0; i < 2000 && !open_seen; ++i) {
+    const std::string fds = "/proc/" + std::to_string(pid) + "/fd";
+    for (const std::string& fd : list_dir(fds)) {
+      char target[4096];
+      const ssize_t n = ::readlink((fds + "/" + fd).c_str(), target, sizeof target - 1);
+      if (n > 0 && std::string(target, size_t(n)).rfind(out.path() + "/", 0) == 0) open_seen = true;
+    }
+    if (!open_seen) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  EXPECT_TRUE(open_seen) << "the temporary was never open";
   ::kill(pid, SIGKILL);
   int status = 0;
   ::waitpid(pid, &status, 0);
   EXPECT_THAT(hidden_files(out.path()), IsEmpty());
-  if (WIFSIGNALED(status)) {
-    EXPECT_THAT(list_dir(out.path()), IsEmpty());  // killed before the end: no mesh either
+  const std::vector<std::string> left = list_dir(out.path());
+  if (WIFSIGNALED(status) && !left.empty()) {
+    // Killed after the mesh was linked (e.g. in the exit's leak check under ASan on a fast
+    // machine): then it is the whole mesh, byte for byte what an uninterrupted run writes.
+    ASSERT_EQ(left, std::vector<std::string>{"m.drc"});
+    TempDir ref;
+    ASSERT_EQ(run_cli("extract " + quoted(in) + " -q --plain --memory-limit 64M --iso 127.5 -o " + quoted(ref.file("m.drc"))).exit_code, 0);
+    EXPECT_EQ(read_file(out.file("m.drc")), read_file(ref.file("m.drc")));
   }
 }
 

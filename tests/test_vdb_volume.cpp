@@ -440,6 +440,12 @@ TEST(BrickCommand, ConvertsAndReports) {
   expect_boxes_match(*source, bytes, 5);
   EXPECT_TRUE(source->stored_ranges(32).has_value());
   EXPECT_EQ(run_cli("brick '" + dir.file("in.raw") + "' -o '" + dir.file("q.vdb") + "' --dims 30 20 10 --type uint16 -q").out, "");
+  // Any multiple of 8 the library takes, the CLI takes (one rule): ranges for bricks of 16.
+  ASSERT_EQ(run_cli("brick '" + dir.file("in.raw") + "' -o '" + dir.file("b16.vdb") + "' --dims 30 20 10 --type uint16 --brick 16 -q").exit_code, 0);
+  const auto b16 = open_volume_source(dir.file("b16.vdb"));
+  EXPECT_TRUE(b16->stored_ranges(16).has_value());
+  EXPECT_FALSE(b16->stored_ranges(32).has_value());
+  expect_boxes_match(*b16, bytes, 5);
 }
 
 TEST(BrickCommand, ErrorsAreOneLineAndLeaveNothing) {
@@ -447,7 +453,7 @@ TEST(BrickCommand, ErrorsAreOneLineAndLeaveNothing) {
   write_file(dir.file("in_4x4x4_uint8.raw"), std::string(64, '\2'));
   const std::string in = "'" + dir.file("in_4x4x4_uint8.raw") + "'";
   for (const std::string& args :
-       {"brick " + in + " -o '" + dir.file("no/such/dir/o.vdb") + "'", "brick " + in + " -o '" + dir.file("o.vdb") + "' --brick 48",
+       {"brick " + in + " -o '" + dir.file("no/such/dir/o.vdb") + "'", "brick " + in + " -o '" + dir.file("o.vdb") + "' --brick 12",
         "brick " + in + " -o '" + dir.file("o.vdb") + "' --compression lz4", "brick " + in + " -o '" + dir.file("o.ply") + "'",
         "brick '" + dir.file("missing.raw") + "' -o '" + dir.file("o.vdb") + "'",
         "brick " + in + " -o '" + dir.file("o.vdb") + "' --dims 5 5 5"}) {

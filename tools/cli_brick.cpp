@@ -64,8 +64,10 @@ void add_brick_command(CLI::App& app) {
       "Exit codes: 0 success, 2 usage or input error, 1 internal error.");
   cmd->add_option("input", args->input, "Volume file to read (.raw, .raw.gz, .nrrd, .nhdr, .mhd, .mha)")->required();
   cmd->add_option("-o,--output", args->output, "OpenVDB file to write (.vdb)")->required();
-  cmd->add_option("--brick", args->brick, "Cells per brick edge for the stored value ranges")
-      ->check(CLI::IsMember({32, 64}))
+  // The range of sizes is the library's rule (io::write_vdb's options check): one home.
+  cmd->add_option("--brick", args->brick,
+                  "Cells per brick edge for the stored value ranges: a multiple of 8 from 8 to 4096 "
+                  "(extract reads the ranges when its --brick is the same)")
       ->capture_default_str();
   cmd->add_option("--tile", args->tile,
                   "Samples per tile edge (one grid per tile): a multiple of --brick up to 4096; larger tiles "

@@ -5,7 +5,8 @@ what it wrote (files left behind, peak memory, the mesh's box or topology).
 
 Usage: /usr/bin/python3 tests/fuzz/hostile_cases.py [BUILD_DIR] > table.md
 (BUILD_DIR defaults to build/; needs Debian's python3 with numpy and pyopenvdb, which
-writes the .vdb files "from another tool".) Every input is made in a temporary directory.
+writes the .vdb files "from another tool": `tools/install_deps.sh python3-openvdb`.) Every
+input is made in a temporary directory.
 The table lists what happens; it asserts nothing (tests/test_hostile_input.cpp does).
 """
 import gzip
@@ -198,13 +199,30 @@ def after(fn):
     return lambda code, mb: fn()
 
 
+def wait_for_temporary(pid, seconds=10):
+    """Until process pid holds a file of TMP open (the output's temporary: named, or an
+    O_TMPFILE one, whose /proc link reads "TMP/#INODE (deleted)"), at most seconds."""
+    fds = "/proc/%d/fd" % pid
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        try:
+            for fd in os.listdir(fds):
+                link = os.readlink(os.path.join(fds, fd))
+                if link.startswith(TMP + "/.") or link.startswith(TMP + "/#"):  # not the input
+                    return
+        except OSError:
+            pass  # an fd closed while listed
+        time.sleep(0.002)
+
+
 def signal_row(sig, named):
-    """A slow extraction (noise to .drc) stopped by sig after 1.5 s."""
+    """A slow extraction (noise to .drc) stopped by sig while its temporary is open (a fixed
+    delay would not do: the extraction can end first)."""
     clear("n.drc")
     env = dict(os.environ, EDGEGROUPS_NO_TMPFILE="1") if named else None
     proc = subprocess.Popen([CLI, "extract", "noise_64x64x64_uint8.raw", "-o", "n.drc", "--iso", "127.5", "-q",
                              "--plain"], cwd=TMP, stderr=subprocess.PIPE, env=env)
-    time.sleep(1.5)
+    wait_for_temporary(proc.pid)
     os.kill(proc.pid, sig)
     proc.wait()
     err = proc.stderr.read().decode()
@@ -249,6 +267,10 @@ def main():
     at = s.find(b"edgegroups_voxel_type")
     write("huge.vdb", s[:at + 31] + struct.pack("<I", 0xFFFFFFF0) + s[at + 35:])
     row("a .vdb metadata string claiming 4 GB", ["extract", "huge.vdb", "-o", "m.ply", "--iso", "60.5"], peak)
+    # The grid index `brick` writes (io/vdb_index.h): the first grid's position off by one digit.
+    i = s.find(b"EGINDEX1") + 40 + 11
+    write("index.vdb", s[:i] + (b"1" if s[i:i + 1] != b"1" else b"2") + s[i + 1:])
+    row("a .vdb whose grid index names a wrong position", ["extract", "index.vdb", "-o", "m.ply", "--iso", "60.5"])
     fog = open(path("fog.vdb"), "rb").read()
     d = fog.find(b"__delayedload")
 

@@ -26,13 +26,20 @@ BrickFragments encode_brick_fragments(const Mesh& mesh, const Buffer<std::uint64
                                        vertex_edges.data(), mesh.triangles.data() + 3 * first[i], bricks[i].triangles, path);
     });
   });
-  BrickFragments out;
+  // Encoded in the order given (the run's), written in the manifest's.
+  std::vector<io::FragmentEntry> entries;
+  std::vector<std::size_t> of_entry;  // the brick of each entry
   for (std::size_t i = 0; i < bricks.size(); ++i) {
     if (bricks[i].triangles == 0) continue;
     if (encoded[i].size() > UINT32_MAX) throw Error(ErrorCode::Unsupported, "a mesh fragment over 4 GiB");
-    out.entries.push_back({grid.coords(bricks[i].brick), std::uint32_t(encoded[i].size())});
-    out.bricks.push_back(bricks[i].brick);
-    out.bytes += encoded[i];
+    entries.push_back({grid.coords(bricks[i].brick), std::uint32_t(encoded[i].size())});
+    of_entry.push_back(i);
+  }
+  BrickFragments out;
+  for (const std::size_t e : io::zcurve_order(entries)) {
+    out.entries.push_back(entries[e]);
+    out.bricks.push_back(bricks[of_entry[e]].brick);
+    out.bytes += encoded[of_entry[e]];
   }
   return out;
 }

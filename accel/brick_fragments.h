@@ -14,13 +14,14 @@
 namespace eg {
 
 struct BrickFragments {
-  std::vector<io::FragmentEntry> entries;  // bricks with triangles, in the order given
+  std::vector<io::FragmentEntry> entries;  // bricks with triangles, in Z-curve order (io::zcurve_order)
   std::vector<std::int64_t> bricks;        // their indices in the whole grid
   std::string bytes;                       // the fragments, concatenated
 };
 
 // The fragments of `mesh`, whose triangles come brick after brick as `bricks` says
-// (BrickRun::brick_triangles; `grid`: the whole grid's bricks) and whose vertices lie on
+// (BrickRun::brick_triangles, in any order of the bricks: Morton, or slabs with the
+// repair pass; `grid`: the whole grid's bricks) and whose vertices lie on
 // the grid edges `vertex_edges` (BrickRun::vertex_edges), encoded on `threads`
 // threads; the result does not depend on their number. Bricks without triangles have
 // no fragment. `path` names the output in errors.

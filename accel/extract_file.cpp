@@ -67,22 +67,24 @@ std::string dims_text(const Dims& d) {
 }
 
 // What a pieces directory cannot take: fragments carry positions only, and come from
-// the bricks as the pipeline stitches them (no repair pass, whose pieces are not bricks).
+// the bricks as the pipeline stitches them (the repair pass keeps each brick's
+// triangles, but a box's pass crops the mesh it repairs: BrickRun::brick_triangles).
 void check_pieces(const FileExtraction& job) {
   const std::string dir = job.output + " (--pieces)";
   if (job.options.normals || job.options.face_groups || !job.values.empty())
     throw Error(ErrorCode::InvalidArgument,
                 "cannot write " + dir + ": neuroglancer fragments carry positions only (no normals, face groups or values)");
-  if (job.options.repair)
+  if (job.options.repair && job.options.box)
     throw Error(ErrorCode::Unsupported, "cannot write " + dir +
-                                            ": the repair pass delivers no per-brick pieces: use --no-repair, or --plain");
+                                            ": the repair pass on a box delivers no per-brick pieces: use --no-repair, or --plain");
   if (job.options.cell != Cell::Cube)
     throw Error(ErrorCode::Unsupported, "cannot write " + dir + ": pieces are bricks, of cube cells only");
   io::precomputed_grid(VolumeInfo{}, 1, job.write.draco_bits);  // 10 or 16 bits
 }
 
-// One isovalue into a pieces directory: the welded mesh in memory with each brick's
-// triangle count, its fragments encoded in parallel, the data file, then the manifest.
+// One isovalue into a pieces directory: the welded (and repaired) mesh in memory with
+// each brick's triangle count, its fragments encoded in parallel, the data file, then
+// the manifest.
 void extract_pieces(const VolumeSource& source, const ExtractOptions& options, const BrickOptions& bricks,
                     const FileExtraction& job, const std::string& dir, ExtractReport& report) {
   Mesh mesh;

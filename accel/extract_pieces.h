@@ -12,9 +12,13 @@ namespace eg {
 // As extract_files, always out of core, with job.output naming the directory (created
 // when missing; "{iso}" for several isovalues). Fragments carry positions only
 // (job.write.draco_bits 10 or 16): normals, face groups or values throw
-// Error(InvalidArgument); the repair pass, whose pieces are not bricks, and cells other
-// than cubes throw Error(Unsupported), before any work. The welded mesh is held in
-// memory while its fragments are encoded (as for .drc output).
+// Error(InvalidArgument); the repair pass on a box (which crops the mesh it repairs, so
+// its triangles are no longer the bricks') and cells other than cubes throw
+// Error(Unsupported), before any work. In the default mode the fragments hold the
+// repaired mesh: the pass keeps each cell's triangle count and order, so each brick's
+// triangles are the unrepaired run's, moved (and, with the dynamic table,
+// re-triangulated within their cells). The welded mesh is held in memory while its
+// fragments are encoded (as for .drc output).
 std::vector<ExtractReport> extract_pieces_files(const FileExtraction& job);
 
 }  // namespace eg

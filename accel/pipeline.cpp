@@ -120,8 +120,9 @@ class Pipeline {
       throw Error(ErrorCode::Unsupported, "the repair pass needs the whole welded mesh, not a run of its bricks");
     if (keys_only_ && (options.box || options.cell != Cell::Cube || values_))
       throw Error(ErrorCode::Unsupported, "a run left to the caller's repair pass takes cube cells, no box, no values");
-    if (run.brick_triangles && options.repair)
-      throw Error(ErrorCode::Unsupported, "the repair pass delivers no per-brick pieces: use --no-repair, or --plain");
+    // A box's pass crops the mesh it repairs, so its triangles are no longer the bricks'.
+    if (run.brick_triangles && whole_repair_)
+      throw Error(ErrorCode::Unsupported, "the repair pass on a box delivers no per-brick pieces: use --no-repair, or --plain");
     base_.face_groups = options.face_groups || measure;  // the report counts edge groups
     tets_.face_groups = base_.face_groups;
     // The stencil, declared once (engine/cut_policy.h).
@@ -362,6 +363,11 @@ class Pipeline {
   void stitch_piece(Piece& piece) {
     if (piece.failed || failed_.load()) return;
     try {
+      // The count first, so that a sink finds the piece's brick at the end of the list
+      // when the stitcher passes the piece on (BrickRun::brick_triangles). The repair
+      // pass keeps each cell's triangle count and the triangles' order (engine/repair.h),
+      // so the counts hold for the repaired mesh too.
+      if (run_.brick_triangles) run_.brick_triangles->push_back({grid_.global(piece.brick), piece.mesh.triangle_count()});
       if (whole_repair_) {
         stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, &vertex_edges_);
         triangle_cells_.insert(triangle_cells_.end(), piece.triangle_cells.begin(), piece.triangle_cells.end());
@@ -375,12 +381,13 @@ class Pipeline {
         stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, run_.vertex_edges);
       } else if (options_.repair) {
         window_->begin_brick(piece.brick);
-        stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, &window_->vertex_edges());
+        Buffer<std::uint64_t>& window_edges = window_->vertex_edges();
+        const std::size_t known = window_edges.size();
+        stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, &window_edges);
+        // The window forgets its written vertices' edges; the caller's list keeps them all.
+        if (run_.vertex_edges) run_.vertex_edges->insert(run_.vertex_edges->end(), window_edges.begin() + std::ptrdiff_t(known), window_edges.end());
         window_->end_brick(piece.triangle_cells, piece.bad_cells, piece.isovalue_error, piece.isovalue_distance);
       } else {
-        // The count first, so that a sink finds the piece's brick at the end of the list
-        // when the stitcher passes the piece on (BrickRun::brick_triangles).
-        if (run_.brick_triangles) run_.brick_triangles->push_back({grid_.global(piece.brick), piece.mesh.triangle_count()});
         stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, run_.vertex_edges);
       }
       bytes_read_ += piece.bytes_read;

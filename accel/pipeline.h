@@ -36,9 +36,13 @@ struct BrickRun {
   // When given, receives the grid edge (engine/grid_keys.h) of every vertex passed to the
   // sink, in vertex id order.
   Buffer<std::uint64_t>* vertex_edges = nullptr;
-  // When given, receives each stitched brick's triangle count, in order (not with the
-  // repair pass, whose pieces are not bricks: Error(Unsupported)), before the brick's
-  // piece reaches the sink: a sink finds the piece's brick at the end (mpi/rank_fragments.h).
+  // When given, receives each stitched brick's triangle count, in order, before the
+  // stitcher passes the brick's piece on: a sink taking the stitched pieces finds the
+  // piece's brick at the end (mpi/rank_fragments.h). With the repair pass the counts
+  // hold for the repaired mesh too (the pass keeps each cell's triangles, in order:
+  // engine/repair.h), whose triangles come brick after brick in the run's order (with
+  // the streaming pass, in slabs: accel/brick_order.h), though the sink then gets the
+  // window's slabs later; not with a box's pass, which crops (Error(Unsupported)).
   std::vector<BrickTriangles>* brick_triangles = nullptr;
   // With the repair pass and explicit bricks: the pass is left to the caller, which gets
   // the welded mesh unrepaired, in the kernels' frame (not yet oriented: the caller

@@ -105,6 +105,15 @@ std::string encode_fragment(const PrecomputedGrid& grid, const Dims& coords, con
   return encode_draco_in_box(fragment, grid.bits, box, path);
 }
 
+std::vector<std::size_t> zcurve_order(const std::vector<FragmentEntry>& fragments) {
+  std::vector<std::pair<std::uint64_t, std::size_t>> coded(fragments.size());
+  for (std::size_t i = 0; i < fragments.size(); ++i) coded[i] = {morton_code(fragments[i].coords), i};
+  std::sort(coded.begin(), coded.end());
+  std::vector<std::size_t> out(coded.size());
+  for (std::size_t i = 0; i < coded.size(); ++i) out[i] = coded[i].second;
+  return out;
+}
+
 std::string precomputed_manifest(const PrecomputedGrid& grid, const std::vector<FragmentEntry>& fragments) {
   for (std::size_t i = 1; i < fragments.size(); ++i)
     if (morton_code(fragments[i - 1].coords) >= morton_code(fragments[i].coords))

@@ -61,6 +61,10 @@ struct FragmentEntry {
   std::uint32_t bytes = 0;  // its Draco mesh's size in the data file
 };
 
+// The order of fragments in the manifest and the data file: the indices of `fragments`
+// (of distinct bricks) sorted by the Z-curve code of their coordinates.
+std::vector<std::size_t> zcurve_order(const std::vector<FragmentEntry>& fragments);
+
 // The manifest's bytes for `fragments` (in Z-curve order of their coordinates, else
 // Error(Internal)).
 std::string precomputed_manifest(const PrecomputedGrid& grid, const std::vector<FragmentEntry>& fragments);

@@ -72,13 +72,13 @@ BrickRanges job_ranges(MPI_Comm comm, int rank, int size, const VolumeSource& so
   return ranges;
 }
 
-// The pieces directory: this rank's spooled fragments at its offset of the data file,
-// then rank 0 renames it into place and writes the manifest of every rank's fragments
-// (their coordinates and sizes: the only part of them that leaves the rank).
+// The pieces directory: this rank's spooled fragments at their offsets of the data file
+// (in Z-curve order), then rank 0 renames it into place and writes the manifest of every
+// rank's fragments (their coordinates and sizes: the only part of them that leaves the rank).
 void write_pieces(MPI_Comm comm, int rank, const DistributedJob& job, const ExtractOptions& options,
                   const io::PrecomputedGrid& target, const FragmentSpool& fragments, OutputReservation& output) {
-  agree(comm, [&] { write_spool_collective(comm, output.temporary(), fragments.file()); });
-  const std::vector<io::FragmentEntry> entries = gather_fragment_entries(comm, fragments.entries());
+  std::vector<io::FragmentEntry> entries;
+  agree(comm, [&] { entries = write_fragments_collective(comm, output.temporary(), fragments.file(), fragments.entries()); });
   agree(comm, [&] {
     if (rank != 0) return;
     output.commit();
@@ -108,9 +108,6 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
   agree(comm, [&] {
     if (options.cell != Cell::Cube)
       throw Error(ErrorCode::Unsupported, "edgegroups-mpi supports cube cells only (not Kuhn or BCC tetrahedra)");
-    if (options.repair && job.pieces)
-      throw Error(ErrorCode::Unsupported, "cannot write " + job.output +
-                                              " (--pieces): the repair pass delivers no per-brick pieces: use --no-repair, or --plain");
     if (job.pieces) {
       if (options.normals || options.face_groups)
         throw Error(ErrorCode::InvalidArgument, "cannot write " + job.output +
@@ -167,8 +164,8 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
   const io::PrecomputedGrid target =
       job.pieces ? io::precomputed_grid(source->info(), grid.brick(), job.write.draco_bits) : io::PrecomputedGrid{};
   // With the repair pass the pieces come in the kernels' frame, unrepaired: spooled ones
-  // are oriented on their way into the spool, which keeps their keys for the pass's
-  // patches. Only a PLY keeps face groups; an STL spool keeps every vertex's position.
+  // (and fragments) are oriented on their way into the spool, which keeps their keys for
+  // the pass's patches. Only a PLY keeps face groups; an STL spool keeps every vertex's position.
   const VolumeInfo& info = source->info();
   const Orientation orientation(info.origin, info.direction, info.level_set);
   std::unique_ptr<MeshSink> oriented;
@@ -181,11 +178,12 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
           format == io::MeshFormat::Ply && (options.face_groups || !options.repair),
           format == io::MeshFormat::Stl ? SpoolVertices::All : SpoolVertices::Owned);
       if (options.repair) oriented = oriented_sink(*spool, orientation);
-    } else if (job.pieces) {  // (never with the repair pass: refused above)
+    } else if (job.pieces) {  // with the repair pass: recorded, encoded once repaired
       weld = std::make_unique<RankWeld>(partition, rank);
       fragments = std::make_unique<FragmentSpool>(output.temporary() + ".rank" + std::to_string(rank) + ".fragments",
                                                   job.output, grid, target, mine, *weld, vertex_edges, per_brick,
-                                                  options.threads);
+                                                  options.threads, options.repair ? &repair_keys.triangle_cells : nullptr);
+      if (options.repair) oriented = oriented_sink(*fragments, orientation);
     }
     BrickStats stats;
     const std::unique_ptr<MeshSink> memory = spooled || fragments ? nullptr : mesh_memory_sink(local);
@@ -207,13 +205,17 @@ DistributedReport extract_distributed(MPI_Comm comm, const DistributedJob& job) 
   // orients the repaired pieces.
   if (options.repair) {
     const RankRepairReport repaired =
-        spooled ? repair_chain(comm, partition, *source, options, bricks, repair_keys.bad_cells)
+        spooled || fragments ? repair_chain(comm, partition, *source, options, bricks, repair_keys.bad_cells)
             : repair_across_ranks(comm, partition, *source, options, bricks, RankMesh{local, vertex_edges, repair_keys});
     repair_keys = RunRepairKeys{};
     const auto patched = Clock::now();
     agree(comm, [&] {
       if (spooled) {
         spool->patch(spool_patch(repaired.changes, info.dims, orientation));
+        return;
+      }
+      if (fragments) {
+        fragments->encode_repaired(spool_patch(repaired.changes, info.dims, orientation));
         return;
       }
       orientation.apply(local);

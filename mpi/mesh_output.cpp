@@ -353,12 +353,17 @@ void write_bytes_collective(MPI_Comm comm, const std::string& temporary, const s
   write_chunks_collective(comm, temporary, chunks);
 }
 
-void write_spool_collective(MPI_Comm comm, const std::string& temporary, const SpoolFile& spool) {
-  int rank = 0;
-  MPI_Comm_rank(comm, &rank);
-  std::uint64_t mine = spool.size(), before = 0;
-  MPI_Exscan(&mine, &before, 1, MPI_UINT64_T, MPI_SUM, comm);
-  if (rank == 0) before = 0;  // MPI_Exscan leaves rank 0's undefined
+namespace {
+
+// A byte range of a spool and where it goes in the file.
+struct SpoolRange {
+  std::uint64_t from = 0, size = 0, at = 0;
+};
+
+// Collective: each rank copies its `ranges` of `spool` into the (reserved) file
+// `temporary`, a chunk at a time. Throws as write_spooled.
+void copy_spool_ranges(MPI_Comm comm, const std::string& temporary, const SpoolFile& spool,
+                       const std::vector<SpoolRange>& ranges) {
   limit_file_size_for_copy();
   MPI_File file;
   const int opened = MPI_File_open(comm, temporary.c_str(), MPI_MODE_WRONLY, MPI_INFO_NULL, &file);
@@ -367,15 +372,16 @@ void write_spool_collective(MPI_Comm comm, const std::string& temporary, const S
   // Independent writes: each rank copies its spool a chunk at a time.
   std::string failure, chunk;
   try {
-    for (std::uint64_t done = 0; done < mine && failure.empty();) {
-      chunk.resize(std::size_t(std::min<std::uint64_t>(kCopyBytes, mine - done)));
-      spool.read(done, chunk.data(), chunk.size());
-      MPI_Status status;
-      failure = write_failure(
-          MPI_File_write_at(file, MPI_Offset(before + done), chunk.data(), int(chunk.size()), MPI_BYTE, &status), status,
-          chunk.size());
-      done += chunk.size();
-    }
+    for (const SpoolRange& r : ranges)
+      for (std::uint64_t done = 0; done < r.size && failure.empty();) {
+        chunk.resize(std::size_t(std::min<std::uint64_t>(kCopyBytes, r.size - done)));
+        spool.read(r.from + done, chunk.data(), chunk.size());
+        MPI_Status status;
+        failure = write_failure(
+            MPI_File_write_at(file, MPI_Offset(r.at + done), chunk.data(), int(chunk.size()), MPI_BYTE, &status), status,
+            chunk.size());
+        done += chunk.size();
+      }
   } catch (const Error& e) {
     failure = e.what();
   }
@@ -387,13 +393,75 @@ void write_spool_collective(MPI_Comm comm, const std::string& temporary, const S
   if (!failure.empty()) throw Error(ErrorCode::IoError, "cannot write " + temporary + ": " + failure);
 }
 
+std::vector<std::uint32_t> entry_words(const std::vector<io::FragmentEntry>& entries) {
+  std::vector<std::uint32_t> words;  // x, y, z, bytes per fragment
+  for (const io::FragmentEntry& f : entries)
+    words.insert(words.end(), {std::uint32_t(f.coords[0]), std::uint32_t(f.coords[1]), std::uint32_t(f.coords[2]), f.bytes});
+  return words;
+}
+
+std::vector<io::FragmentEntry> word_entries(const std::vector<std::uint32_t>& words) {
+  std::vector<io::FragmentEntry> out;
+  for (std::size_t i = 0; i + 3 < words.size(); i += 4) out.push_back({{words[i], words[i + 1], words[i + 2]}, words[i + 3]});
+  return out;
+}
+
+}  // namespace
+
+void write_spool_collective(MPI_Comm comm, const std::string& temporary, const SpoolFile& spool) {
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  std::uint64_t mine = spool.size(), before = 0;
+  MPI_Exscan(&mine, &before, 1, MPI_UINT64_T, MPI_SUM, comm);
+  if (rank == 0) before = 0;  // MPI_Exscan leaves rank 0's undefined
+  copy_spool_ranges(comm, temporary, spool, {SpoolRange{0, mine, before}});
+}
+
+std::vector<io::FragmentEntry> write_fragments_collective(MPI_Comm comm, const std::string& temporary,
+                                                          const SpoolFile& spool, const std::vector<io::FragmentEntry>& mine) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  const std::vector<std::uint32_t> words = entry_words(mine);
+  const int count = int(words.size());
+  std::vector<int> counts(std::size_t(size), 0), offsets(std::size_t(size), 0);
+  MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
+  for (int r = 1; r < size; ++r) offsets[std::size_t(r)] = offsets[std::size_t(r - 1)] + counts[std::size_t(r - 1)];
+  std::vector<std::uint32_t> all(std::size_t(offsets.back() + counts.back()));
+  MPI_Allgatherv(words.data(), count, MPI_UINT32_T, all.data(), counts.data(), offsets.data(), MPI_UINT32_T, comm);
+  const std::vector<io::FragmentEntry> entries = word_entries(all);
+  // Each fragment's offset in the file, the fragments in the manifest's order.
+  std::vector<std::uint64_t> at(entries.size(), 0);
+  std::vector<io::FragmentEntry> ordered;
+  std::uint64_t end = 0;
+  for (const std::size_t i : io::zcurve_order(entries)) {
+    at[i] = end;
+    end += entries[i].bytes;
+    ordered.push_back(entries[i]);
+  }
+  // This rank's fragments lie one after another in its spool, in `mine`'s order; runs of
+  // them that are neighbours in the file too (all of them when the ranks' runs follow
+  // the Z-curve) are copied as one range.
+  const std::size_t first = std::size_t(offsets[std::size_t(rank)] / 4);
+  std::vector<SpoolRange> ranges;
+  std::uint64_t from = 0;
+  for (std::size_t i = 0; i < mine.size(); ++i) {
+    const std::uint64_t to = at[first + i];
+    if (!ranges.empty() && ranges.back().at + ranges.back().size == to)
+      ranges.back().size += mine[i].bytes;
+    else
+      ranges.push_back({from, mine[i].bytes, to});
+    from += mine[i].bytes;
+  }
+  copy_spool_ranges(comm, temporary, spool, ranges);
+  return ordered;
+}
+
 std::vector<io::FragmentEntry> gather_fragment_entries(MPI_Comm comm, const std::vector<io::FragmentEntry>& mine) {
   int rank = 0, size = 1;
   MPI_Comm_rank(comm, &rank);
   MPI_Comm_size(comm, &size);
-  std::vector<std::uint32_t> words;  // x, y, z, bytes per fragment
-  for (const io::FragmentEntry& f : mine)
-    words.insert(words.end(), {std::uint32_t(f.coords[0]), std::uint32_t(f.coords[1]), std::uint32_t(f.coords[2]), f.bytes});
+  const std::vector<std::uint32_t> words = entry_words(mine);
   const int count = int(words.size());
   std::vector<int> counts(rank == 0 ? std::size_t(size) : 0), offsets(counts.size());
   MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
@@ -403,9 +471,7 @@ std::vector<io::FragmentEntry> gather_fragment_entries(MPI_Comm comm, const std:
     all.resize(std::size_t(offsets.back() + counts.back()));
   }
   MPI_Gatherv(words.data(), count, MPI_UINT32_T, all.data(), counts.data(), offsets.data(), MPI_UINT32_T, 0, comm);
-  std::vector<io::FragmentEntry> out;
-  for (std::size_t i = 0; i + 3 < all.size(); i += 4) out.push_back({{all[i], all[i + 1], all[i + 2]}, all[i + 3]});
-  return out;
+  return word_entries(all);
 }
 
 std::vector<RankPart> gather_parts(MPI_Comm comm, RankPart part) {

@@ -15,9 +15,9 @@
 // (rank 0 then holds the whole mesh). Either way the bytes go to a temporary file
 // beside the target that rank 0 renames over it once every rank is done, and removes
 // otherwise. A pieces directory (io/precomputed_mesh.h): every rank spools its bricks'
-// fragments as its pipeline stitches them (mpi/rank_fragments.h), copies the spool into
-// the data file at its offset (MPI_Exscan), and rank 0 gathers their coordinates and
-// sizes and writes the manifest.
+// fragments (mpi/rank_fragments.h) and copies them into the data file at their offsets
+// in the Z-curve order (known from every rank's fragment coordinates and sizes,
+// allgathered), and rank 0 writes the manifest.
 #pragma once
 
 #include <mpi.h>
@@ -83,6 +83,15 @@ void write_bytes_collective(MPI_Comm comm, const std::string& temporary, const s
 // (reserved, empty) file `temporary`, one after another in rank order, copied in chunks
 // of 8 MiB. Throws as write_spooled (and takes its EG_MPI_TEST_FILE_SIZE_LIMIT).
 void write_spool_collective(MPI_Comm comm, const std::string& temporary, const SpoolFile& spool);
+
+// Collective: every rank's fragments, spooled one after another in the order of its
+// entries `mine` (mpi/rank_fragments.h), into the (reserved, empty) file `temporary` in
+// the manifest's order (io::zcurve_order of every rank's entries: with the repair pass
+// the ranks' runs are slabs, accel/brick_order.h, so a rank's fragments may lie apart),
+// copied in chunks of 8 MiB. Returns every rank's entries in that order, on every rank.
+// Throws as write_spooled (and takes its EG_MPI_TEST_FILE_SIZE_LIMIT).
+std::vector<io::FragmentEntry> write_fragments_collective(MPI_Comm comm, const std::string& temporary,
+                                                          const SpoolFile& spool, const std::vector<io::FragmentEntry>& mine);
 
 // Collective: every rank's fragment entries, received by rank 0 in rank order (empty on
 // the other ranks).

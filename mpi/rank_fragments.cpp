@@ -1,6 +1,7 @@
 #include "mpi/rank_fragments.h"
 
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <limits>
@@ -12,9 +13,11 @@ namespace eg::mpi {
 FragmentSpool::FragmentSpool(const std::string& path, const std::string& output, const BrickGrid& grid,
                              const io::PrecomputedGrid& target, const std::vector<std::uint32_t>& run, RankWeld& weld,
                              Buffer<std::uint64_t>& vertex_edges, const std::vector<BrickTriangles>& brick_triangles,
-                             int threads)
+                             int threads, Buffer<std::uint64_t>* triangle_cells)
     : grid_(grid), target_(target), weld_(weld), edges_(vertex_edges), bricks_(brick_triangles), output_(output),
-      file_(path, "cannot write " + output), tally_("cannot write " + output),
+      file_(path, "cannot write " + output), cells_(triangle_cells),
+      records_(triangle_cells ? std::make_unique<SpoolFile>(path + ".records", "cannot write " + output) : nullptr),
+      threads_(std::max(1, threads)), tally_("cannot write " + output),
       batch_most_(threads > 1 ? 2 * std::size_t(threads) : 1) {
   place_.reserve(run.size());
   for (std::size_t i = 0; i < run.size(); ++i) place_.emplace(std::int64_t(run[i]), i);
@@ -39,7 +42,8 @@ void FragmentSpool::append(const MeshPiece& piece) {
   tally_.check(piece);
   const std::string context = "cannot write " + output_;
   if (piece.values) throw Error(ErrorCode::Internal, context + ": a distributed extraction samples no values");
-  if (bricks_.size() != pieces_ + 1 || edges_.size() < piece.vertex_count || bricks_.back().triangles != piece.triangle_count)
+  if (bricks_.size() != pieces_ + 1 || edges_.size() < piece.vertex_count || bricks_.back().triangles != piece.triangle_count ||
+      (cells_ && cells_->size() < piece.triangle_count))
     throw Error(ErrorCode::Internal, context + ": a piece came without its brick or its vertices' grid edges");
   const BrickTriangles brick = bricks_.back();
   const auto at = place_.find(brick.brick);
@@ -91,6 +95,15 @@ void FragmentSpool::append(const MeshPiece& piece) {
   }
   edges_.clear();
   kept_bytes_ = std::max(kept_bytes_, kept_bytes());
+  if (cells_) {  // the repair pass: recorded, to be patched and encoded after it
+    p.cells.assign(cells_->end() - std::ptrdiff_t(piece.triangle_count), cells_->end());
+    cells_->clear();
+    held_bytes_ = std::max(held_bytes_, piece.vertex_count * (3 * sizeof(float) + 8) +
+                                            piece.triangle_count * (3 * sizeof(std::uint32_t) + 8) + kept_bytes() +
+                                            p.mesh_bytes());
+    if (piece.triangle_count > 0) write_record(p);
+    return;
+  }
 
   if (piece.triangle_count > 0) {
     batch_bytes_ += p.mesh_bytes();
@@ -99,6 +112,88 @@ void FragmentSpool::append(const MeshPiece& piece) {
   held_bytes_ = std::max(held_bytes_, piece.vertex_count * (3 * sizeof(float) + 8) +
                                           piece.triangle_count * 3 * sizeof(std::uint32_t) + kept_bytes() + batch_bytes_);
   if (batch_.size() >= batch_most_) encode_batch();
+}
+
+// A record: coords (3 int64), vertex and triangle counts (2 uint64), positions, edges,
+// triangles, cells (native byte order: the rank reads its own).
+void FragmentSpool::write_record(const Pending& p) {
+  const std::int64_t coords[3] = {p.coords[0], p.coords[1], p.coords[2]};
+  const std::uint64_t counts[2] = {p.edges.size(), p.cells.size()};
+  records_->append(reinterpret_cast<const char*>(coords), sizeof coords);
+  records_->append(reinterpret_cast<const char*>(counts), sizeof counts);
+  records_->append(reinterpret_cast<const char*>(p.positions.data()), 4 * p.positions.size());
+  records_->append(reinterpret_cast<const char*>(p.edges.data()), 8 * p.edges.size());
+  records_->append(reinterpret_cast<const char*>(p.triangles.data()), 4 * p.triangles.size());
+  records_->append(reinterpret_cast<const char*>(p.cells.data()), 8 * p.cells.size());
+  record_ends_.push_back(records_->size());
+}
+
+FragmentSpool::Pending FragmentSpool::read_record(std::size_t i) const {
+  std::uint64_t at = i == 0 ? 0 : record_ends_[i - 1];
+  auto read = [&](void* out, std::size_t bytes) {
+    records_->read(at, static_cast<char*>(out), bytes);
+    at += bytes;
+  };
+  std::int64_t coords[3];
+  std::uint64_t counts[2];
+  read(coords, sizeof coords);
+  read(counts, sizeof counts);
+  Pending p;
+  p.coords = {coords[0], coords[1], coords[2]};
+  p.positions.resize(3 * counts[0]);
+  p.edges.resize(counts[0]);
+  p.triangles.resize(3 * counts[1]);
+  p.cells.resize(counts[1]);
+  read(p.positions.data(), 4 * p.positions.size());
+  read(p.edges.data(), 8 * p.edges.size());
+  read(p.triangles.data(), 4 * p.triangles.size());
+  read(p.cells.data(), 8 * p.cells.size());
+  if (at != record_ends_[i]) throw Error(ErrorCode::Internal, "cannot write " + output_ + ": a fragment record does not parse");
+  return p;
+}
+
+void FragmentSpool::encode_repaired(const SpoolPatch& patch) {
+  const std::string context = "cannot write " + output_;
+  if (!records_) throw Error(ErrorCode::Internal, context + ": no fragment records to repair");
+  tbb::task_arena arena(threads_);
+  std::unordered_map<std::uint64_t, std::uint32_t> vertex_of;  // grid edge -> the fragment's vertex
+  std::unordered_map<std::uint64_t, std::size_t> seen;         // a patched cell's triangles so far
+  for (std::size_t i = 0; i < record_ends_.size(); ++i) {
+    Pending p = read_record(i);
+    if (!patch.empty()) {
+      vertex_of.clear();
+      for (std::size_t v = 0; v < p.edges.size(); ++v) {
+        vertex_of.emplace(p.edges[v], std::uint32_t(v));
+        const auto moved = patch.vertices.find(p.edges[v]);
+        if (moved != patch.vertices.end()) std::copy_n(moved->second.position.data(), 3, p.positions.data() + 3 * v);
+      }
+      // A patched cell's k-th triangle here is its k-th in the patch (a cell lies in one
+      // brick: all of its triangles are in this fragment).
+      seen.clear();
+      for (std::size_t t = 0; t < p.cells.size(); ++t) {
+        const auto cell = patch.cells.find(p.cells[t]);
+        if (cell == patch.cells.end()) continue;
+        const std::size_t k = seen[p.cells[t]]++;
+        if (k >= cell->second.size())
+          throw Error(ErrorCode::Internal, context + ": a repaired cell has more triangles here than the pass gave it");
+        for (int c = 0; c < 3; ++c) {
+          const auto v = vertex_of.find(cell->second[k].corners[std::size_t(c)]);
+          if (v == vertex_of.end())
+            throw Error(ErrorCode::Internal, context + ": a repaired triangle uses a vertex its brick does not have");
+          p.triangles[3 * t + std::size_t(c)] = v->second;
+        }
+      }
+      for (const auto& [cell, count] : seen)
+        if (count != patch.cells.at(cell).size())
+          throw Error(ErrorCode::Internal, context + ": a repaired cell has fewer triangles here than the pass gave it");
+    }
+    p.cells = {};
+    batch_bytes_ += p.mesh_bytes();
+    batch_.push_back(std::move(p));
+    if (batch_.size() >= batch_most_) arena.execute([&] { encode_batch(); });
+  }
+  arena.execute([&] { encode_batch(); });
+  file_.flush();
 }
 
 void FragmentSpool::encode_batch() {
@@ -126,8 +221,12 @@ void FragmentSpool::encode_batch() {
 }
 
 void FragmentSpool::finish() {
-  encode_batch();
   tally_.finish();
+  if (records_) {  // encoded after the repair pass (encode_repaired)
+    records_->flush();
+    return;
+  }
+  encode_batch();
   file_.flush();
 }
 

@@ -103,7 +103,8 @@ void add_extract_flags(CLI::App* cmd, ExtractArgs& args) {
   cmd->add_flag("--pieces", args.pieces,
                 "OUT is a directory for neuroglancer (precomputed multi-resolution mesh, created when\n"
                 "missing): one Draco fragment per brick, positions only (--draco-bits 10 or 16), out of\n"
-                "core; needs --no-repair or --plain (docs/neuroglancer_pieces.md)");
+                "core; in the default mode the fragments hold the repaired mesh (not with --box:\n"
+                "use --no-repair or --plain there) (docs/neuroglancer_pieces.md)");
   cmd->add_flag("--repair,!--no-repair", args.repair,
                 "The repair pass (default on for cube cells): vertices near triangles with radius\n"
                 "ratio below --repair-threshold move to the best of a few positions on their edge");

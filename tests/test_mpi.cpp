@@ -63,18 +63,10 @@ const Volumes& volumes() {
 // A noisy open surface through every brick slab: the default mode's repair pass has work
 // everywhere, so also at every rank seam.
 std::string noisy_volume(const TempDir& tmp, const Dims& dims = {40, 36, 60}) {
-  std::vector<float> field(std::size_t(dims[0] * dims[1] * dims[2]));
-  std::mt19937 rng(11);
-  std::normal_distribution<float> noise(0.0f, 0.35f);
-  for (std::int64_t z = 0; z < dims[2]; ++z)
-    for (std::int64_t y = 0; y < dims[1]; ++y)
-      for (std::int64_t x = 0; x < dims[0]; ++x)
-        field[std::size_t(x + dims[0] * (y + dims[1] * z))] =
-            float(std::sin(0.31 * x) + std::cos(0.27 * y) + std::sin(0.11 * z + 0.2 * x)) + noise(rng);
   return write_raw(tmp,
                    "noisy_" + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
                        "_float32.raw",
-                   field);
+                   test::noisy_field(dims));
 }
 
 // `edgegroups extract` out of core with `flags`, then edgegroups-mpi with the same flags
@@ -352,10 +344,41 @@ void expect_clean_failure(const test::CliResult& r, const TempDir& out_dir, cons
   EXPECT_TRUE(test::list_dir(out_dir.path()).empty());
 }
 
-TEST(Mpi, PiecesWithTheRepairPassAreRefused) {
-  TempDir out;
-  const auto r = run_mpi(2, "extract '" + volumes().closed + "' -q --iso 0 --brick 8 --pieces -o '" + out.file("m") + "/'");
-  expect_clean_failure(r, out, "the repair pass delivers no per-brick pieces");
+// The default mode: each rank records its bricks' fragments unrepaired, patches them
+// with the pass's changes and encodes them; the ranks' runs are slabs of bricks, so
+// their fragments lie apart in the Z-curve order of the data file. Where the pass moves
+// vertices at the rank seams (a noisy surface), also under a mirrored and rotated
+// direction (triangles wound the other way) and with bricks of a repair tile: the same
+// directory as the single process's for 1, 2 and 3 ranks.
+TEST(Mpi, PiecesInTheDefaultModeSameBytesForOneTwoThreeRanks) {
+  TempDir tmp;
+  const std::string noisy = noisy_volume(tmp), header = tmp.file("mirror.mhd");
+  test::write_file(header, "ObjectType = Image\nNDims = 3\nDimSize = 40 36 60\nElementType = MET_FLOAT\n"
+                           "ElementSpacing = 1 1 1.5\nTransformMatrix = -1 0 0 0 0.8 0.6 0 -0.6 0.8\n"
+                           "Offset = 3 4 5\nElementDataFile = noisy_40x36x60_float32.raw\n");
+  const std::vector<std::string> jobs = {"'" + noisy + "' --iso 0 --brick 8 --repair-threshold 0.6",
+                                         "'" + header + "' --iso 0.2 --brick 32 --repair-threshold 0.5"};
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    SCOPED_TRACE(jobs[i]);
+    const std::string common = "extract " + jobs[i] + " -q --memory-limit 64M --pieces";
+    const std::string ref = tmp.file("ref" + std::to_string(i));
+    const auto r = test::run_cli(common + " -o '" + ref + "/' --stats '" + tmp.file("ref.json") + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_GT(nlohmann::json::parse(test::read_file(tmp.file("ref.json")))["repair"]["vertices_changed"].get<double>(), 1000.0);
+    EXPECT_GT(test::read_pieces(ref).size(), 7u);
+    for (int ranks : {1, 2, 3}) {
+      SCOPED_TRACE(ranks);
+      TempDir out;
+      const std::string dir = out.file("m");
+      const auto m = run_mpi(ranks, common + " -o '" + dir + "/' --stats '" + out.file("s.json") + "'");
+      ASSERT_EQ(m.exit_code, 0) << m.err;
+      for (const char* f : {"info", "1.index", "1", "segment_properties/info"})
+        EXPECT_TRUE(test::read_file(ref + "/" + f) == test::read_file(dir + "/" + f)) << f;
+      EXPECT_EQ(test::list_dir(dir).size(), 4u);  // no spool file, no temporary
+      const auto j = nlohmann::json::parse(test::read_file(out.file("s.json")));
+      EXPECT_EQ(j["repair"]["vertices_changed"], nlohmann::json::parse(test::read_file(tmp.file("ref.json")))["repair"]["vertices_changed"]);
+    }
+  }
 }
 
 TEST(Mpi, MissingInputAndBadOutputFailOnce) {

@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <random>
 
 #include <algorithm>
 #include <array>
@@ -145,14 +144,7 @@ TEST(Pipeline, RepairedBrickedEqualsRepairedInCore) {
 // brick corners and on a closed one.
 TEST(Pipeline, DefaultModeStreamsAndEqualsInCoreForAnyBrickSize) {
   const Dims dims{40, 36, 100};
-  std::vector<float> noisy(std::size_t(dims[0] * dims[1] * dims[2]));
-  std::mt19937 rng(11);
-  std::normal_distribution<float> noise(0.0f, 0.35f);
-  for (std::int64_t z = 0; z < dims[2]; ++z)
-    for (std::int64_t y = 0; y < dims[1]; ++y)
-      for (std::int64_t x = 0; x < dims[0]; ++x)
-        noisy[std::size_t(x + dims[0] * (y + dims[1] * z))] =
-            float(std::sin(0.31 * x) + std::cos(0.27 * y) + std::sin(0.11 * z + 0.2 * x)) + noise(rng);
+  std::vector<float> noisy = test::noisy_field(dims);
   std::vector<float> torus = test::torus_field(dims, {20.5, 17.7, 50.2}, 12.0, 5.0);
   for (const std::vector<float>* f : {&noisy, &torus}) {
     const VolumeView view = view_of(*f, dims);

@@ -10,9 +10,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "edgegroups/edgegroups.h"
@@ -101,6 +103,16 @@ inline std::vector<DecodedFragment> read_pieces(const std::string& dir) {
   }
   EXPECT_EQ(at, data.size()) << "bytes after the last fragment";
   return out;
+}
+
+// `fragments` (in the manifest's Z-curve order) in brick index order (x fastest, then y,
+// then z): the order of a default-mode mesh's bricks, which the streaming repair pass
+// takes in slabs (accel/brick_order.h).
+inline std::vector<DecodedFragment> in_slab_order(std::vector<DecodedFragment> fragments) {
+  std::sort(fragments.begin(), fragments.end(), [](const DecodedFragment& a, const DecodedFragment& b) {
+    return std::make_tuple(a.coords[2], a.coords[1], a.coords[0]) < std::make_tuple(b.coords[2], b.coords[1], b.coords[0]);
+  });
+  return fragments;
 }
 
 // The fragments cover `whole` (the single-file mesh of the same extraction, whose

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <random>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -62,6 +63,18 @@ std::vector<float> wavy_field(const Dims& dims) {
     return float(std::sin(0.3 * x) * std::cos(0.27 * y) + std::sin(0.31 * y) * std::cos(0.22 * z) +
                  std::sin(0.25 * z) * std::cos(0.33 * x));
   });
+}
+
+std::vector<float> noisy_field(const Dims& dims) {
+  std::vector<float> field(std::size_t(dims[0] * dims[1] * dims[2]));
+  std::mt19937 rng(11);
+  std::normal_distribution<float> noise(0.0f, 0.35f);
+  for (std::int64_t z = 0; z < dims[2]; ++z)
+    for (std::int64_t y = 0; y < dims[1]; ++y)
+      for (std::int64_t x = 0; x < dims[0]; ++x)
+        field[std::size_t(x + dims[0] * (y + dims[1] * z))] =
+            float(std::sin(0.31 * x) + std::cos(0.27 * y) + std::sin(0.11 * z + 0.2 * x)) + noise(rng);
+  return field;
 }
 
 std::vector<std::uint8_t> rounded_distance_field(const Dims& dims, const Vec3& c) {

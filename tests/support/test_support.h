@@ -33,6 +33,9 @@ std::vector<float> torus_field(const Dims& dims, const Vec3& center, double majo
 
 // A smooth field with surface everywhere: sums of sin x cos y terms at odd frequencies.
 std::vector<float> wavy_field(const Dims& dims);
+// wavy terms with normal noise (sigma 0.35, a fixed seed): an open surface with bad
+// triangles everywhere, where the default mode's repair pass has work in every brick.
+std::vector<float> noisy_field(const Dims& dims);
 // round(distance to centre) as uint8: many samples equal any small integer isovalue.
 std::vector<std::uint8_t> rounded_distance_field(const Dims& dims, const Vec3& centre);
 // A mesh from explicit corners, one triangle per three points (no shared vertices).

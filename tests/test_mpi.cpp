@@ -290,12 +290,13 @@ TEST(Mpi, PiecesSameBytesForOneTwoThreeRanks) {
 // the vertices kept for its later bricks, far less than its part of the mesh (held
 // whole before), and the largest fragment is a small share of what it spooled. The
 // directory is byte-identical to the single process's for 1, 2 and 3 ranks, in plain
-// and quality mode, and the ranks' spools add up to the data file.
+// and quality mode, and in the default mode (the fragments recorded, then encoded once
+// repaired), and the ranks' spools add up to the data file.
 TEST(Mpi, PiecesAreStreamedBrickByBrick) {
   TempDir tmp;
   const std::string input =
       write_raw(tmp, "torus_96x80x72_float32.raw", test::torus_field({96, 80, 72}, {47.5, 39.2, 35.6}, 28.0, 12.5));
-  for (const char* mode : {"--plain", "--no-repair"}) {
+  for (const char* mode : {"--plain", "--no-repair", "--repair"}) {
     SCOPED_TRACE(mode);
     const std::string common = "extract '" + input + "' -q --iso 0 --brick 8 --memory-limit 64M " + std::string(mode);
     const std::string ref = tmp.file(std::string("ref") + mode);
@@ -318,7 +319,9 @@ TEST(Mpi, PiecesAreStreamedBrickByBrick) {
         const double held = r["held_mesh_bytes"].get<double>(), kept = r["kept_vertex_bytes"].get<double>();
         EXPECT_GT(r["bricks"].get<double>(), 50.0);
         EXPECT_GT(held, 0.0);
-        EXPECT_LT(held, part / 8);
+        // With the repair pass the runs are slabs of bricks (accel/brick_order.h), whose
+        // seam front is a layer of bricks, and the records keep their triangles' cells.
+        EXPECT_LT(held, std::string(mode) == "--repair" ? part / 4 : part / 8);
         EXPECT_GT(kept, 0.0);  // seam vertices waited for a later brick
         EXPECT_LE(kept, held);
         EXPECT_GT(r["held_fragment_bytes"].get<double>(), 0.0);

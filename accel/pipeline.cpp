@@ -385,7 +385,9 @@ class Pipeline {
         const std::size_t known = window_edges.size();
         stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, &window_edges);
         // The window forgets its written vertices' edges; the caller's list keeps them all.
-        if (run_.vertex_edges) run_.vertex_edges->insert(run_.vertex_edges->end(), window_edges.begin() + std::ptrdiff_t(known), window_edges.end());
+        if (run_.vertex_edges)
+          run_.vertex_edges->insert(run_.vertex_edges->end(), window_edges.begin() + std::ptrdiff_t(known),
+                                    window_edges.end());
         window_->end_brick(piece.triangle_cells, piece.bad_cells, piece.isovalue_error, piece.isovalue_distance);
       } else {
         stitcher_->add(piece.brick, piece.mesh, piece.vertex_edges, run_.vertex_edges);

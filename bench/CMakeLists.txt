@@ -49,3 +49,10 @@ target_link_libraries(draco_size PRIVATE edgegroups::edgegroups)
 # The repair margin of regions of interest (bench/results/box_margin.md).
 add_executable(box_margin ${CMAKE_CURRENT_SOURCE_DIR}/box_margin.cpp)
 target_link_libraries(box_margin PRIVATE edgegroups_internal)
+
+# The measured cost of each active brick beside the partition's estimates
+# (bench/brick_cost_balance.py, bench/results/scaling.md); mpi::brick_cost is in edgegroups_mpi.
+if(TARGET edgegroups_mpi)
+  add_executable(eg_brick_costs ${CMAKE_CURRENT_SOURCE_DIR}/brick_costs.cpp)
+  target_link_libraries(eg_brick_costs PRIVATE edgegroups_mpi edgegroups_internal)
+endif()

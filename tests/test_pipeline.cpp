@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "accel/brick_order.h"
+#include "accel/pipeline.h"
 #include "engine/brick_grid.h"
 #include "engine/brick_ranges.h"
 #include "engine/grid_keys.h"
@@ -386,6 +387,36 @@ TEST(Pipeline, BricksGoInMortonOrder) {
   ASSERT_GT(order.size(), 20u);
   for (std::size_t i = 1; i < order.size(); ++i)
     EXPECT_LT(morton_code(grid.coords(order[i - 1])), morton_code(grid.coords(order[i])));
+}
+
+// What bench/brick_costs.cpp relies on: every active brick extracted alone (a run of one
+// brick) gives the triangles the whole run gives it, since each cell is in one brick;
+// only the vertices on the bricks' shared faces come more than once.
+TEST(Pipeline, OneBrickRunsAddUpToTheWholeRun) {
+  const std::vector<float> field = test::wavy_field(kDims);
+  const auto source = view_source(view_of(field, kDims));
+  const BrickGrid grid(kDims, 8);
+  const std::vector<std::uint32_t> order = ordered_active_bricks(grid, compute_brick_ranges(*source, 8), 0.1);
+  ASSERT_GT(order.size(), 20u);
+  BrickOptions bricks;
+  bricks.brick = 8;
+  bricks.measure = false;
+  for (ExtractOptions options : {ExtractOptions::plain(0.1), ExtractOptions::quality(0.1)}) {
+    options.repair = false;
+    Mesh whole;
+    extract_brick_run(*source, options, bricks, BrickRun{&order}, *mesh_memory_sink(whole));
+    ASSERT_GT(whole.triangle_count(), 0u);
+    std::size_t triangles = 0, vertices = 0;
+    for (std::uint32_t b : order) {
+      const std::vector<std::uint32_t> one{b};
+      Mesh alone;
+      extract_brick_run(*source, options, bricks, BrickRun{&one}, *mesh_memory_sink(alone));
+      triangles += alone.triangle_count();
+      vertices += alone.vertex_count();
+    }
+    EXPECT_EQ(triangles, whole.triangle_count());
+    EXPECT_GT(vertices, whole.vertex_count());
+  }
 }
 
 }  // namespace

@@ -53,11 +53,16 @@ def imbalance(measured, estimate, ranks):
     return max(loads) / (measured.sum() / ranks)
 
 
+def triangle_fit(d):
+    """Least squares seconds = a geometry + k triangles."""
+    return np.linalg.lstsq(np.vstack([d["estimate"], d["triangles"].astype(float)]).T, d["seconds"], rcond=None)[0]
+
+
 def estimates(d):
     width = d["width"]
     geom = d["estimate"]
     tri = d["triangles"].astype(float)
-    a, k = np.linalg.lstsq(np.vstack([geom, tri]).T, d["seconds"], rcond=None)[0]
+    a, k = triangle_fit(d)
     return {
         "geometry": geom,
         "width": width,
@@ -75,13 +80,16 @@ def report(name, path):
     est = estimates(d)
     print(f"### {name}: {len(measured)} active bricks, {measured.sum():.3f} s measured in all, "
           f"per brick {measured.min() * 1e3:.2f} to {measured.max() * 1e3:.2f} ms "
-          f"(max/mean {measured.max() / measured.mean():.2f})\n")
-    print("| estimate | corr. | " + " | ".join(f"N={n}" for n in RANKS) + " |")
-    print("|---|---|" + "---|" * len(RANKS))
+          f"(max/mean {measured.max() / measured.mean():.2f}); fit: one triangle costs "
+          f"{triangle_fit(d)[1] / triangle_fit(d)[0]:.1f} estimate units\n")
+    # gmean: the geometric mean over the N, one figure per estimate.
+    print("| estimate | corr. | " + " | ".join(f"N={n}" for n in RANKS) + " | gmean |")
+    print("|---|---|" + "---|" * (len(RANKS) + 1))
     for key, e in est.items():
         corr = np.corrcoef(e, measured)[0, 1] if np.std(e) > 0 else float("nan")
-        cells = " | ".join(f"{imbalance(measured, e, n):.2f}" for n in RANKS)
-        print(f"| {key} | {corr:.2f} | {cells} |")
+        ratios = [imbalance(measured, e, n) for n in RANKS]
+        cells = " | ".join(f"{x:.2f}" for x in ratios)
+        print(f"| {key} | {corr:.2f} | {cells} | {np.exp(np.mean(np.log(ratios))):.3f} |")
     print()
 
 

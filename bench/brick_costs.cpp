@@ -11,7 +11,7 @@
 // core or in a window of slabs, out of core) with its neighbours' cells, not per brick.
 //
 // Columns: brick (index in the grid), position (in the Morton order), seconds (process CPU
-// time, user + system, best of --repeat; with one thread the pipeline's helper threads are
+// time, user + system, best of --repeat passes over all the bricks; with one thread the pipeline's helper threads are
 // idle, but their time is counted too), triangles, vertices (the brick's, welded within
 // it), samples, estimate (mpi::brick_cost), min, max (the brick range), width (max - min),
 // centre (1 - |2 (iso - min) / width - 1|: 1 when the isovalue is mid-range, 0 at an end).
@@ -43,8 +43,10 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: eg_brick_costs --file VOLUME --iso VALUE [--brick 32] [--mode plain|quality]\n"
-    "                      [--repeat 3] [--every 1]\n"
-    "  one CSV row per active brick (Morton order; --every K: every K-th only)\n";
+    "                      [--repeat 3] [--every 1] [--in-memory]\n"
+    "  one CSV row per active brick (Morton order; --every K: every K-th only);\n"
+    "  --in-memory: read the volume into memory first (always for .gz), so that the\n"
+    "  page cache (another process evicting the file) does not enter the times\n";
 
 [[noreturn]] void usage_error(const std::string& message) {
   std::fprintf(stderr, "eg_brick_costs: %s\n%s", message.c_str(), kUsage);
@@ -67,6 +69,7 @@ struct Args {
   std::string mode = "plain";
   int repeat = 3;
   std::int64_t every = 1;
+  bool in_memory = false;
 };
 
 Args parse(int argc, char** argv) {
@@ -76,6 +79,10 @@ Args parse(int argc, char** argv) {
     if (flag == "--help" || flag == "-h") {
       std::fputs(kUsage, stdout);
       std::exit(0);
+    }
+    if (flag == "--in-memory") {
+      a.in_memory = true;
+      continue;
     }
     if (i + 1 >= argc) usage_error("missing value for " + flag);
     const char* v = argv[++i];
@@ -115,11 +122,13 @@ double cpu_seconds() {
 int main(int argc, char** argv) {
   const Args args = parse(argc, argv);
   try {
-    // A gzip-compressed volume cannot be read box by box: it is decoded into memory once.
+    // A gzip-compressed volume cannot be read box by box: it is decoded into memory once,
+    // as any volume with --in-memory.
     const bool gzipped = args.file.size() > 3 && args.file.compare(args.file.size() - 3, 3, ".gz") == 0;
-    const eg::Volume volume = gzipped ? eg::read_volume(args.file) : eg::Volume{};
+    const bool in_memory = args.in_memory || gzipped;
+    const eg::Volume volume = in_memory ? eg::read_volume(args.file) : eg::Volume{};
     const std::unique_ptr<eg::VolumeSource> source =
-        gzipped ? eg::view_source(volume.view()) : eg::open_volume_source(args.file);
+        in_memory ? eg::view_source(volume.view()) : eg::open_volume_source(args.file);
     const eg::BrickGrid grid(source->info().dims, args.brick);
     const std::optional<eg::BrickRanges> stored = source->stored_ranges(args.brick);
     const eg::BrickRanges ranges = stored ? *stored : eg::compute_brick_ranges(*source, args.brick);
@@ -134,27 +143,36 @@ int main(int argc, char** argv) {
     bricks.brick = args.brick;
     bricks.measure = false;
 
-    std::printf("brick,position,seconds,triangles,vertices,samples,estimate,min,max,width,centre\n");
-    for (std::size_t p = 0; p < order.size(); p += std::size_t(args.every)) {
-      const std::vector<std::uint32_t> one{order[p]};
-      double best = std::numeric_limits<double>::infinity();
-      CountingSink counted;
-      for (int r = 0; r < args.repeat; ++r) {
+    // Each pass extracts every brick once and a brick keeps its best pass: a burst of
+    // load on the machine (which slows the CPU time too, through the shared caches)
+    // then costs one pass over a few bricks, not every repeat of the same bricks.
+    std::vector<std::uint32_t> picked;
+    for (std::size_t p = 0; p < order.size(); p += std::size_t(args.every)) picked.push_back(order[p]);
+    std::vector<double> best(picked.size(), std::numeric_limits<double>::infinity());
+    std::vector<CountingSink> counted(picked.size());
+    for (int r = 0; r < args.repeat; ++r)
+      for (std::size_t i = 0; i < picked.size(); ++i) {
+        const std::vector<std::uint32_t> one{picked[i]};
         CountingSink sink;
         const double t0 = cpu_seconds();
         eg::extract_brick_run(*source, options, bricks, eg::BrickRun{&one}, sink);
-        best = std::min(best, cpu_seconds() - t0);
-        counted = sink;
+        best[i] = std::min(best[i], cpu_seconds() - t0);
+        counted[i] = sink;
       }
-      const eg::BrickBox b = grid.box(order[p]);
+
+    std::printf("brick,position,seconds,triangles,vertices,samples,estimate,min,max,width,centre\n");
+    for (std::size_t i = 0; i < picked.size(); ++i) {
+      const std::uint32_t brick = picked[i];
+      const eg::BrickBox b = grid.box(brick);
       const double samples =
           double(b.hi[0] - b.lo[0] + 1) * double(b.hi[1] - b.lo[1] + 1) * double(b.hi[2] - b.lo[2] + 1);
-      const double lo = ranges.min[order[p]], hi = ranges.max[order[p]];
+      const double lo = ranges.min[brick], hi = ranges.max[brick];
       const double width = hi - lo;
       const double centre = width > 0.0 ? 1.0 - std::fabs(2.0 * (*args.iso - lo) / width - 1.0) : 0.0;
-      std::printf("%u,%zu,%.9f,%llu,%llu,%.0f,%.1f,%.9g,%.9g,%.9g,%.6f\n", order[p], p, best,
-                  static_cast<unsigned long long>(counted.triangles), static_cast<unsigned long long>(counted.vertices),
-                  samples, eg::mpi::brick_cost(grid, order[p]), lo, hi, width, centre);
+      std::printf("%u,%zu,%.9f,%llu,%llu,%.0f,%.1f,%.9g,%.9g,%.9g,%.6f\n", brick, i * std::size_t(args.every), best[i],
+                  static_cast<unsigned long long>(counted[i].triangles),
+                  static_cast<unsigned long long>(counted[i].vertices), samples, eg::mpi::brick_cost(grid, brick), lo,
+                  hi, width, centre);
     }
     return 0;
   } catch (const std::exception& e) {

@@ -49,7 +49,7 @@ constexpr const char* kUsage =
     "  page cache (another process evicting the file) does not enter the times\n";
 
 [[noreturn]] void usage_error(const std::string& message) {
-  std::fprintf(stderr, "eg_brick_costs: %s\n%s", message.c_str(), kUsage);
+  std::fprintf(stderr, "eg_brick_costs: %s (--help: usage)\n", message.c_str());
   std::exit(2);
 }
 

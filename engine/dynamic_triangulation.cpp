@@ -1,5 +1,7 @@
 #include "engine/dynamic_triangulation.h"
 
+#include <algorithm>
+
 namespace eg {
 
 const PolygonSides& polygon_sides(int n) {
@@ -15,6 +17,11 @@ const PolygonSides& polygon_sides(int n) {
         }
       for (const LocalTriangle& t : triangulation_index(m).triangles)
         s.triangle_sides.push_back({std::uint8_t(id[t[1]][t[2]]), std::uint8_t(id[t[2]][t[0]]), std::uint8_t(id[t[0]][t[1]])});
+      const TriangulationIndex& index = triangulation_index(m);
+      for (int i = 0; i < m - 2; ++i)
+        for (const std::uint8_t k : s.triangle_sides[index.uses[0][std::size_t(i)]]) s.first_pairs.push_back(k);
+      std::sort(s.first_pairs.begin(), s.first_pairs.end());
+      s.first_pairs.erase(std::unique(s.first_pairs.begin(), s.first_pairs.end()), s.first_pairs.end());
     }
     return a;
   }();

@@ -26,6 +26,10 @@ namespace eg {
 
 inline constexpr float kGoodTriangulation = 0.5f;
 
+// The length of a side from its coordinate differences: one expression for every side the
+// kernel and the repair pass rate, so that a side has the same bits wherever it is computed.
+inline float side_length(float dx, float dy, float dz) noexcept { return std::sqrt(dx * dx + dy * dy + dz * dz); }
+
 // Radius ratio from float side lengths (radius_ratio_from_sides in float), without
 // branches so that loops over many triangles vectorize.
 inline float radius_ratio_from_sides_f(float a, float b, float c) noexcept {
@@ -37,10 +41,7 @@ inline float radius_ratio_from_sides_f(float a, float b, float c) noexcept {
 // The radius ratio of the triangle (a, b, c) of float points, as the kernel and the
 // repair pass rate the triangles they write (sides in the order of radius_ratio).
 inline float radius_ratio_f(const float* a, const float* b, const float* c) noexcept {
-  auto side = [](const float* u, const float* v) {
-    const float dx = u[0] - v[0], dy = u[1] - v[1], dz = u[2] - v[2];
-    return std::sqrt(dx * dx + dy * dy + dz * dz);
-  };
+  auto side = [](const float* u, const float* v) { return side_length(u[0] - v[0], u[1] - v[1], u[2] - v[2]); };
   return radius_ratio_from_sides_f(side(b, c), side(c, a), side(a, b));
 }
 
@@ -65,10 +66,7 @@ struct TriangleRatioBatch {
     return ++count == Capacity;
   }
   void rate() {
-    auto side = [&](int i, int j, std::size_t t) {
-      const float dx = x[i][t] - x[j][t], dy = y[i][t] - y[j][t], dz = z[i][t] - z[j][t];
-      return std::sqrt(dx * dx + dy * dy + dz * dz);
-    };
+    auto side = [&](int i, int j, std::size_t t) { return side_length(x[i][t] - x[j][t], y[i][t] - y[j][t], z[i][t] - z[j][t]); };
     const std::size_t n = count;
     _Pragma("omp simd")
     for (std::size_t t = 0; t < n; ++t) ratio[t] = radius_ratio_from_sides_f(side(1, 2, t), side(2, 0, t), side(0, 1, t));
@@ -94,12 +92,14 @@ struct PolygonSides {
   int pairs = 0;
   std::array<std::array<std::uint8_t, 2>, 21> pair{};
   std::vector<std::array<std::uint8_t, 3>> triangle_sides;  // sides (b c), (c a), (a b) of each triangle
+  std::vector<std::uint8_t> first_pairs;  // the sides the first triangulation's triangles use, ascending
 };
 const PolygonSides& polygon_sides(int n);
 
-// Chooses the triangulation of every polygon of the batch (the rule above).
+// The rule over every triangulation of polygons [0, b.count) of b: every side and every
+// distinct triangle rated once.
 template <std::size_t Capacity>
-void choose_triangulations(PolygonBatch<Capacity>& b) {
+void choose_among_all(PolygonBatch<Capacity>& b) {
   const std::size_t count = b.count;
   const PolygonSides& sides = polygon_sides(b.n);
   const TriangulationIndex& index = triangulation_index(b.n);
@@ -107,10 +107,7 @@ void choose_triangulations(PolygonBatch<Capacity>& b) {
   for (int k = 0; k < sides.pairs; ++k) {
     const int i = sides.pair[std::size_t(k)][0], j = sides.pair[std::size_t(k)][1];
     _Pragma("omp simd")
-    for (std::size_t p = 0; p < count; ++p) {
-      const float dx = b.x[i][p] - b.x[j][p], dy = b.y[i][p] - b.y[j][p], dz = b.z[i][p] - b.z[j][p];
-      d[k][p] = std::sqrt(dx * dx + dy * dy + dz * dz);
-    }
+    for (std::size_t p = 0; p < count; ++p) d[k][p] = side_length(b.x[i][p] - b.x[j][p], b.y[i][p] - b.y[j][p], b.z[i][p] - b.z[j][p]);
   }
   float q[35][Capacity];
   for (std::size_t t = 0; t < sides.triangle_sides.size(); ++t) {
@@ -148,6 +145,59 @@ void choose_triangulations(PolygonBatch<Capacity>& b) {
   }
   for (std::size_t p = 0; p < count; ++p) b.index[p] = std::uint8_t(chosen[p]);
   for (std::size_t p = 0; p < count; ++p) b.worst[p] = best[p];
+}
+
+// Chooses the triangulation of every polygon of the batch (the rule above). A quad takes
+// its first triangulation almost always: it is legal for every quad of the classic
+// polygons and reaches the bar for all but a few in 10^5 (gyroid, noisy, Bonsai). So a
+// batch of quads rates that one first, with only its own sides and triangles, and a quad
+// for which it is illegal or misses the bar goes through choose_among_all (its corners
+// copied into a batch of such quads). Larger polygons miss the bar with their first
+// triangulation for most (pentagons 70-85 %), so they are rated in full at once. Each side
+// and triangle is the same expression on the same corners either way: the worst ratios and
+// the choice have the same bits as rating every triangulation of every polygon.
+template <std::size_t Capacity>
+void choose_triangulations(PolygonBatch<Capacity>& b) {
+  if (b.n != 4) return choose_among_all(b);
+  const std::size_t count = b.count;
+  const PolygonSides& sides = polygon_sides(b.n);
+  const TriangulationIndex& index = triangulation_index(b.n);
+  float d[21][Capacity];
+  for (const std::uint8_t k : sides.first_pairs) {
+    const int i = sides.pair[k][0], j = sides.pair[k][1];
+    _Pragma("omp simd")
+    for (std::size_t p = 0; p < count; ++p) d[k][p] = side_length(b.x[i][p] - b.x[j][p], b.y[i][p] - b.y[j][p], b.z[i][p] - b.z[j][p]);
+  }
+  // The worst of its two triangles, as choose_among_all takes it (the first, then the
+  // second if smaller).
+  const auto& s0 = sides.triangle_sides[index.uses[0][0]];
+  const auto& s1 = sides.triangle_sides[index.uses[0][1]];
+  float w[Capacity];
+  _Pragma("omp simd")
+  for (std::size_t p = 0; p < count; ++p) {
+    const float q0 = radius_ratio_from_sides_f(d[s0[0]][p], d[s0[1]][p], d[s0[2]][p]);
+    const float q1 = radius_ratio_from_sides_f(d[s1[0]][p], d[s1[1]][p], d[s1[2]][p]);
+    w[p] = q1 < q0 ? q1 : q0;
+  }
+  std::uint32_t miss[Capacity];
+  std::size_t misses = 0;
+  for (std::size_t p = 0; p < count; ++p) {
+    b.index[p] = 0;
+    b.worst[p] = w[p];
+    miss[misses] = std::uint32_t(p);
+    misses += (b.legal[p] & 1) == 0 || !(w[p] >= kGoodTriangulation);
+  }
+  if (misses == 0) return;
+  PolygonBatch<Capacity> rest;
+  rest.n = b.n;
+  rest.count = misses;
+  for (std::size_t m = 0; m < misses; ++m) {
+    const std::size_t p = miss[m];
+    for (int c = 0; c < b.n; ++c) rest.x[c][m] = b.x[c][p], rest.y[c][m] = b.y[c][p], rest.z[c][m] = b.z[c][p];
+    rest.legal[m] = b.legal[p];
+  }
+  choose_among_all(rest);
+  for (std::size_t m = 0; m < misses; ++m) b.index[miss[m]] = rest.index[m], b.worst[miss[m]] = rest.worst[m];
 }
 
 struct TriangulationChoice {

@@ -31,11 +31,15 @@ inline constexpr float kGoodTriangulation = 0.5f;
 inline float side_length(float dx, float dy, float dz) noexcept { return std::sqrt(dx * dx + dy * dy + dz * dz); }
 
 // Radius ratio from float side lengths (radius_ratio_from_sides in float), without
-// branches so that loops over many triangles vectorize.
+// branches so that loops over many triangles vectorize. The sides are lengths: >= 0 (+0,
+// never -0: a square root of a sum of squares) or NaN. A zero side needs no test of its
+// own (radius_ratio_from_sides has one): with a == 0 the numerator's factors are s, u and
+// -u (s = b + c, u = c - b, each rounded once; b - c rounds to exactly -u), so it is <= 0
+// or NaN and the quotient is not > 0: the result is 0, as with the test. Likewise for b
+// or c. Saving the three tests saves a sixth of the rating's instructions.
 inline float radius_ratio_from_sides_f(float a, float b, float c) noexcept {
   const float ratio = (b + c - a) * (c + a - b) * (a + b - c) / (a * b * c);
-  const float q = ratio > 0.0f ? (ratio < 1.0f ? ratio : 1.0f) : 0.0f;  // rounding can leave [0, 1]; NaN -> 0
-  return a > 0.0f ? (b > 0.0f ? (c > 0.0f ? q : 0.0f) : 0.0f) : 0.0f;
+  return ratio > 0.0f ? (ratio < 1.0f ? ratio : 1.0f) : 0.0f;  // rounding can leave [0, 1]; NaN -> 0
 }
 
 // The radius ratio of the triangle (a, b, c) of float points, as the kernel and the

@@ -100,13 +100,46 @@ struct PolygonSides {
 };
 const PolygonSides& polygon_sides(int n);
 
+// In order over the triangulations of polygons of Triangles + 2 corners, from the
+// ratios q of their distinct triangles: each one's worst triangle w, and whether it is
+// taken (legal, not past a good one, better than the best so far); writes b.index and
+// b.worst. The triangle count is a template parameter so that one loop over p per
+// triangulation, with the triangles unrolled, makes w and the choice; every loop over
+// p vectorizes (one width: 32 bits).
+template <int Triangles, std::size_t Capacity>
+void take_triangulations(PolygonBatch<Capacity>& b, const float (*q)[Capacity]) {
+  const std::size_t count = b.count;
+  const TriangulationIndex& index = triangulation_index(Triangles + 2);
+  float best[Capacity];
+  std::int32_t done[Capacity], chosen[Capacity], legal[Capacity];
+  for (std::size_t p = 0; p < count; ++p) best[p] = -1.0f, done[p] = 0, chosen[p] = 0;
+  for (std::size_t k = 0; k < index.uses.size(); ++k) {
+    const float* qt[Triangles];
+    for (int i = 0; i < Triangles; ++i) qt[i] = q[index.uses[k][std::size_t(i)]];
+    for (std::size_t p = 0; p < count; ++p) legal[p] = std::int32_t((b.legal[p] >> k) & 1);
+    const std::int32_t kk = std::int32_t(k);
+    _Pragma("omp simd")
+    for (std::size_t p = 0; p < count; ++p) {
+      float w = qt[0][p];
+      for (int i = 1; i < Triangles; ++i) w = qt[i][p] < w ? qt[i][p] : w;
+      const std::int32_t better = w > best[p];
+      const std::int32_t take = better & legal[p] & (done[p] ^ 1);
+      best[p] = take != 0 ? w : best[p];
+      chosen[p] = take != 0 ? kk : chosen[p];
+      const std::int32_t good = best[p] >= kGoodTriangulation;
+      done[p] = done[p] | (good & legal[p]);
+    }
+  }
+  for (std::size_t p = 0; p < count; ++p) b.index[p] = std::uint8_t(chosen[p]);
+  for (std::size_t p = 0; p < count; ++p) b.worst[p] = best[p];
+}
+
 // The rule over every triangulation of polygons [0, b.count) of b: every side and every
 // distinct triangle rated once.
 template <std::size_t Capacity>
 void choose_among_all(PolygonBatch<Capacity>& b) {
   const std::size_t count = b.count;
   const PolygonSides& sides = polygon_sides(b.n);
-  const TriangulationIndex& index = triangulation_index(b.n);
   float d[21][Capacity];
   for (int k = 0; k < sides.pairs; ++k) {
     const int i = sides.pair[std::size_t(k)][0], j = sides.pair[std::size_t(k)][1];
@@ -119,36 +152,12 @@ void choose_among_all(PolygonBatch<Capacity>& b) {
     _Pragma("omp simd")
     for (std::size_t p = 0; p < count; ++p) q[t][p] = radius_ratio_from_sides_f(d[s[0]][p], d[s[1]][p], d[s[2]][p]);
   }
-  // In order over the triangulations: its worst triangle w, and whether it is taken
-  // (legal, not past a good one, better than the best so far). Every loop over p
-  // vectorizes (one width: 32 bits).
-  float best[Capacity], w[Capacity];
-  std::int32_t done[Capacity], chosen[Capacity], legal[Capacity];
-  for (std::size_t p = 0; p < count; ++p) best[p] = -1.0f, done[p] = 0, chosen[p] = 0;
-  const int triangles = b.n - 2;
-  for (std::size_t k = 0; k < index.uses.size(); ++k) {
-    const auto& uses = index.uses[k];
-    for (std::size_t p = 0; p < count; ++p) legal[p] = std::int32_t((b.legal[p] >> k) & 1);
-    _Pragma("omp simd")
-    for (std::size_t p = 0; p < count; ++p) w[p] = q[uses[0]][p];
-    for (int i = 1; i < triangles; ++i) {
-      const float* qi = q[uses[std::size_t(i)]];
-      _Pragma("omp simd")
-      for (std::size_t p = 0; p < count; ++p) w[p] = qi[p] < w[p] ? qi[p] : w[p];
-    }
-    const std::int32_t kk = std::int32_t(k);
-    _Pragma("omp simd")
-    for (std::size_t p = 0; p < count; ++p) {
-      const std::int32_t better = w[p] > best[p];
-      const std::int32_t take = better & legal[p] & (done[p] ^ 1);
-      best[p] = take != 0 ? w[p] : best[p];
-      chosen[p] = take != 0 ? kk : chosen[p];
-      const std::int32_t good = best[p] >= kGoodTriangulation;
-      done[p] = done[p] | (good & legal[p]);
-    }
+  switch (b.n) {
+    case 4: return take_triangulations<2>(b, q);
+    case 5: return take_triangulations<3>(b, q);
+    case 6: return take_triangulations<4>(b, q);
+    default: return take_triangulations<5>(b, q);
   }
-  for (std::size_t p = 0; p < count; ++p) b.index[p] = std::uint8_t(chosen[p]);
-  for (std::size_t p = 0; p < count; ++p) b.worst[p] = best[p];
 }
 
 // Chooses the triangulation of every polygon of the batch (the rule above). A quad takes

@@ -772,8 +772,10 @@ class Kernel {
     }
   }
 
-  // Chooses the waiting polygons' triangulations and writes their triangles.
-  void flush_polygons(PolygonWork& work, Mesh& mesh, Scratch& scratch) const {
+  // Chooses the waiting polygons' triangulations and writes their triangles. Once per
+  // batch, and kept out of line: inlined into emit_triangles it slows the cell loop
+  // (callgrind, gyroid 128^3: 4 M more instructions per extraction).
+  [[gnu::noinline]] void flush_polygons(PolygonWork& work, Mesh& mesh, Scratch& scratch) const {
     if (work.batch.count == 0) return;
     choose_triangulations(work.batch);
     if (bad_cells_)

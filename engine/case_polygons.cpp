@@ -76,13 +76,16 @@ const TriangulationIndex& triangulation_index(int n) {
     for (int m = 3; m <= kMaxPolygonSize; ++m)
       for (const Triangulation& t : polygon_triangulations(m)) {
         std::array<std::uint8_t, 5> uses{};
+        std::array<std::uint8_t, 15> corners{};
         for (std::size_t i = 0; i < t.size(); ++i) {
+          for (std::size_t j = 0; j < 3; ++j) corners[3 * i + j] = t[i][j];
           auto& list = a[std::size_t(m)].triangles;
           const auto it = std::find(list.begin(), list.end(), t[i]);
           uses[i] = std::uint8_t(it - list.begin());
           if (it == list.end()) list.push_back(t[i]);
         }
         a[std::size_t(m)].uses.push_back(uses);
+        a[std::size_t(m)].corners.push_back(corners);
       }
     return a;
   }();

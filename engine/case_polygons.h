@@ -37,6 +37,9 @@ const std::vector<Triangulation>& polygon_triangulations(int n);
 struct TriangulationIndex {
   std::vector<LocalTriangle> triangles;           // distinct, in order of first use
   std::vector<std::array<std::uint8_t, 5>> uses;  // per triangulation of polygon_triangulations(n)
+  // Per triangulation, its triangles' corners one after the other (3 (n - 2) of them): the
+  // kernel writes a chosen triangulation's triangles with one flat loop.
+  std::vector<std::array<std::uint8_t, 15>> corners;
 };
 const TriangulationIndex& triangulation_index(int n);
 

@@ -781,19 +781,22 @@ class Kernel {
     if (bad_cells_)
       for (std::size_t k = 0; k < work.batch.count; ++k)
         if (work.batch.worst[k] < bad_threshold_) scratch.bad.push_back(work.cell[k]);
-    const std::vector<Triangulation>& all = polygon_triangulations(work.batch.n);
+    const TriangulationIndex& index = triangulation_index(work.batch.n);
+    const int triangles = work.batch.n - 2;
     // The mesh's arrays are written only at these polygons' own slots.
     std::uint32_t* vertices = mesh.triangles.data();
-    std::uint8_t* face_groups = face_groups_ ? mesh.face_groups.data() : nullptr;
     for (std::size_t k = 0; k < work.batch.count; ++k) {
       std::uint32_t* out = vertices + 3 * work.slot[k];
-      std::uint8_t* groups = face_groups ? face_groups + work.slot[k] : nullptr;
-      const CaseTable::Polygon& poly = *work.polygon[k];
-      for (const LocalTriangle& t : all[work.batch.index[k]]) {
-        for (int j = 0; j < 3; ++j) *out++ = work.vertex[k][t[std::size_t(j)]];
-        if (groups) *groups++ = std::uint8_t(edge_group(poly.edges[t[0]], poly.edges[t[1]], poly.edges[t[2]]));
-      }
+      const std::uint8_t* t = index.corners[work.batch.index[k]].data();
+      for (int j = 0; j < 3 * triangles; ++j) out[j] = work.vertex[k][t[j]];
     }
+    if (face_groups_)
+      for (std::size_t k = 0; k < work.batch.count; ++k) {
+        std::uint8_t* groups = mesh.face_groups.data() + work.slot[k];
+        const std::int8_t* e = work.polygon[k]->edges.data();
+        const std::uint8_t* t = index.corners[work.batch.index[k]].data();
+        for (int i = 0; i < triangles; ++i, t += 3) groups[i] = std::uint8_t(edge_group(e[t[0]], e[t[1]], e[t[2]]));
+      }
     work.batch.count = 0;
   }
 

@@ -26,21 +26,26 @@ namespace eg {
 
 inline constexpr float kGoodTriangulation = 0.5f;
 
+// The length of a side from its coordinate differences: one expression for every side the
+// kernel and the repair pass rate, so that a side has the same bits wherever it is computed.
+inline float side_length(float dx, float dy, float dz) noexcept { return std::sqrt(dx * dx + dy * dy + dz * dz); }
+
 // Radius ratio from float side lengths (radius_ratio_from_sides in float), without
-// branches so that loops over many triangles vectorize.
+// branches so that loops over many triangles vectorize. The sides are lengths: >= 0 (+0,
+// never -0: a square root of a sum of squares) or NaN. A zero side needs no test of its
+// own (radius_ratio_from_sides has one): with a == 0 the numerator's factors are s, u and
+// -u (s = b + c, u = c - b, each rounded once; b - c rounds to exactly -u), so it is <= 0
+// or NaN and the quotient is not > 0: the result is 0, as with the test. Likewise for b
+// or c. Saving the three tests saves a sixth of the rating's instructions.
 inline float radius_ratio_from_sides_f(float a, float b, float c) noexcept {
   const float ratio = (b + c - a) * (c + a - b) * (a + b - c) / (a * b * c);
-  const float q = ratio > 0.0f ? (ratio < 1.0f ? ratio : 1.0f) : 0.0f;  // rounding can leave [0, 1]; NaN -> 0
-  return a > 0.0f ? (b > 0.0f ? (c > 0.0f ? q : 0.0f) : 0.0f) : 0.0f;
+  return ratio > 0.0f ? (ratio < 1.0f ? ratio : 1.0f) : 0.0f;  // rounding can leave [0, 1]; NaN -> 0
 }
 
 // The radius ratio of the triangle (a, b, c) of float points, as the kernel and the
 // repair pass rate the triangles they write (sides in the order of radius_ratio).
 inline float radius_ratio_f(const float* a, const float* b, const float* c) noexcept {
-  auto side = [](const float* u, const float* v) {
-    const float dx = u[0] - v[0], dy = u[1] - v[1], dz = u[2] - v[2];
-    return std::sqrt(dx * dx + dy * dy + dz * dz);
-  };
+  auto side = [](const float* u, const float* v) { return side_length(u[0] - v[0], u[1] - v[1], u[2] - v[2]); };
   return radius_ratio_from_sides_f(side(b, c), side(c, a), side(a, b));
 }
 
@@ -65,10 +70,7 @@ struct TriangleRatioBatch {
     return ++count == Capacity;
   }
   void rate() {
-    auto side = [&](int i, int j, std::size_t t) {
-      const float dx = x[i][t] - x[j][t], dy = y[i][t] - y[j][t], dz = z[i][t] - z[j][t];
-      return std::sqrt(dx * dx + dy * dy + dz * dz);
-    };
+    auto side = [&](int i, int j, std::size_t t) { return side_length(x[i][t] - x[j][t], y[i][t] - y[j][t], z[i][t] - z[j][t]); };
     const std::size_t n = count;
     _Pragma("omp simd")
     for (std::size_t t = 0; t < n; ++t) ratio[t] = radius_ratio_from_sides_f(side(1, 2, t), side(2, 0, t), side(0, 1, t));
@@ -94,53 +96,35 @@ struct PolygonSides {
   int pairs = 0;
   std::array<std::array<std::uint8_t, 2>, 21> pair{};
   std::vector<std::array<std::uint8_t, 3>> triangle_sides;  // sides (b c), (c a), (a b) of each triangle
+  std::vector<std::uint8_t> first_pairs;  // the sides the first triangulation's triangles use, ascending
 };
 const PolygonSides& polygon_sides(int n);
 
-// Chooses the triangulation of every polygon of the batch (the rule above).
-template <std::size_t Capacity>
-void choose_triangulations(PolygonBatch<Capacity>& b) {
+// In order over the triangulations of polygons of Triangles + 2 corners, from the
+// ratios q of their distinct triangles: each one's worst triangle w, and whether it is
+// taken (legal, not past a good one, better than the best so far); writes b.index and
+// b.worst. The triangle count is a template parameter so that one loop over p per
+// triangulation, with the triangles unrolled, makes w and the choice; every loop over
+// p vectorizes (one width: 32 bits).
+template <int Triangles, std::size_t Capacity>
+void take_triangulations(PolygonBatch<Capacity>& b, const float (*q)[Capacity]) {
   const std::size_t count = b.count;
-  const PolygonSides& sides = polygon_sides(b.n);
-  const TriangulationIndex& index = triangulation_index(b.n);
-  float d[21][Capacity];
-  for (int k = 0; k < sides.pairs; ++k) {
-    const int i = sides.pair[std::size_t(k)][0], j = sides.pair[std::size_t(k)][1];
-    _Pragma("omp simd")
-    for (std::size_t p = 0; p < count; ++p) {
-      const float dx = b.x[i][p] - b.x[j][p], dy = b.y[i][p] - b.y[j][p], dz = b.z[i][p] - b.z[j][p];
-      d[k][p] = std::sqrt(dx * dx + dy * dy + dz * dz);
-    }
-  }
-  float q[35][Capacity];
-  for (std::size_t t = 0; t < sides.triangle_sides.size(); ++t) {
-    const auto& s = sides.triangle_sides[t];
-    _Pragma("omp simd")
-    for (std::size_t p = 0; p < count; ++p) q[t][p] = radius_ratio_from_sides_f(d[s[0]][p], d[s[1]][p], d[s[2]][p]);
-  }
-  // In order over the triangulations: its worst triangle w, and whether it is taken
-  // (legal, not past a good one, better than the best so far). Every loop over p
-  // vectorizes (one width: 32 bits).
-  float best[Capacity], w[Capacity];
+  const TriangulationIndex& index = triangulation_index(Triangles + 2);
+  float best[Capacity];
   std::int32_t done[Capacity], chosen[Capacity], legal[Capacity];
   for (std::size_t p = 0; p < count; ++p) best[p] = -1.0f, done[p] = 0, chosen[p] = 0;
-  const int triangles = b.n - 2;
   for (std::size_t k = 0; k < index.uses.size(); ++k) {
-    const auto& uses = index.uses[k];
+    const float* qt[Triangles];
+    for (int i = 0; i < Triangles; ++i) qt[i] = q[index.uses[k][std::size_t(i)]];
     for (std::size_t p = 0; p < count; ++p) legal[p] = std::int32_t((b.legal[p] >> k) & 1);
-    _Pragma("omp simd")
-    for (std::size_t p = 0; p < count; ++p) w[p] = q[uses[0]][p];
-    for (int i = 1; i < triangles; ++i) {
-      const float* qi = q[uses[std::size_t(i)]];
-      _Pragma("omp simd")
-      for (std::size_t p = 0; p < count; ++p) w[p] = qi[p] < w[p] ? qi[p] : w[p];
-    }
     const std::int32_t kk = std::int32_t(k);
     _Pragma("omp simd")
     for (std::size_t p = 0; p < count; ++p) {
-      const std::int32_t better = w[p] > best[p];
+      float w = qt[0][p];
+      for (int i = 1; i < Triangles; ++i) w = qt[i][p] < w ? qt[i][p] : w;
+      const std::int32_t better = w > best[p];
       const std::int32_t take = better & legal[p] & (done[p] ^ 1);
-      best[p] = take != 0 ? w[p] : best[p];
+      best[p] = take != 0 ? w : best[p];
       chosen[p] = take != 0 ? kk : chosen[p];
       const std::int32_t good = best[p] >= kGoodTriangulation;
       done[p] = done[p] | (good & legal[p]);
@@ -148,6 +132,85 @@ void choose_triangulations(PolygonBatch<Capacity>& b) {
   }
   for (std::size_t p = 0; p < count; ++p) b.index[p] = std::uint8_t(chosen[p]);
   for (std::size_t p = 0; p < count; ++p) b.worst[p] = best[p];
+}
+
+// The rule over every triangulation of polygons [0, b.count) of b: every side and every
+// distinct triangle rated once.
+template <std::size_t Capacity>
+void choose_among_all(PolygonBatch<Capacity>& b) {
+  const std::size_t count = b.count;
+  const PolygonSides& sides = polygon_sides(b.n);
+  float d[21][Capacity];
+  for (int k = 0; k < sides.pairs; ++k) {
+    const int i = sides.pair[std::size_t(k)][0], j = sides.pair[std::size_t(k)][1];
+    _Pragma("omp simd")
+    for (std::size_t p = 0; p < count; ++p) d[k][p] = side_length(b.x[i][p] - b.x[j][p], b.y[i][p] - b.y[j][p], b.z[i][p] - b.z[j][p]);
+  }
+  float q[35][Capacity];
+  for (std::size_t t = 0; t < sides.triangle_sides.size(); ++t) {
+    const auto& s = sides.triangle_sides[t];
+    _Pragma("omp simd")
+    for (std::size_t p = 0; p < count; ++p) q[t][p] = radius_ratio_from_sides_f(d[s[0]][p], d[s[1]][p], d[s[2]][p]);
+  }
+  switch (b.n) {
+    case 4: return take_triangulations<2>(b, q);
+    case 5: return take_triangulations<3>(b, q);
+    case 6: return take_triangulations<4>(b, q);
+    default: return take_triangulations<5>(b, q);
+  }
+}
+
+// Chooses the triangulation of every polygon of the batch (the rule above). A quad takes
+// its first triangulation almost always: it is legal for every quad of the classic
+// polygons and reaches the bar for all but a few in 10^5 (gyroid, noisy, Bonsai). So a
+// batch of quads rates that one first, with only its own sides and triangles, and a quad
+// for which it is illegal or misses the bar goes through choose_among_all (its corners
+// copied into a batch of such quads). Larger polygons miss the bar with their first
+// triangulation for most (pentagons 70-85 %), so they are rated in full at once. Each side
+// and triangle is the same expression on the same corners either way: the worst ratios and
+// the choice have the same bits as rating every triangulation of every polygon.
+template <std::size_t Capacity>
+void choose_triangulations(PolygonBatch<Capacity>& b) {
+  if (b.n != 4) return choose_among_all(b);
+  const std::size_t count = b.count;
+  const PolygonSides& sides = polygon_sides(b.n);
+  const TriangulationIndex& index = triangulation_index(b.n);
+  float d[21][Capacity];
+  for (const std::uint8_t k : sides.first_pairs) {
+    const int i = sides.pair[k][0], j = sides.pair[k][1];
+    _Pragma("omp simd")
+    for (std::size_t p = 0; p < count; ++p) d[k][p] = side_length(b.x[i][p] - b.x[j][p], b.y[i][p] - b.y[j][p], b.z[i][p] - b.z[j][p]);
+  }
+  // The worst of its two triangles, as choose_among_all takes it (the first, then the
+  // second if smaller).
+  const auto& s0 = sides.triangle_sides[index.uses[0][0]];
+  const auto& s1 = sides.triangle_sides[index.uses[0][1]];
+  float w[Capacity];
+  _Pragma("omp simd")
+  for (std::size_t p = 0; p < count; ++p) {
+    const float q0 = radius_ratio_from_sides_f(d[s0[0]][p], d[s0[1]][p], d[s0[2]][p]);
+    const float q1 = radius_ratio_from_sides_f(d[s1[0]][p], d[s1[1]][p], d[s1[2]][p]);
+    w[p] = q1 < q0 ? q1 : q0;
+  }
+  std::uint32_t miss[Capacity];
+  std::size_t misses = 0;
+  for (std::size_t p = 0; p < count; ++p) {
+    b.index[p] = 0;
+    b.worst[p] = w[p];
+    miss[misses] = std::uint32_t(p);
+    misses += (b.legal[p] & 1) == 0 || !(w[p] >= kGoodTriangulation);
+  }
+  if (misses == 0) return;
+  PolygonBatch<Capacity> rest;
+  rest.n = b.n;
+  rest.count = misses;
+  for (std::size_t m = 0; m < misses; ++m) {
+    const std::size_t p = miss[m];
+    for (int c = 0; c < b.n; ++c) rest.x[c][m] = b.x[c][p], rest.y[c][m] = b.y[c][p], rest.z[c][m] = b.z[c][p];
+    rest.legal[m] = b.legal[p];
+  }
+  choose_among_all(rest);
+  for (std::size_t m = 0; m < misses; ++m) b.index[miss[m]] = rest.index[m], b.worst[miss[m]] = rest.worst[m];
 }
 
 struct TriangulationChoice {

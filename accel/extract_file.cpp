@@ -76,7 +76,7 @@ void check_pieces(const FileExtraction& job) {
                 "cannot write " + dir + ": neuroglancer fragments carry positions only (no normals, face groups or values)");
   if (job.options.repair && job.options.box)
     throw Error(ErrorCode::Unsupported, "cannot write " + dir +
-                                            ": the repair pass on a box delivers no per-brick pieces: use --no-repair, or --plain");
+                                            ": " + BrickRun::kNoPiecesFromABoxRepair);
   if (job.options.cell != Cell::Cube)
     throw Error(ErrorCode::Unsupported, "cannot write " + dir + ": pieces are bricks, of cube cells only");
   io::precomputed_grid(VolumeInfo{}, 1, job.write.draco_bits);  // 10 or 16 bits

@@ -122,7 +122,7 @@ class Pipeline {
       throw Error(ErrorCode::Unsupported, "a run left to the caller's repair pass takes cube cells, no box, no values");
     // A box's pass crops the mesh it repairs, so its triangles are no longer the bricks'.
     if (run.brick_triangles && whole_repair_)
-      throw Error(ErrorCode::Unsupported, "the repair pass on a box delivers no per-brick pieces: use --no-repair, or --plain");
+      throw Error(ErrorCode::Unsupported, BrickRun::kNoPiecesFromABoxRepair);
     base_.face_groups = options.face_groups || measure;  // the report counts edge groups
     tets_.face_groups = base_.face_groups;
     // The stencil, declared once (engine/cut_policy.h).

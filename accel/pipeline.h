@@ -44,6 +44,10 @@ struct BrickRun {
   // the streaming pass, in slabs: accel/brick_order.h), though the sink then gets the
   // window's slabs later; not with a box's pass, which crops (Error(Unsupported)).
   std::vector<BrickTriangles>* brick_triangles = nullptr;
+  // Why brick_triangles and a box's repair pass do not go together (one text for the
+  // pipeline's guard and the CLI's check before any work).
+  static constexpr const char* kNoPiecesFromABoxRepair =
+      "the repair pass on a box delivers no per-brick pieces: use --no-repair, or --plain";
   // With the repair pass and explicit bricks: the pass is left to the caller, which gets
   // the welded mesh unrepaired, in the kernels' frame (not yet oriented: the caller
   // repairs, then applies the volume's Orientation, engine/orientation.h), and its keys here.

@@ -98,44 +98,6 @@ void limit_file_size_for_copy() {
   }
 }
 
-struct Chunk {
-  MPI_Offset at;
-  const char* data;
-  std::size_t size;
-};
-
-// `bytes` at `at`, in pieces MPI-IO's int counts take.
-void add_chunks(std::vector<Chunk>& chunks, MPI_Offset at, const std::string& bytes) {
-  for (std::size_t done = 0; done < bytes.size(); done += kChunkBytes)
-    chunks.push_back({at + MPI_Offset(done), bytes.data() + done, std::min(kChunkBytes, bytes.size() - done)});
-}
-
-// Collective: every rank's chunks into the (reserved) file, each rank making as many
-// write calls as the rank with the most chunks.
-void write_chunks_collective(MPI_Comm comm, const std::string& temporary, const std::vector<Chunk>& chunks) {
-  std::uint64_t rounds = chunks.size(), most = 0;
-  MPI_Allreduce(&rounds, &most, 1, MPI_UINT64_T, MPI_MAX, comm);
-
-  std::string failure;
-  auto check = [&](int err, const char* what) {
-    if (err != MPI_SUCCESS && failure.empty()) failure = std::string(what) + ": " + mpi_error_text(err);
-  };
-  MPI_File file;
-  const int opened = MPI_File_open(comm, temporary.c_str(), MPI_MODE_WRONLY, MPI_INFO_NULL, &file);
-  // Opening is collective and fails on every rank or none (the same file for all).
-  if (opened != MPI_SUCCESS) throw Error(ErrorCode::IoError, "cannot write " + temporary + ": " + mpi_error_text(opened));
-  for (std::uint64_t i = 0; i < most; ++i) {
-    MPI_Status status;
-    const Chunk c = i < chunks.size() ? chunks[i] : Chunk{0, nullptr, 0};
-    const std::string failed =
-        write_failure(MPI_File_write_at_all(file, c.at, c.data, int(c.size), MPI_BYTE, &status), status, c.size);
-    if (failure.empty()) failure = failed;
-  }
-  check(MPI_File_sync(file), "sync");
-  check(MPI_File_close(&file), "close");
-  if (!failure.empty()) throw Error(ErrorCode::IoError, "cannot write " + temporary + ": " + failure);
-}
-
 }  // namespace
 
 OutputReservation::~OutputReservation() {
@@ -342,17 +304,6 @@ void write_ply_streamed(MPI_Comm comm, const std::string& temporary, RankSpool& 
   write_spooled(comm, temporary, temporary, io::MeshFormat::Ply, spool, total_vertices, total_triangles);
 }
 
-void write_bytes_collective(MPI_Comm comm, const std::string& temporary, const std::string& bytes) {
-  int rank = 0;
-  MPI_Comm_rank(comm, &rank);
-  std::uint64_t mine = bytes.size(), before = 0;
-  MPI_Exscan(&mine, &before, 1, MPI_UINT64_T, MPI_SUM, comm);
-  if (rank == 0) before = 0;  // MPI_Exscan leaves rank 0's undefined
-  std::vector<Chunk> chunks;
-  add_chunks(chunks, MPI_Offset(before), bytes);
-  write_chunks_collective(comm, temporary, chunks);
-}
-
 namespace {
 
 // A byte range of a spool and where it goes in the file.
@@ -408,15 +359,6 @@ std::vector<io::FragmentEntry> word_entries(const std::vector<std::uint32_t>& wo
 
 }  // namespace
 
-void write_spool_collective(MPI_Comm comm, const std::string& temporary, const SpoolFile& spool) {
-  int rank = 0;
-  MPI_Comm_rank(comm, &rank);
-  std::uint64_t mine = spool.size(), before = 0;
-  MPI_Exscan(&mine, &before, 1, MPI_UINT64_T, MPI_SUM, comm);
-  if (rank == 0) before = 0;  // MPI_Exscan leaves rank 0's undefined
-  copy_spool_ranges(comm, temporary, spool, {SpoolRange{0, mine, before}});
-}
-
 std::vector<io::FragmentEntry> write_fragments_collective(MPI_Comm comm, const std::string& temporary,
                                                           const SpoolFile& spool, const std::vector<io::FragmentEntry>& mine) {
   int rank = 0, size = 1;
@@ -455,23 +397,6 @@ std::vector<io::FragmentEntry> write_fragments_collective(MPI_Comm comm, const s
   }
   copy_spool_ranges(comm, temporary, spool, ranges);
   return ordered;
-}
-
-std::vector<io::FragmentEntry> gather_fragment_entries(MPI_Comm comm, const std::vector<io::FragmentEntry>& mine) {
-  int rank = 0, size = 1;
-  MPI_Comm_rank(comm, &rank);
-  MPI_Comm_size(comm, &size);
-  const std::vector<std::uint32_t> words = entry_words(mine);
-  const int count = int(words.size());
-  std::vector<int> counts(rank == 0 ? std::size_t(size) : 0), offsets(counts.size());
-  MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
-  std::vector<std::uint32_t> all;
-  if (rank == 0) {
-    for (int r = 1; r < size; ++r) offsets[std::size_t(r)] = offsets[std::size_t(r - 1)] + counts[std::size_t(r - 1)];
-    all.resize(std::size_t(offsets.back() + counts.back()));
-  }
-  MPI_Gatherv(words.data(), count, MPI_UINT32_T, all.data(), counts.data(), offsets.data(), MPI_UINT32_T, 0, comm);
-  return word_entries(all);
 }
 
 std::vector<RankPart> gather_parts(MPI_Comm comm, RankPart part) {

@@ -75,15 +75,6 @@ void write_spooled(MPI_Comm comm, const std::string& temporary, const std::strin
 void write_ply_streamed(MPI_Comm comm, const std::string& temporary, RankSpool& spool, std::uint64_t total_vertices,
                         std::uint64_t total_triangles);
 
-// Collective: every rank's `bytes` into the (reserved, empty) file `temporary`, one
-// after another in rank order. Throws as write_spooled.
-void write_bytes_collective(MPI_Comm comm, const std::string& temporary, const std::string& bytes);
-
-// Collective: every rank's spool file (flushed; mpi/rank_fragments.h) into the
-// (reserved, empty) file `temporary`, one after another in rank order, copied in chunks
-// of 8 MiB. Throws as write_spooled (and takes its EG_MPI_TEST_FILE_SIZE_LIMIT).
-void write_spool_collective(MPI_Comm comm, const std::string& temporary, const SpoolFile& spool);
-
 // Collective: every rank's fragments, spooled one after another in the order of its
 // entries `mine` (mpi/rank_fragments.h), into the (reserved, empty) file `temporary` in
 // the manifest's order (io::zcurve_order of every rank's entries: with the repair pass
@@ -92,10 +83,6 @@ void write_spool_collective(MPI_Comm comm, const std::string& temporary, const S
 // Throws as write_spooled (and takes its EG_MPI_TEST_FILE_SIZE_LIMIT).
 std::vector<io::FragmentEntry> write_fragments_collective(MPI_Comm comm, const std::string& temporary,
                                                           const SpoolFile& spool, const std::vector<io::FragmentEntry>& mine);
-
-// Collective: every rank's fragment entries, received by rank 0 in rank order (empty on
-// the other ranks).
-std::vector<io::FragmentEntry> gather_fragment_entries(MPI_Comm comm, const std::vector<io::FragmentEntry>& mine);
 
 // Collective: the parts of every rank, received by rank 0 in rank order (empty on the
 // other ranks). A failure mid-transfer ends the job (abort_job, mpi/agreement.h).

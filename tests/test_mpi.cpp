@@ -69,6 +69,16 @@ std::string noisy_volume(const TempDir& tmp, const Dims& dims = {40, 36, 60}) {
                    test::noisy_field(dims));
 }
 
+// A MetaImage header over noisy_volume(tmp)'s samples with a mirrored and rotated
+// direction and a spacing (triangles wound the other way); returns its path.
+std::string mirrored_header(const TempDir& tmp) {
+  const std::string header = tmp.file("mirror.mhd");
+  test::write_file(header, "ObjectType = Image\nNDims = 3\nDimSize = 40 36 60\nElementType = MET_FLOAT\n"
+                           "ElementSpacing = 1 1 1.5\nTransformMatrix = -1 0 0 0 0.8 0.6 0 -0.6 0.8\n"
+                           "Offset = 3 4 5\nElementDataFile = noisy_40x36x60_float32.raw\n");
+  return header;
+}
+
 // `edgegroups extract` out of core with `flags`, then edgegroups-mpi with the same flags
 // on `ranks` ranks: the same bytes.
 void expect_same_file(const std::string& input, const std::string& flags, int ranks, const std::string& ext = "ply") {
@@ -154,10 +164,7 @@ TEST(Mpi, DefaultModeRepairAcrossRankSeamsSameBytes) {
 // patches the positions of the foreign vertices too).
 TEST(Mpi, DefaultModeRepairUnderAMirroredDirectionSameBytes) {
   TempDir tmp;
-  const std::string noisy = noisy_volume(tmp), header = tmp.file("mirror.mhd");
-  test::write_file(header, "ObjectType = Image\nNDims = 3\nDimSize = 40 36 60\nElementType = MET_FLOAT\n"
-                           "ElementSpacing = 1 1 1.5\nTransformMatrix = -1 0 0 0 0.8 0.6 0 -0.6 0.8\n"
-                           "Offset = 3 4 5\nElementDataFile = noisy_40x36x60_float32.raw\n");
+  const std::string noisy = noisy_volume(tmp), header = mirrored_header(tmp);
   for (int ranks : {1, 2, 3})
     for (const std::string ext : {"ply", "drc", "obj", "stl"}) {
       SCOPED_TRACE(std::to_string(ranks) + " " + ext);
@@ -355,10 +362,7 @@ void expect_clean_failure(const test::CliResult& r, const TempDir& out_dir, cons
 // directory as the single process's for 1, 2 and 3 ranks.
 TEST(Mpi, PiecesInTheDefaultModeSameBytesForOneTwoThreeRanks) {
   TempDir tmp;
-  const std::string noisy = noisy_volume(tmp), header = tmp.file("mirror.mhd");
-  test::write_file(header, "ObjectType = Image\nNDims = 3\nDimSize = 40 36 60\nElementType = MET_FLOAT\n"
-                           "ElementSpacing = 1 1 1.5\nTransformMatrix = -1 0 0 0 0.8 0.6 0 -0.6 0.8\n"
-                           "Offset = 3 4 5\nElementDataFile = noisy_40x36x60_float32.raw\n");
+  const std::string noisy = noisy_volume(tmp), header = mirrored_header(tmp);
   const std::vector<std::string> jobs = {"'" + noisy + "' --iso 0 --brick 8 --repair-threshold 0.6",
                                          "'" + header + "' --iso 0.2 --brick 32 --repair-threshold 0.5"};
   for (std::size_t i = 0; i < jobs.size(); ++i) {

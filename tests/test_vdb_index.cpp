@@ -35,15 +35,7 @@ const Dims kDims{112, 96, 96};
 constexpr std::int64_t kGrids = 36;
 
 std::string ball_bytes() {
-  std::string bytes(std::size_t(kDims[0] * kDims[1] * kDims[2]), '\0');
-  std::size_t i = 0;
-  for (std::int64_t z = 0; z < kDims[2]; ++z)
-    for (std::int64_t y = 0; y < kDims[1]; ++y)
-      for (std::int64_t x = 0; x < kDims[0]; ++x, ++i) {
-        const double r = std::sqrt(double((x - 40) * (x - 40) + (y - 40) * (y - 40) + (z - 40) * (z - 40)));
-        bytes[i] = char(std::uint8_t(std::clamp(100.0 + 12.0 * (20.0 - r) + double((x * 7 + y * 13) % 5), 0.0, 255.0)));
-      }
-  return bytes;
+  return test::ball_bytes(kDims, [](std::int64_t x, std::int64_t y, std::int64_t /*z*/) { return double((x * 7 + y * 13) % 5); });
 }
 
 struct Files {

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <cstdio>
@@ -82,6 +83,18 @@ std::vector<std::uint8_t> rounded_distance_field(const Dims& dims, const Vec3& c
     return float(std::lround(std::sqrt((x - c[0]) * (x - c[0]) + (y - c[1]) * (y - c[1]) + (z - c[2]) * (z - c[2]))));
   });
   return std::vector<std::uint8_t>(d.begin(), d.end());
+}
+
+std::string ball_bytes(const Dims& dims, const std::function<double(std::int64_t, std::int64_t, std::int64_t)>& noise) {
+  std::string bytes(std::size_t(dims[0] * dims[1] * dims[2]), '\0');
+  std::size_t i = 0;
+  for (std::int64_t z = 0; z < dims[2]; ++z)
+    for (std::int64_t y = 0; y < dims[1]; ++y)
+      for (std::int64_t x = 0; x < dims[0]; ++x, ++i) {
+        const double r = std::sqrt(double((x - 40) * (x - 40) + (y - 40) * (y - 40) + (z - 40) * (z - 40)));
+        bytes[i] = char(std::uint8_t(std::clamp(100.0 + 12.0 * (20.0 - r) + noise(x, y, z), 0.0, 255.0)));
+      }
+  return bytes;
 }
 
 bool identical(const Mesh& a, const Mesh& b) {

@@ -38,6 +38,9 @@ std::vector<float> wavy_field(const Dims& dims);
 std::vector<float> noisy_field(const Dims& dims);
 // round(distance to centre) as uint8: many samples equal any small integer isovalue.
 std::vector<std::uint8_t> rounded_distance_field(const Dims& dims, const Vec3& centre);
+// uint8 samples of a ball of radius 20 around (40, 40, 40), x fastest: 100 + 12 (20 - r)
+// + noise(x, y, z), clamped to [0, 255] (the .vdb tile tests' volume).
+std::string ball_bytes(const Dims& dims, const std::function<double(std::int64_t, std::int64_t, std::int64_t)>& noise);
 // A mesh from explicit corners, one triangle per three points (no shared vertices).
 Mesh mesh_of(const std::vector<std::array<float, 3>>& corners);
 // True when every array of the two meshes is identical.
